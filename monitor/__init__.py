@@ -1,0 +1,1 @@
+"""Streaming spring-fault monitor for mining vibrating screens."""

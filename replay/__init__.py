@@ -1,0 +1,1 @@
+"""Offline replay of MCAP recordings and alert-threshold tuning."""

@@ -1,0 +1,8 @@
+import pytest
+
+from monitor.model import ScreenModel
+
+
+@pytest.fixture(scope="session")
+def model() -> ScreenModel:
+    return ScreenModel()
