@@ -1,0 +1,109 @@
+"""Rolling window of segment summaries, and the window's complex amplitudes.
+
+Each incoming block is Kalman-filtered and cut into segments of at most 0.1 s;
+a :class:`Segment` keeps the segment's demodulated phasor (6 complex), its
+innovation energy and its sample count. :class:`Rolling` keeps the last
+``window_s`` seconds of segments. :func:`amplitudes` turns a window into the
+complex amplitudes Z at the running frequency, their noise variances and the
+steadiness measures that tell start-up and run-down apart from steady running.
+
+>>> r = Rolling(window_s=1.0)
+>>> for i in range(15):
+...     r.update(Segment(t=0.1 * i + 0.05, n=100, phasor=np.ones(6, complex), innov2=np.zeros(6)))
+>>> len(r), round(r.span, 2)
+(10, 1.0)
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kalman import Resonator
+
+
+@dataclass
+class Segment:
+    """A ≤0.1 s piece of one screen's filtered signal."""
+
+    t: float  # mid time, s since the screen's reference time
+    n: int  # samples
+    phasor: np.ndarray  # (6,) mean of z·e^{-iψ}: complex amplitude at the design frequency
+    innov2: np.ndarray  # (6,) sum of squared innovations
+
+
+class Rolling:
+    """The last ``window_s`` seconds of segments (by their own sample times)."""
+
+    def __init__(self, window_s: float):
+        self.window_s = window_s
+        self._items: deque[Segment] = deque()
+        self._dt = 0.0  # duration of one segment, s
+
+    def update(self, seg: Segment, fs: float | None = None) -> None:
+        self._items.append(seg)
+        if fs:
+            self._dt = seg.n / fs
+        while self._items and self._items[-1].t - self._items[0].t >= self.window_s - 1e-9:
+            self._items.popleft()
+
+    def clear(self) -> None:
+        self._items.clear()
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    @property
+    def span(self) -> float:
+        """Seconds covered, first segment's start to last one's end (segments of equal length)."""
+        if not self._items:
+            return 0.0
+        dt = self._dt or (self._items[1].t - self._items[0].t if len(self._items) > 1 else 0.0)
+        return self._items[-1].t - self._items[0].t + dt
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Times (k,), sample counts (k,), phasors (k, 6), innovation energies (k, 6)."""
+        items = self._items
+        return (np.array([s.t for s in items]), np.array([s.n for s in items]),
+                np.array([s.phasor for s in items]), np.array([s.innov2 for s in items]))
+
+
+@dataclass
+class WindowAmplitudes:
+    """What a window says about the screen's steady harmonic motion."""
+
+    z: np.ndarray  # (6,) complex amplitudes at the running frequency, q = Re(Z e^{iωt}), m and rad
+    var: np.ndarray  # (6,) noise variance E|δZ|²
+    frequency_hz: float
+    amplitude_spread: float  # (max − min)/mean of the main channel's segment amplitudes
+    phase_rms: float  # rad: residual of the linear phase fit (frequency not steady when large)
+    samples: int
+
+
+def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
+    """Complex amplitudes of the window at its running frequency (phase-slope estimate)."""
+    t, n, ph, innov2 = rolling.arrays()
+    main = int(np.argmax(np.abs(ph).sum(axis=0)))
+    mag = np.abs(ph[:, main])
+    phase = np.unwrap(np.angle(ph[:, main]))
+    wts = n * mag**2
+    if len(t) > 1:
+        tm = np.average(t, weights=wts)
+        slope = float(np.sum(wts * (t - tm) * (phase - np.average(phase, weights=wts)))
+                      / max(np.sum(wts * (t - tm) ** 2), 1e-30))  # rad/s offset from f0
+        fit = np.average(phase, weights=wts) + slope * (t - tm)
+        phase_rms = float(np.sqrt(np.average((phase - fit) ** 2, weights=wts)))
+    else:
+        slope, phase_rms = 0.0, 0.0
+    t_end = t[-1]
+    derot = np.exp(-1j * slope * (t - t_end))  # refer every segment to the window's end
+    z = np.sum(ph * (n * derot)[:, None], axis=0) / n.sum()
+    omega = 2 * math.pi * res.f0_hz + slope
+    z = z / res.response(omega / res.fs)  # the filter's exact gain at the running frequency
+    sigma2 = innov2.sum(axis=0) / n.sum() / res.innovation_scale  # per-sample noise variance
+    var = 4.0 * sigma2 / n.sum()
+    spread = float((mag.max() - mag.min()) / max(mag.mean(), 1e-30))
+    return WindowAmplitudes(z, var, omega / (2 * math.pi), spread, phase_rms, int(n.sum()))
