@@ -5,16 +5,19 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
+from .cli_common import add_zenoh_options, session_from_args, setup_logging
+from .config import ConfigError
 from .contract import DEFAULT_PREFIX, encode_block, key
 from .fleet import parse_fleet, scenario_from
 from .model import ScreenModel
 from .params import ParamsError, load_params
 from .recorder import Recorder
 from .scenario import DEFAULT_NOISE_UM, Scenario, ScenarioError
-from .simulator import simulate
+from .simulator import simulate_fleet
 
 
 def _model(args) -> ScreenModel:
@@ -48,29 +51,19 @@ def scenarios_from_args(args) -> list:
     return [scenario_from({**base, "screen_id": sid, "seed": args.seed + i}) for i, sid in enumerate(ids)]
 
 
-def interleave(model: ScreenModel, scenarios: list):
-    """Blocks of all screens, merged in time order."""
-    import heapq
-
-    gens = [simulate(model, sc) for sc in scenarios]
-    return heapq.merge(*gens, key=lambda b: b.t0)
-
-
 def write_simulation(model: ScreenModel, scenarios: list, out: Path, prefix: str = DEFAULT_PREFIX) -> int:
     """Simulate as fast as possible into one MCAP file; returns the number of blocks."""
     n = 0
     with Recorder(out) as rec:
         for sc in scenarios:
             rec.metadata("scenario", sc.metadata())
-        for b in interleave(model, scenarios):
+        for b in simulate_fleet(model, scenarios):
             rec.write(key(prefix, b.screen_id, "centroid"), b.t0, encode_block(b), sequence=b.seq)
             n += 1
     return n
 
 
 def cmd_simulate(args) -> int:
-    import time
-
     scenarios = scenarios_from_args(args)
     model = _model(args)
     if args.t0 is None:  # screens that do not set their own t0 start now
@@ -83,6 +76,42 @@ def cmd_simulate(args) -> int:
     from .publisher import publish
 
     return publish(model, scenarios, args)
+
+
+def cmd_run(args) -> int:
+    import signal
+    import threading
+
+    import zenoh
+
+    from .config import MonitorConfig
+    from .daemon import DaemonOptions, Monitor
+
+    setup_logging(args.log_level)
+    cfg = MonitorConfig.load(args.config)
+    opts = DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
+                         rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
+                         state_dir=Path(args.state_dir) if args.state_dir else None,
+                         summary_every_s=args.summary_every)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    with zenoh.open(session_from_args(args)) as session:
+        mon = Monitor(session, cfg, opts)
+        deadline = time.monotonic() + args.duration if args.duration else None
+        while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
+            stop.wait(0.2)
+        mon.stop()
+    for line in mon.summary_lines():
+        print(line)
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .demo import run
+
+    setup_logging("ERROR")  # the demo prints alerts itself
+    return run(args)
 
 
 def cmd_bench(args) -> int:
@@ -127,7 +156,29 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sim_options(p)
     p.add_argument("--out", help="write an MCAP recording as fast as possible, no network")
     p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
+    p.add_argument("--speed", type=float, default=1.0, help="live: x real time (default 1; 0: no pacing)")
+    add_zenoh_options(p)
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("run", help="the monitor daemon: subscribe, analyse, alert, publish, record")
+    add_zenoh_options(p)
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
+    p.add_argument("--config", help="monitor settings TOML (see README); default: built-in")
+    p.add_argument("--record-dir", default="monitor-recordings", help="MCAP folder (default monitor-recordings)")
+    p.add_argument("--no-record", action="store_true", help="do not record")
+    p.add_argument("--rotate-mb", type=float, default=256.0, help="start a new file past this size (default 256)")
+    p.add_argument("--rotate-min", type=float, default=60.0, help="start a new file after this long (default 60)")
+    p.add_argument("--state-dir", help="folder for learned baselines (with baseline = \"learn\")")
+    p.add_argument("--summary-every", type=float, default=30.0, help="s between health summary lines")
+    p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until signalled)")
+    p.add_argument("--log-level", default="INFO")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("demo", help="simulated screens -> live monitor over Zenoh, alerts, recording")
+    p.add_argument("--duration", type=float, default=150.0, help="s of screen time (default 150)")
+    p.add_argument("--speed", type=float, default=4.0, help="x real time (default 4: under 40 s)")
+    p.add_argument("--record-dir", default="demo-recordings", help="where the recording goes")
+    p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("bench", help="print CPU cost figures")
     p.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per case (default 60)")
@@ -139,6 +190,6 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ScenarioError, ParamsError, OSError) as exc:
+    except (ScenarioError, ParamsError, ConfigError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

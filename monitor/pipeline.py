@@ -143,16 +143,19 @@ class Pipeline:
         self.rejected: Counter[str] = Counter()
 
     # --- input --------------------------------------------------------------
-    def feed(self, payload: bytes, key_screen: str | None = None) -> list:
-        """Parse and process one payload; an invalid one is counted and logged, never raised."""
+    def feed(self, payload: bytes, key_screen: str | None = None) -> tuple[CentroidBlock | None, list]:
+        """Parse and process one payload: (the accepted block or None, outputs).
+
+        An invalid payload is counted and logged, never raised; it changes nothing.
+        """
         try:
             block = parse_block(payload)
             if key_screen is not None and block.screen_id != key_screen:
                 raise InvalidBlock("id_mismatch", f"payload says {block.screen_id!r}, key says {key_screen!r}")
-            return self.update(block)
+            return block, self.update(block)
         except InvalidBlock as exc:
             self.reject(exc.reason, str(exc), key_screen)
-            return []
+            return None, []
 
     def reject(self, reason: str, detail: str, screen_id: str | None = None) -> None:
         self.rejected[reason] += 1
@@ -331,7 +334,14 @@ class Pipeline:
         if not st.history:
             return base
         last = st.history[-1]
-        same = [f for f in st.history if f.state == last.state and f.location == last.location]
+        # trailing hops of the same verdict whose health agrees with the latest (a growing fault
+        # keeps only the recent ones)
+        tol = max(3 * (last.health_sigma or 0.0), 0.01)
+        same = []
+        for f in reversed(st.history):
+            if f.state != last.state or f.location != last.location or abs(f.health - last.health) > tol:
+                break
+            same.append(f)
         hp = [f.health_paper for f in same if f.health_paper is not None]
         base.update(state=last.state, location=last.location, side=last.side,
                     health=round(float(np.mean([f.health for f in same])), 4),

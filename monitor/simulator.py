@@ -13,6 +13,7 @@ no ramp the screen starts in its harmonic steady state, i.e. already running.
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections.abc import Iterator
 
@@ -77,6 +78,11 @@ def simulate(model: ScreenModel, sc: Scenario, substeps: int = SUBSTEPS,
             yield CentroidBlock(sc.screen_id, seq, sc.t0 + emitted / sc.fs, sc.fs, chunk)
             seq += 1
             emitted += chunk.shape[1]
+
+
+def simulate_fleet(model: ScreenModel, scenarios: list[Scenario]) -> Iterator[CentroidBlock]:
+    """Blocks of several screens, merged in time order."""
+    return heapq.merge(*(simulate(model, sc) for sc in scenarios), key=lambda b: b.t0)
 
 
 def _initial_state(model: ScreenModel, sc: Scenario, omega0: float, amp: float) -> State:

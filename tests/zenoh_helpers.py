@@ -1,0 +1,89 @@
+"""Real Zenoh sessions on loopback for the tests (explicit endpoints, multicast scouting off)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from contextlib import contextmanager
+
+import zenoh
+
+from monitor.transport import free_port, loopback, zenoh_config
+
+
+def wait_for_peer(session: zenoh.Session, timeout: float = 10.0) -> None:
+    end = time.monotonic() + timeout
+    while not list(session.info.peers_zid()):
+        if time.monotonic() > end:
+            raise TimeoutError("no Zenoh peer connected")
+        time.sleep(0.05)
+
+
+class Collector:
+    """Subscribes to features and alerts of every screen and keeps them."""
+
+    def __init__(self, session: zenoh.Session, prefix: str = "screens"):
+        self.features: list[dict] = []
+        self.alerts: list[dict] = []
+        self._lock = threading.Lock()
+        self._subs = [session.declare_subscriber(f"{prefix}/*/features", self._on_features),
+                      session.declare_subscriber(f"{prefix}/*/alerts", self._on_alert)]
+
+    def _on_features(self, s):
+        with self._lock:
+            self.features.append(json.loads(s.payload.to_bytes()))
+
+    def _on_alert(self, s):
+        with self._lock:
+            self.alerts.append(json.loads(s.payload.to_bytes()))
+
+    def wait(self, predicate, timeout: float = 60.0) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self._lock:
+                if predicate(self):
+                    return True
+            time.sleep(0.05)
+        return False
+
+
+@contextmanager
+def daemon(record_dir, *extra: str):
+    """``python -m monitor run`` as a subprocess listening on a free loopback port."""
+    port = free_port()
+    cmd = [sys.executable, "-m", "monitor", "run", "--listen", loopback(port), "--record-dir", str(record_dir),
+           "--summary-every", "2", *extra]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    lines: list[str] = []
+    ready = threading.Event()
+
+    def pump():
+        for line in proc.stderr:
+            lines.append(line)
+            if "monitoring" in line:
+                ready.set()
+
+    threading.Thread(target=pump, daemon=True).start()
+    try:
+        if not ready.wait(30):
+            raise RuntimeError("daemon did not start:\n" + "".join(lines))
+        yield port, proc, lines
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+
+
+@contextmanager
+def client(port: int):
+    with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
+        wait_for_peer(s)
+        yield s
