@@ -114,6 +114,12 @@ def cmd_demo(args) -> int:
     return run(args)
 
 
+def cmd_evaluate(args) -> int:
+    from .evaluate import run
+
+    return run(args)
+
+
 def cmd_bench(args) -> int:
     from .bench import run
 
@@ -179,6 +185,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=4.0, help="x real time (default 4: under 40 s)")
     p.add_argument("--record-dir", default="demo-recordings", help="where the recording goes")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("evaluate", help="both estimators on a scenario grid, through the real pipeline")
+    p.add_argument("--quick", action="store_true", help="a small corner of the grid (seconds, for tests)")
+    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_UM, help="um / urad RMS (default 10)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=float, default=24.0, help="s simulated per case (default 24)")
+    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per core)")
+    p.add_argument("--config", help="monitor settings TOML")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("bench", help="print CPU cost figures")
     p.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per case (default 60)")

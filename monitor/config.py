@@ -4,7 +4,7 @@
 
     [pipeline]
     window_s = 10.0          # analysis window, s of samples
-    hop_s = 1.0              # one feature object per hop
+    hop_s = 2.0              # one feature object per hop
     kalman_bandwidth_hz = 1.0
     baseline = "model"       # or "learn"
     commissioning_s = 300.0  # with baseline = "learn"
@@ -47,7 +47,7 @@ class ConfigError(ValueError):
 @dataclass(frozen=True)
 class PipelineSettings:
     window_s: float = 10.0
-    hop_s: float = 1.0
+    hop_s: float = 2.0
     kalman_bandwidth_hz: float = 1.0
     segment_s: float = 0.1
     baseline: str = "model"  # "model" | "learn"

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .estimator import Estimate
-from .model import SIDE
+from .model import GROUPS, SIDE
 from .window import WindowAmplitudes
 
 
@@ -55,12 +55,20 @@ def steady_reason(amp: WindowAmplitudes, nominal_hz: float, s: DecisionSettings)
     return ""
 
 
-def decide(est: Estimate, s: DecisionSettings) -> Decision:
-    """Healthy or faulty from a steady window's model fit."""
+def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Decision:
+    """Healthy or faulty from a steady window's model fit.
+
+    ``group`` is the location chosen from several windows (their χ² summed); by
+    default the window's own best group.
+    """
+    group = group or est.group
+    fit = est.groups[GROUPS.index(group)] if est.groups else None
+    health = fit.health if fit else est.health
+    chi2 = fit.chi2 if fit else est.chi2_fault
     if est.force_scale < s.min_force_scale:
         return unknown("exciter force too low: stopped or starting")
     if est.chi2_fault / est.dof > s.max_chi2_per_dof:
         return unknown("motion does not fit the model (transient?)")
-    if est.evidence < s.fault_evidence or est.health >= 1.0:
+    if est.chi2_healthy - chi2 < s.fault_evidence or health >= 1.0:
         return Decision("healthy", None, None, est.health, "")
-    return Decision("faulty", est.group, SIDE[est.group], est.health, "")
+    return Decision("faulty", group, SIDE[group], health, "")

@@ -22,7 +22,7 @@ minimises χ² over (g, h, μ) (a grid, then Nelder-Mead); the healthy one over 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
@@ -31,6 +31,17 @@ from .model import GROUPS, ScreenModel, group_stiffness
 
 H_MIN = 0.05
 MU_RANGE = (0.5, 1.6)
+
+
+@dataclass(frozen=True)
+class GroupFit:
+    """The best fit of one group's fault hypothesis."""
+
+    chi2: float
+    health: float
+    mass_factor: float
+    sigma: float
+    force_scale: float
 
 
 @dataclass
@@ -46,6 +57,7 @@ class Estimate:
     chi2_healthy: float
     dof: int
     mass_factor_healthy: float = 1.0  # μ of the healthy hypothesis' fit
+    groups: list[GroupFit] = field(default_factory=list)  # per group A..D
 
     @property
     def evidence(self) -> float:
@@ -82,79 +94,106 @@ class ModelEstimator:
         gg = np.sum(np.abs(g) ** 2 * w, axis=-1)
         return 2.0 * (zz - np.abs(gz) ** 2 / gg), gz / gg
 
-    def _refine(self, z, w, group, h, mu, omega, free_h=True, iterations=20):
-        """Gauss-Newton on (h, μ, Re c, Im c) from a start point; returns (χ², h, μ, c, cov)."""
+    def _refine(self, z, w, groups, h, mu, free_h, omega, iterations):
+        """Gauss-Newton on (h, μ, Re c, Im c) for several hypotheses at once (batched solves).
+
+        ``groups``, ``h``, ``mu``, ``free_h``: one entry per hypothesis; a hypothesis with
+        ``free_h`` False keeps h fixed (the healthy screen, h = 1). Returns arrays of χ², h,
+        μ, c and the parameter covariances (n, 4, 4).
+        """
+        groups = np.asarray(groups)
+        h, mu = np.array(h, float), np.array(mu, float)
+        free = np.asarray(free_h, bool)
         sw = np.sqrt(2.0 * w)
-        dd_h = (1 + 1j * omega * self._b) * self._k_groups[group]
+        # D(h, μ) = d0 + h·dd_h + μ·dd_mu: dynamic stiffness, linear in both
+        dd_h = (1 + 1j * omega * self._b) * self._k_groups[groups]
         dd_mu = (-(omega**2) + 1j * omega * self._a) * self._m_material
+        k0 = self._k_all - self._k_groups[groups]
+        d0 = k0 - omega**2 * self._m0 + 1j * omega * (self._a * self._m0 + self._b * k0)
+        rhs = np.broadcast_to(self._rhs, (len(groups), 6))[..., None]
 
         def evaluate(h, mu):
-            k = self._k_all + (h - 1.0) * self._k_groups[group]
-            m = self._m0 + mu * self._m_material
-            d = k - omega**2 * m + 1j * omega * (self._a * m + self._b * k)
-            g = np.linalg.solve(d, self._rhs)
-            return d, g
+            d = d0 + h[:, None, None] * dd_h + mu[:, None, None] * dd_mu
+            return d, np.linalg.solve(d, rhs)[..., 0]
 
+        lo, hi = np.array([H_MIN, MU_RANGE[0]]), np.array([1.0, MU_RANGE[1]])
         d, g = evaluate(h, mu)
         _, c = self.chi2(z, w, g)
-        c = complex(c)
-        chi = float(np.sum(np.abs(sw * (z - c * g)) ** 2))
-        cov = np.full((4, 4), np.inf)
+        chi = np.sum(np.abs(sw * (z - c[:, None] * g)) ** 2, axis=1)
+        jtj = np.tile(np.eye(4), (len(groups), 1, 1))
+        done = np.zeros(len(groups), bool)  # converged, or no step improves χ²
         for _ in range(iterations):
-            dg = np.linalg.solve(d, -np.stack([dd_h @ g, dd_mu @ g], axis=1))  # dG/dh, dG/dμ
-            cols = [c * dg[:, 0], c * dg[:, 1], g, 1j * g] if free_h else [c * dg[:, 1], g, 1j * g]
-            jc = -sw[:, None] * np.stack(cols, axis=1)
-            jac = np.concatenate([jc.real, jc.imag])
-            e = sw * (z - c * g)
-            res = np.concatenate([e.real, e.imag])
-            jtj = jac.T @ jac
-            try:
-                step = np.linalg.solve(jtj, -jac.T @ res)
-            except np.linalg.LinAlgError:
-                break
-            if not free_h:
-                step = np.concatenate([[0.0], step])
-            if abs(step[0]) < 1e-7 and abs(step[1]) < 1e-7:
-                break  # converged
-            for _ in range(6):  # step halving keeps χ² from rising and h, μ in bounds
-                h1 = min(max(h + step[0], H_MIN), 1.0)
-                mu1 = min(max(mu + step[1], MU_RANGE[0]), MU_RANGE[1])
-                c1 = c + step[2] + 1j * step[3]
-                d1, g1 = evaluate(h1, mu1)
-                chi1 = float(np.sum(np.abs(sw * (z - c1 * g1)) ** 2))
-                if chi1 <= chi + 1e-9:
+            cols = np.empty((len(groups), 6, 4), complex)
+            cols[..., :2] = c[:, None, None] * np.linalg.solve(  # dG/dh, dG/dμ = −D⁻¹ (∂D) G
+                d, -np.stack([(dd_h @ g[..., None])[..., 0], g @ dd_mu.T], axis=-1))
+            cols[..., 2], cols[..., 3] = g, 1j * g
+            cols[~free, :, 0] = 0.0
+            jc = cols * -sw[None, :, None]
+            jac = np.concatenate([jc.real, jc.imag], axis=1)  # (n, 12, 4)
+            e = sw * (z - c[:, None] * g)
+            res = np.concatenate([e.real, e.imag], axis=1)
+            jt = jac.transpose(0, 2, 1)
+            jtj = jt @ jac
+            jtj[~free, 0, 0] = 1.0
+            step = np.linalg.solve(jtj, -(jt @ res[..., None]))[..., 0]
+            # a parameter held at a bound by a step pushing outward stays there
+            x = np.stack([h, mu], axis=1)
+            step[:, :2] *= ~(((x >= hi) & (step[:, :2] > 0)) | ((x <= lo) & (step[:, :2] < 0)))
+            done |= np.all(np.abs(step[:, :2]) < 1e-5, axis=1)
+            if done.all():
+                break  # converged (health is reported to 1e-4)
+            step[done] = 0.0
+            improved = np.zeros(len(groups), bool)
+            for _ in range(6):  # step halving: χ² never rises, h and μ stay in bounds
+                x1 = np.minimum(np.maximum(x + step[:, :2], lo), hi)
+                c1 = c + step[:, 2] + 1j * step[:, 3]
+                d1, g1 = evaluate(x1[:, 0], x1[:, 1])
+                chi1 = np.sum(np.abs(sw * (z - c1[:, None] * g1)) ** 2, axis=1)
+                ok = chi1 <= chi + 1e-9
+                improved |= ok
+                if ok.all():
+                    h, mu, c, chi, d, g = x1[:, 0], x1[:, 1], c1, chi1, d1, g1
                     break
+                h, mu = np.where(ok, x1[:, 0], h), np.where(ok, x1[:, 1], mu)
+                c, chi = np.where(ok, c1, c), np.where(ok, chi1, chi)
+                d, g = np.where(ok[:, None, None], d1, d), np.where(ok[:, None], g1, g)
+                x = np.stack([h, mu], axis=1)
+                step[ok] = 0.0
                 step = step / 2
-            else:
-                break
-            h, mu, c, d, g, chi = h1, mu1, c1, d1, g1, chi1
+            done |= ~improved
         try:
             cov = np.linalg.inv(jtj)
         except np.linalg.LinAlgError:
-            pass
+            cov = np.full_like(jtj, np.inf)
         return chi, h, mu, c, cov
 
     def fit(self, z: np.ndarray, var: np.ndarray, omega: float, prior: Estimate | None = None) -> Estimate:
         """Fit one window: Z (6 complex), var (6, E|noise|²), ω (rad/s).
 
-        ``prior``, the previous window's estimate, only sets the starting points.
+        Every group is fitted (its χ² is kept in ``Estimate.groups``): A and D, or B and
+        C, differ mainly in θz, which load also moves, so a pair can be close in one
+        window and is told apart by accumulating windows. ``prior``, the previous
+        window's estimate, only sets the starting points.
         """
         w = 1.0 / np.maximum(var, 1e-300)
-        mu0 = prior.mass_factor_healthy if prior else 1.0
-        chi_h, _, mu_h, _, _ = self._refine(z, w, 0, 1.0, mu0, omega, free_h=False)
-        hs = np.linspace(H_MIN, 1.0, 20)  # coarse: every group over health, one batched solve each
-        coarse = np.array([self.chi2(z, w, self.responses(g, hs, mu_h, omega))[0] for g in range(4)])
-        best = coarse.min(axis=1)
-        order = np.argsort(best)
-        # A/B (and C/D) differ only in phase: refine the runner-up too when it is close
-        groups = order[:2] if best[order[1]] - best[order[0]] < max(25.0, 0.25 * best[order[0]]) else order[:1]
-        fits = []
-        for g in groups:
-            if prior is not None and GROUPS[g] == prior.group:
-                start = (prior.health, prior.mass_factor)
-            else:
-                start = (hs[int(np.argmin(coarse[g]))], mu_h)
-            fits.append((int(g), *self._refine(z, w, int(g), *start, omega)))
-        g, chi, h, mu, c, cov = min(fits, key=lambda f: f[1])
-        sigma = float(np.sqrt(cov[0, 0])) if np.isfinite(cov[0, 0]) and cov[0, 0] > 0 else float("inf")
-        return Estimate(GROUPS[g], h, sigma, mu, abs(c), chi, chi_h, dof=2 * 6 - 4, mass_factor_healthy=mu_h)
+        if prior is None:  # coarse start: healthy μ, then every group over health in one batched solve
+            chi_h, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [1.0], [False], omega, 20)
+            hs = np.linspace(H_MIN, 1.0, 20)
+            starts = [(float(hs[int(np.argmin(self.chi2(z, w, self.responses(g, hs, mu_h[0], omega))[0]))]),
+                      float(mu_h[0])) for g in range(4)]
+            mu_start_h, iterations = float(mu_h[0]), 20
+        else:  # the previous, overlapping window's fit: a few steps suffice to track it
+            starts = [(f.health, f.mass_factor) for f in prior.groups]
+            mu_start_h, iterations = prior.mass_factor_healthy, 4
+        hyp = [0, 0, 1, 2, 3]  # the healthy screen, then a fault in each group
+        chi, h, mu, c, cov = self._refine(
+            z, w, hyp, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],
+            [False, True, True, True, True], omega, iterations)
+        var_h = cov[:, 0, 0]
+        sig = np.where(np.isfinite(var_h) & (var_h > 0), np.sqrt(np.abs(var_h)), np.inf)
+        fits = [GroupFit(float(chi[i]), float(h[i]), float(mu[i]), float(sig[i]), float(abs(c[i])))
+                for i in range(1, 5)]
+        g = int(np.argmin(chi[1:]))
+        f = fits[g]
+        return Estimate(GROUPS[g], f.health, f.sigma, f.mass_factor, f.force_scale, f.chi2, float(chi[0]),
+                        dof=2 * 6 - 4, mass_factor_healthy=float(mu[0]), groups=fits)

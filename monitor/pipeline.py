@@ -35,7 +35,7 @@ from .contract import Alert, CentroidBlock, InvalidBlock, parse_block
 from .decision import Decision, decide, steady_reason, unknown
 from .estimator import ModelEstimator
 from .kalman import Resonator
-from .model import CHANNELS, ScreenModel, ellipse_slope
+from .model import CHANNELS, GROUPS, ScreenModel, ellipse_slope
 from .paper_method import eq13, locate
 from .window import Rolling, Segment, amplitudes
 
@@ -127,6 +127,9 @@ class ScreenState:
         self.rolling.clear()
         self.next_hop: float | None = None
         self.estimate = None  # the last window's model fit (a warm start for the next)
+        # per-group χ² of recent windows: their sum locates a fault that one window leaves open
+        self.trail: deque[list[float]] = deque(maxlen=max(3, int(3 * self.cfg.pipeline.window_s
+                                                                 / self.cfg.pipeline.hop_s)))
 
 
 class Pipeline:
@@ -287,7 +290,8 @@ class Pipeline:
             dec: Decision = unknown(why)
         else:
             est = st.estimate = self.estimator.fit(z, amp.var, 2 * math.pi * amp.frequency_hz, st.estimate)
-            dec = decide(est, self.cfg.decision)
+            st.trail.append([f.chi2 for f in est.groups])
+            dec = decide(est, self.cfg.decision, GROUPS[int(np.argmin(np.sum(st.trail, axis=0)))])
         slope_x, slope_y = ellipse_slope(z[5], z[3]), ellipse_slope(z[5], z[4])
         d_tz = float(pp[5] - st.baseline.theta_z_pp)
         loc_p = health_p = None
@@ -299,7 +303,7 @@ class Pipeline:
             frequency_hz=amp.frequency_hz, pp={c: float(v) for c, v in zip(CHANNELS, pp)},
             delta_theta_z_pp=d_tz, slope_theta_x_theta_z=slope_x, slope_theta_y_theta_z=slope_y,
             location=dec.location, side=dec.side, health=_opt(dec.health),
-            health_sigma=_opt(est.health_sigma if est and dec.state == "faulty" else None),
+            health_sigma=_opt(est.groups[GROUPS.index(dec.location)].sigma if dec.state == "faulty" else None),
             health_paper=_opt(health_p), location_paper=loc_p,
             mass_factor=_opt(est.mass_factor if est else None), force_scale=_opt(est.force_scale if est else None),
             evidence=_opt(est.evidence if est else None),
@@ -330,7 +334,8 @@ class Pipeline:
         """The replay summary of one screen (contract: ``type`` = ``summary``)."""
         st = self.screens[screen_id]
         base = {"type": "summary", "screen_id": screen_id, "state": "unknown", "location": None,
-                "side": None, "health": None, "health_paper": None, "alerts": st.alerts_raised}
+                "side": None, "health": None, "health_paper": None, "alerts": st.alerts_raised,
+                "location_paper": None}
         if not st.history:
             return base
         last = st.history[-1]
@@ -343,9 +348,11 @@ class Pipeline:
                 break
             same.append(f)
         hp = [f.health_paper for f in same if f.health_paper is not None]
+        votes = Counter(f.location_paper for f in same if f.location_paper)
         base.update(state=last.state, location=last.location, side=last.side,
                     health=round(float(np.mean([f.health for f in same])), 4),
-                    health_paper=round(float(np.mean(hp)), 4) if hp else None)
+                    health_paper=round(float(np.mean(hp)), 4) if hp else None,
+                    location_paper=votes.most_common(1)[0][0] if votes else None)
         return base
 
     def status(self, screen_id: str) -> dict:

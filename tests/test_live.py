@@ -27,8 +27,8 @@ def test_daemon_subprocess_faulty_and_healthy_screens_at_once(tmp_path):
     with daemon(tmp_path / "rec") as (port, proc, log_lines), client(port) as s:
         got = Collector(s)
         sent = stream(s, MODEL, [faulty, healthy], speed=0)
-        assert got.wait(lambda c: sum(f["screen_id"] == "ok" for f in c.features) >= 25 and
-                        sum(f["screen_id"] == "b65" for f in c.features) >= 25)
+        assert got.wait(lambda c: sum(f["screen_id"] == "ok" for f in c.features) >= 14 and
+                        sum(f["screen_id"] == "b65" for f in c.features) >= 14)
         replies = [json.loads(r.ok.payload.to_bytes()) for r in s.get("screens/*/status", timeout=5)]
         proc.terminate()
         assert proc.wait(30) == 0
@@ -90,7 +90,7 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
             wait_for_peer(s)
             got = Collector(s)
             stream(s, MODEL, [good], speed=0)
-            assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= 15)
+            assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= 7)
             reference = list(got.features)
     finally:
         mon.stop()
