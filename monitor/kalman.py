@@ -67,7 +67,6 @@ class Resonator:
         adj = np.array([[a[1, 1], -a[0, 1]], [-a[1, 0], a[0, 0]]])  # adj(I z − a) = z I − adj(a)
         # z = p + i·q shares the denominator: one complex-numerator filter gives both
         self.num = np.array([b[0] + 1j * b[1], -((adj @ b)[0] + 1j * (adj @ b)[1]), 0.0])
-        self.innovation_scale = 1.0 + self.prior[0, 0]  # E[innovation²] / R
 
     def run(self, y: np.ndarray, state: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Filter ``y`` (channels, n). Returns z = p + i·q (channels, n) and the new state.
@@ -77,12 +76,6 @@ class Resonator:
         if state is None:
             state = np.zeros((y.shape[0], 2), complex)
         return lfilter(self.num, self.den, y, axis=-1, zi=state)
-
-    def innovations(self, y: np.ndarray, z: np.ndarray, z_before: np.ndarray) -> np.ndarray:
-        """Innovations y_k − H F x_{k−1} (channels, n); ``z_before`` is z at the sample before y[:, 0]."""
-        prev = np.concatenate([z_before[:, None], z[:, :-1]], axis=1)
-        f = self.kf.F
-        return y - (f[0, 0] * prev.real + f[0, 1] * prev.imag)
 
     def response(self, omega: float) -> complex:
         """Complex gain from a real input cos(ωk) to the e^{iωk} part of z, ω in rad/sample (1 at ω₀)."""

@@ -118,7 +118,7 @@ class ScreenState:
     def reset_signal(self) -> None:
         """Forget the filter and the window (start, gap, sampling-rate change)."""
         self.kstate = None
-        self.z_last = np.zeros(6, complex)
+        self.resid_tail = np.zeros((6, 0))  # last filter residuals, for the third difference
         self.psi = 0.0  # demodulation phase at the next sample, rad
         self.k = 0  # samples since t_ref
         self.since_reset = 0
@@ -241,9 +241,12 @@ class Pipeline:
     def _process(self, st: ScreenState, y: np.ndarray) -> list:
         out: list = []
         z, st.kstate = st.res.run(y, st.kstate)
-        innov = st.res.innovations(y, z, st.z_last)
-        st.z_last = z[:, -1]
         n = y.shape[1]
+        resid = np.concatenate([st.resid_tail, y - z.real], axis=1)
+        d3 = np.diff(resid, 3, axis=1)
+        if d3.shape[1] < n:  # just after a reset: the first samples are in the warm-up anyway
+            d3 = np.pad(d3, ((0, 0), (n - d3.shape[1], 0)))
+        st.resid_tail = resid[:, -3:]
         zd = z * (np.exp(-1j * st.psi) * st.carrier(n))
         st.psi = (st.psi + st.w0 * n) % (2 * math.pi)
         i = 0
@@ -257,7 +260,7 @@ class Pipeline:
                 continue
             take = min(n - i, st.seg_n - st.acc_n)
             st.acc_ph = st.acc_ph + zd[:, i : i + take].sum(axis=1)
-            st.acc_in = st.acc_in + (innov[:, i : i + take] ** 2).sum(axis=1)
+            st.acc_in = st.acc_in + (d3[:, i : i + take] ** 2).sum(axis=1)
             st.acc_n += take
             st.k += take
             i += take

@@ -1,15 +1,17 @@
 """Rolling window of segment summaries, and the window's complex amplitudes.
 
 Each incoming block is Kalman-filtered and cut into segments of at most 0.1 s;
-a :class:`Segment` keeps the segment's demodulated phasor (6 complex), its
-innovation energy and its sample count. :class:`Rolling` keeps the last
+a :class:`Segment` keeps the segment's demodulated phasor (6 complex), the
+energy of the third difference of the filter residual (a white-noise measure
+the 16 Hz signal cannot leak into: it is attenuated by (ω/fs)³ ≈ 1e-3) and its
+sample count. :class:`Rolling` keeps the last
 ``window_s`` seconds of segments. :func:`amplitudes` turns a window into the
 complex amplitudes Z at the running frequency, their noise variances and the
 steadiness measures that tell start-up and run-down apart from steady running.
 
 >>> r = Rolling(window_s=1.0)
 >>> for i in range(15):
-...     r.update(Segment(t=0.1 * i + 0.05, n=100, phasor=np.ones(6, complex), innov2=np.zeros(6)))
+...     r.update(Segment(t=0.1 * i + 0.05, n=100, phasor=np.ones(6, complex), noise2=np.zeros(6)))
 >>> len(r), round(r.span, 2)
 (10, 1.0)
 """
@@ -32,7 +34,7 @@ class Segment:
     t: float  # mid time, s since the screen's reference time
     n: int  # samples
     phasor: np.ndarray  # (6,) mean of z·e^{-iψ}: complex amplitude at the design frequency
-    innov2: np.ndarray  # (6,) sum of squared innovations
+    noise2: np.ndarray  # (6,) sum of squared third differences of the filter residual
 
 
 class Rolling:
@@ -65,10 +67,10 @@ class Rolling:
         return self._items[-1].t - self._items[0].t + dt
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Times (k,), sample counts (k,), phasors (k, 6), innovation energies (k, 6)."""
+        """Times (k,), sample counts (k,), phasors (k, 6), noise energies (k, 6)."""
         items = self._items
         return (np.array([s.t for s in items]), np.array([s.n for s in items]),
-                np.array([s.phasor for s in items]), np.array([s.innov2 for s in items]))
+                np.array([s.phasor for s in items]), np.array([s.noise2 for s in items]))
 
 
 @dataclass
@@ -85,7 +87,7 @@ class WindowAmplitudes:
 
 def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     """Complex amplitudes of the window at its running frequency (phase-slope estimate)."""
-    t, n, ph, innov2 = rolling.arrays()
+    t, n, ph, noise2 = rolling.arrays()
     main = int(np.argmax(np.abs(ph).sum(axis=0)))
     mag = np.abs(ph[:, main])
     phase = np.unwrap(np.angle(ph[:, main]))
@@ -103,7 +105,7 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     z = np.sum(ph * (n * derot)[:, None], axis=0) / n.sum()
     omega = 2 * math.pi * res.f0_hz + slope
     z = z / res.response(omega / res.fs)  # the filter's exact gain at the running frequency
-    sigma2 = innov2.sum(axis=0) / n.sum() / res.innovation_scale  # per-sample noise variance
+    sigma2 = noise2.sum(axis=0) / n.sum() / 20.0  # white noise: E[(Δ³n)²] = 20σ²
     var = 4.0 * sigma2 / n.sum()
     spread = float((mag.max() - mag.min()) / max(mag.mean(), 1e-30))
     return WindowAmplitudes(z, var, omega / (2 * math.pi), spread, phase_rms, int(n.sum()))
