@@ -24,7 +24,7 @@ from .baseline import BaselineStore
 from .config import MonitorConfig
 from .contract import DEFAULT_PREFIX, Alert, key, screen_of_key
 from .pipeline import Features, Pipeline
-from .recorder import RotatingRecorder
+from .recorder import RotatingRecorder, record_outputs
 
 log = logging.getLogger("monitor.daemon")
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -140,18 +140,12 @@ class Monitor:
         self._emit(outputs)
 
     def _emit(self, outputs: list) -> None:
+        if self.recorder:
+            record_outputs(self.recorder, self.opts.prefix, outputs)
         for o in outputs:
-            if isinstance(o, Features):
-                topic = key(self.opts.prefix, o.screen_id, "features")
-                body = json.dumps(o.to_dict()).encode()
-                self._publish(topic, body)
-                if self.recorder:
-                    self.recorder.write(topic, o.time, body)
-            elif isinstance(o, Alert):
-                topic = key(self.opts.prefix, o.screen_id, "alerts")
-                self._publish(topic, json.dumps(o.to_dict()).encode())
-                if self.recorder:
-                    self.recorder.write_alert(topic, o)
+            leaf = "features" if isinstance(o, Features) else "alerts"
+            self._publish(key(self.opts.prefix, o.screen_id, leaf), json.dumps(o.to_dict()).encode())
+            if isinstance(o, Alert):
                 log.log(logging.WARNING if o.active else logging.INFO, "ALERT %s", format_alert(o))
                 self.on_alert(o)
 

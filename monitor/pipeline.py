@@ -54,6 +54,7 @@ class Features:
     reason: str  # why unknown
     frequency_hz: float | None
     pp: dict  # peak-to-peak of the six channels at the running frequency, m and rad
+    phasor: dict  # complex amplitudes [re, im]: q(t) = Re(Z e^{iωt}), t from the window's end
     delta_theta_z_pp: float | None  # rad, θz_pp minus the healthy baseline
     slope_theta_x_theta_z: float | None  # long-axis slopes, θz on the horizontal axis
     slope_theta_y_theta_z: float | None
@@ -83,6 +84,7 @@ class ScreenState:
         self.tracker = SpringFaultTracker(screen_id, cfg.alerts)
         self.baseline, self.learner = baseline, learner
         self.t_ref: float | None = None  # UNIX time of sample k = 0
+        self.t_first: float | None = None  # UNIX time of the first sample ever accepted
         self.last_seq: int | None = None
         self.expected_t0 = 0.0
         self.stale = False
@@ -189,6 +191,8 @@ class Pipeline:
             out += self._stale_clear(st, block.t0)
         if st.k == 0:
             st.t_ref = block.t0
+        if st.t_first is None:
+            st.t_first = block.t0
         st.last_seq, st.expected_t0 = block.seq, block.t_end
         st.blocks += 1
         st.samples += block.n
@@ -304,6 +308,7 @@ class Pipeline:
         f = Features(
             screen_id=st.screen_id, time=time, state=dec.state, reason=dec.reason,
             frequency_hz=amp.frequency_hz, pp={c: float(v) for c, v in zip(CHANNELS, pp)},
+            phasor={c: [float(v.real), float(v.imag)] for c, v in zip(CHANNELS, z)},
             delta_theta_z_pp=d_tz, slope_theta_x_theta_z=slope_x, slope_theta_y_theta_z=slope_y,
             location=dec.location, side=dec.side, health=_opt(dec.health),
             health_sigma=_opt(est.groups[GROUPS.index(dec.location)].sigma if dec.state == "faulty" else None),

@@ -96,6 +96,17 @@ class Recorder:
             self._stream.close()
 
 
+def record_outputs(rec: "Recorder | RotatingRecorder", prefix: str, outputs: list) -> None:
+    """Write pipeline outputs (features, alerts) under ``<prefix>/<id>/features|alerts``."""
+    from .pipeline import Features  # the pipeline's own type; no import cycle at load time
+
+    for o in outputs:
+        if isinstance(o, Features):
+            rec.write(f"{prefix}/{o.screen_id}/features", o.time, json.dumps(o.to_dict()).encode())
+        elif isinstance(o, Alert):
+            rec.write_alert(f"{prefix}/{o.screen_id}/alerts", o)
+
+
 class RotatingRecorder:
     """Recorder into ``directory`` that starts a new file past ``max_bytes`` or ``max_s``."""
 

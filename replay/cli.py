@@ -1,0 +1,95 @@
+"""``python -m replay FILE.mcap [FILE…]`` and ``python -m replay tune RECORDINGS…``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from monitor.cli_common import add_zenoh_options, session_from_args
+from monitor.config import ConfigError, MonitorConfig
+from monitor.recording import RecordingError
+
+
+def replay_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m replay", description="Replay MCAP recordings through the "
+                                "monitor's pipeline. See also: python -m replay tune --help")
+    p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
+    p.add_argument("--json", action="store_true", help="JSON Lines of the contract: alerts, then summaries")
+    p.add_argument("--out", help="write the features and alerts to this MCAP file")
+    p.add_argument("--plot", metavar="DIR", help="write PNG plots per screen into DIR")
+    p.add_argument("--config", help="monitor settings TOML (as the daemon's)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--publish", action="store_true", help="re-publish the blocks over Zenoh instead")
+    p.add_argument("--speed", type=float, default=1.0, help="with --publish: x real time (0: at once)")
+    add_zenoh_options(p)
+    return p
+
+
+def tune_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m replay tune", description="Sweep alert settings on "
+                                "recordings with scenario metadata (ground truth).")
+    p.add_argument("recordings", nargs="+", help="MCAP files or folders of them")
+    p.add_argument("--config", help="starting settings TOML (pipeline and decision are kept)")
+    p.add_argument("--out", default="tuned-alerts.toml", help="the chosen settings (default tuned-alerts.toml)")
+    p.add_argument("--png", default="tuned-tradeoff.png", help="trade-off plot (default tuned-tradeoff.png)")
+    p.add_argument("--top", type=int, default=12, help="rows of the trade-off table")
+    p.add_argument("--json", action="store_true")
+    return p
+
+
+def run_replay(args) -> int:
+    from .report import json_lines, text_report
+    from .replay import progress_bar, replay
+
+    if args.publish:
+        import zenoh
+
+        from .publish import republish
+
+        with zenoh.open(session_from_args(args)) as session:
+            n = republish(session, args.files, args.speed)
+        print(f"published {n} blocks", file=sys.stderr)
+        return 0
+    cfg = MonitorConfig.load(args.config)
+    on_block = on_outputs = capture = None
+    if args.plot:
+        from .plots import SignalCapture
+
+        capture = SignalCapture()
+        on_block, on_outputs = capture.on_block, capture.on_outputs
+    big = sum(Path(f).stat().st_size for f in args.files if Path(f).exists()) > 4 << 20
+    show = progress_bar("replay") if big and not args.quiet and sys.stderr.isatty() else None
+    result = replay(args.files, cfg, on_block, on_outputs, show)
+    if args.out:
+        from monitor.recorder import Recorder, record_outputs
+
+        with Recorder(args.out) as rec:
+            record_outputs(rec, result.prefix, sorted(result.features + result.alerts, key=lambda o: o.time))
+    if show:
+        print(file=sys.stderr)
+    if args.json:
+        print("\n".join(json_lines(result)))
+        for w in result.warnings():
+            print(f"warning: {w}", file=sys.stderr)
+    else:
+        print(text_report(result))
+    if args.plot:
+        from .plots import write_plots
+
+        for path in write_plots(result, capture, args.plot):
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        if argv and argv[0] == "tune":
+            from .tune import run
+
+            return run(tune_parser().parse_args(argv[1:]))
+        return run_replay(replay_parser().parse_args(argv))
+    except (RecordingError, ConfigError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2

@@ -1,0 +1,42 @@
+"""Replay output: the contract's JSON Lines, or a report for people."""
+
+from __future__ import annotations
+
+import json
+import time
+
+from monitor.daemon import format_summary
+
+from .replay import ReplayResult
+
+
+def json_lines(result: ReplayResult) -> list[str]:
+    """Alerts in time order, then one summary per screen (``../shared/contract.md``)."""
+    alerts = sorted(result.alerts, key=lambda a: a.time)
+    lines = [json.dumps({"type": "alert", **a.to_dict()}) for a in alerts]
+    return lines + [json.dumps(s) for s in result.summaries()]
+
+
+def _utc(t: float) -> str:
+    return time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(t)) + f".{int(t * 10) % 10}"
+
+
+def text_report(result: ReplayResult) -> str:
+    out = []
+    for f in result.files:
+        state = "complete" if f.complete else "CUT SHORT"
+        out.append(f"{f.path}: {f.blocks} blocks, {state}")
+    for sid in sorted(result.pipeline.screens):
+        st = result.pipeline.screens[sid]
+        s = result.pipeline.summary(sid)
+        out += ["", format_summary(s, st.blocks)]
+        first = st.t_first if st.t_first is not None else 0.0
+        for a in (a for a in sorted(result.alerts, key=lambda a: a.time) if a.screen_id == sid):
+            what = a.level.upper() if a.active else "clear"
+            out.append(f"  {a.time - first:8.1f} s  {_utc(a.time)}  {a.kind:12} {what:8} {a.message}")
+        if not any(a.screen_id == sid for a in result.alerts):
+            out.append("  no alerts")
+    warnings = result.warnings()
+    if warnings:
+        out += [""] + [f"warning: {w}" for w in warnings]
+    return "\n".join(out)
