@@ -36,9 +36,15 @@ def stream(session: zenoh.Session, model: ScreenModel, scenarios: list, prefix: 
             pubs[b.screen_id].put(encode_block(b))
             n += 1
     finally:
+        linger()
         for p in pubs.values():
             p.undeclare()
     return n
+
+
+def linger(seconds: float = 0.5) -> None:
+    """Give the transmit queue time to drain: closing a session drops what is still queued."""
+    time.sleep(seconds)
 
 
 def publish(model: ScreenModel, scenarios: list, args) -> int:

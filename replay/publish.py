@@ -6,6 +6,7 @@ import time
 
 import zenoh
 
+from monitor.publisher import linger
 from monitor.recording import RecordingReader
 
 
@@ -34,6 +35,7 @@ def republish(session: zenoh.Session, paths: list, speed: float = 1.0) -> int:
                 pub.put(msg.data)
                 n += 1
     finally:
+        linger()
         for p in pubs.values():
             p.undeclare()
     return n

@@ -1,0 +1,159 @@
+"""Replay: the shipped recordings, determinism against a live daemon, cut-short files, outputs."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from monitor.config import MonitorConfig
+from monitor.daemon import DaemonOptions, Monitor
+from monitor.model import ScreenModel
+from monitor.publisher import stream
+from monitor.recording import RecordingReader
+from monitor.scenario import Scenario
+from monitor.transport import free_port, loopback, zenoh_config
+from replay.cli import main as replay_main
+from replay.replay import replay
+
+from .zenoh_helpers import client, daemon, wait_for_peer
+
+RECORDINGS = sorted((Path(__file__).parent.parent / "recordings").glob("*.mcap"))
+MODEL = ScreenModel()
+T0 = 1765000000.0
+
+
+def _truths():
+    out = {}
+    for path in RECORDINGS:
+        reader = RecordingReader(path)
+        for _ in reader:
+            pass
+        out.update({m["screen_id"]: m for name, m in reader.metadata if name == "scenario"})
+    return out
+
+
+def test_shipped_recordings_json_gives_the_right_location():
+    assert len(RECORDINGS) >= 7
+    proc = subprocess.run([sys.executable, "-m", "replay", *map(str, RECORDINGS), "--json"],
+                          capture_output=True, text=True, check=True)
+    lines = [json.loads(line) for line in proc.stdout.splitlines()]
+    kinds = [line["type"] for line in lines]
+    assert kinds == sorted(kinds)  # all alerts first, then the summaries
+    alerts = [line for line in lines if line["type"] == "alert"]
+    assert [a["time"] for a in alerts] == sorted(a["time"] for a in alerts)
+    summaries = {line["screen_id"]: line for line in lines if line["type"] == "summary"}
+    truths = _truths()
+    assert set(summaries) == set(truths)
+    for sid, truth in truths.items():
+        s = summaries[sid]
+        assert set(s) >= {"type", "screen_id", "state", "location", "side", "health", "health_paper", "alerts"}
+        if truth["fault_group"]:
+            assert (s["state"], s["location"]) == ("faulty", truth["fault_group"]), sid
+            assert s["health"] == pytest.approx(float(truth["health"]), abs=0.02)
+            assert s["alerts"] >= 1
+        else:
+            assert s["state"] == "healthy" and s["location"] is None and s["alerts"] == 0, sid
+            assert not any(a["screen_id"] == sid for a in alerts)
+
+
+def test_paper_validation_cases_through_the_full_pipeline():
+    """KB 65 % and KC 85 % (section 5), from the shipped recordings, both estimators."""
+    result = replay([p for p in RECORDINGS if p.name.startswith("paper-")])
+    s = {x["screen_id"]: x for x in result.summaries()}
+    assert s["kb65"]["location"] == "B" and s["kb65"]["health"] == pytest.approx(0.65, abs=0.01)
+    assert s["kc85"]["location"] == "C" and s["kc85"]["health"] == pytest.approx(0.85, abs=0.01)
+    # the paper's method, on nominal load and force, lands near its own validation figures
+    assert s["kb65"]["location_paper"] == "B" and s["kc85"]["location_paper"] == "C"
+    assert abs(s["kb65"]["health_paper"] - 0.6612) < 0.06 and abs(s["kc85"]["health_paper"] - 0.8556) < 0.06
+
+
+def test_replay_of_a_daemon_recording_reproduces_its_features_and_alerts(tmp_path):
+    sc = [Scenario(screen_id="a", duration_s=50, fault_group="D", fault_health=0.6, onset_s=15, seed=7, t0=T0),
+          Scenario(screen_id="b", duration_s=50, load_drift=0.1, seed=8, t0=T0)]
+    port = free_port()
+    with zenoh.open(zenoh_config(listen=[loopback(port)])) as ms:
+        mon = Monitor(ms, MonitorConfig(), DaemonOptions(record_dir=tmp_path))
+        with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
+            wait_for_peer(s)
+            stream(s, MODEL, sc, speed=0)
+            assert mon.wait_idle(60)
+        mon.stop()
+    files = mon.recorder.files
+    live = [m for f in files for m in RecordingReader(f)]
+    live_features = [json.loads(m.data) for m in live if m.topic.endswith("/features")]
+    live_alerts = [json.loads(m.data) for m in live if m.topic.endswith("/alerts")]
+    assert live_alerts and len(live_features) > 30
+    result = replay(files)
+    assert [f.to_dict() for f in result.features] == live_features
+    assert [a.to_dict() for a in result.alerts] == live_alerts
+
+
+def test_cut_short_recording_replays_up_to_the_last_chunk(tmp_path, capsys):
+    src = next(p for p in RECORDINGS if p.name == "two-screens.mcap")
+    cut = tmp_path / "cut.mcap"
+    data = src.read_bytes()
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    t = time.monotonic()
+    assert replay_main([str(cut), "--json"]) == 0
+    assert time.monotonic() - t < 60
+    out, err = capsys.readouterr()
+    assert "cut short" in err and "could not be read" in err
+    summaries = [json.loads(x) for x in out.splitlines() if '"summary"' in x]
+    assert {s["screen_id"] for s in summaries} == {"s1", "s2"}
+    result = replay([cut])
+    assert 0 < result.files[0].blocks < 1200 and not result.files[0].complete
+
+
+def test_killed_daemon_recording_replays_with_a_warning(tmp_path):
+    with daemon(tmp_path / "rec") as (port, proc, _), client(port) as s:
+        stream(s, MODEL, [Scenario(screen_id="k", duration_s=30, seed=9, t0=T0)], speed=10)
+        time.sleep(3)  # past the recorder's 2 s flush
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    (path,) = (tmp_path / "rec").glob("*.mcap")
+    result = replay([path])
+    assert not result.files[0].complete
+    assert result.files[0].blocks >= 200  # what was flushed before the kill
+    assert any("cut short" in w for w in result.warnings())
+
+
+def test_out_and_plot_outputs(tmp_path):
+    src = next(p for p in RECORDINGS if p.name == "paper-kb65.mcap")
+    out, plots = tmp_path / "features.mcap", tmp_path / "plots"
+    assert replay_main([str(src), "--out", str(out), "--plot", str(plots), "--quiet"]) == 0
+    msgs = list(RecordingReader(out))
+    assert {m.topic for m in msgs} == {"screens/kb65/features", "screens/kb65/alerts", "monitor/log"}
+    assert {m.schema for m in msgs if m.topic.endswith("features")} == {"vibscreen.Features"}
+    names = sorted(p.name for p in plots.glob("*.png"))
+    assert names == ["kb65-ellipses.png", "kb65-health.png", "kb65-signals.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in plots.glob("*.png"))
+
+
+def test_publish_puts_every_recorded_block_back_on_zenoh(tmp_path):
+    src = next(p for p in RECORDINGS if p.name == "paper-kc85.mcap")
+    port = free_port()
+    got = []
+    with zenoh.open(zenoh_config(listen=[loopback(port)])) as s:
+        sub = s.declare_subscriber("screens/*/centroid", lambda x: got.append(json.loads(x.payload.to_bytes())))
+        proc = subprocess.run([sys.executable, "-m", "replay", str(src), "--publish", "--speed", "0",
+                               "--connect", loopback(port)], capture_output=True, text=True, timeout=120)
+        end = time.monotonic() + 10
+        while len(got) < 600 and time.monotonic() < end:
+            time.sleep(0.05)
+        sub.undeclare()
+    assert proc.returncode == 0, proc.stderr
+    assert [b["seq"] for b in got] == list(range(600))
+
+
+def test_not_an_mcap_file_is_a_clear_error(tmp_path, capsys):
+    bad = tmp_path / "bad.mcap"
+    bad.write_text("hello")
+    assert replay_main([str(bad)]) == 2
+    assert "not an MCAP file" in capsys.readouterr().err
+    assert replay_main([str(tmp_path / "missing.mcap")]) == 2
