@@ -198,6 +198,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="print CPU cost figures")
     p.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per case (default 60)")
+    p.add_argument("--screens", type=int, default=10, help="screens for the daemon figure (default 10)")
+    p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
     p.set_defaults(func=cmd_bench)
     return ap
 

@@ -11,12 +11,12 @@ monitor.contract.InvalidBlock: bad_screen_id: screen_id must be 1-64 of A-Z a-z 
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import orjson
 
 from .model import CHANNELS
 
@@ -78,8 +78,8 @@ class CentroidBlock:
 def parse_block(payload: bytes | str) -> CentroidBlock:
     """Decode and validate one CentroidBlock; raises :class:`InvalidBlock`."""
     try:
-        obj = json.loads(payload)
-    except (ValueError, UnicodeDecodeError) as exc:
+        obj = orjson.loads(payload)  # 5x the standard library's speed; strict JSON (no NaN literals)
+    except orjson.JSONDecodeError as exc:
         raise InvalidBlock("bad_json", str(exc)[:80]) from None
     if not isinstance(obj, dict):
         raise InvalidBlock("bad_json", "not a JSON object")

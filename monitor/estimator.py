@@ -184,7 +184,7 @@ class ModelEstimator:
             mu_start_h, iterations = float(mu_h[0]), 20
         else:  # the previous, overlapping window's fit: a few steps suffice to track it
             starts = [(f.health, f.mass_factor) for f in prior.groups]
-            mu_start_h, iterations = prior.mass_factor_healthy, 4
+            mu_start_h, iterations = prior.mass_factor_healthy, 1
         hyp = [0, 0, 1, 2, 3]  # the healthy screen, then a fault in each group
         chi, h, mu, c, cov = self._refine(
             z, w, hyp, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],

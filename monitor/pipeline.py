@@ -247,11 +247,10 @@ class Pipeline:
         z, st.kstate = st.res.run(y, st.kstate)
         n = y.shape[1]
         resid = np.concatenate([st.resid_tail, y - z.real], axis=1)
-        d3 = np.diff(resid, 3, axis=1)
-        if d3.shape[1] < n:  # just after a reset: the first samples are in the warm-up anyway
-            d3 = np.pad(d3, ((0, 0), (n - d3.shape[1], 0)))
+        d3 = resid[:, 3:] - resid[:, :-3] + 3.0 * (resid[:, 1:-2] - resid[:, 2:-1])  # third difference
+        lag = n - d3.shape[1]  # > 0 just after a reset: those samples are in the warm-up anyway
         st.resid_tail = resid[:, -3:]
-        zd = z * (np.exp(-1j * st.psi) * st.carrier(n))
+        rot = np.exp(-1j * st.psi) * st.carrier(n)  # demodulation at the nominal drive frequency
         st.psi = (st.psi + st.w0 * n) % (2 * math.pi)
         i = 0
         while i < n:
@@ -263,8 +262,9 @@ class Pipeline:
                 st.acc_start = st.k
                 continue
             take = min(n - i, st.seg_n - st.acc_n)
-            st.acc_ph = st.acc_ph + zd[:, i : i + take].sum(axis=1)
-            st.acc_in = st.acc_in + (d3[:, i : i + take] ** 2).sum(axis=1)
+            st.acc_ph = st.acc_ph + z[:, i : i + take] @ rot[i : i + take]
+            d = d3[:, max(i - lag, 0) : i + take - lag]
+            st.acc_in = st.acc_in + np.einsum("ij,ij->i", d, d)
             st.acc_n += take
             st.k += take
             i += take

@@ -27,6 +27,10 @@ import numpy as np
 from .kalman import Resonator
 
 
+REL_FLOOR = 2e-5  # relative precision floor of a complex amplitude
+ABS_FLOOR = 1e-12  # m or rad
+
+
 @dataclass
 class Segment:
     """A ≤0.1 s piece of one screen's filtered signal."""
@@ -106,6 +110,7 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     omega = 2 * math.pi * res.f0_hz + slope
     z = z / res.response(omega / res.fs)  # the filter's exact gain at the running frequency
     sigma2 = noise2.sum(axis=0) / n.sum() / 20.0  # white noise: E[(Δ³n)²] = 20σ²
-    var = 4.0 * sigma2 / n.sum()
+    # a floor for noise-free data: the model and the 7-digit encoding are exact to about 1e-5
+    var = np.maximum(4.0 * sigma2 / n.sum(), (REL_FLOOR * np.abs(z)) ** 2 + ABS_FLOOR**2)
     spread = float((mag.max() - mag.min()) / max(mag.mean(), 1e-30))
     return WindowAmplitudes(z, var, omega / (2 * math.pi), spread, phase_rms, int(n.sum()))

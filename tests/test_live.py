@@ -101,8 +101,10 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
                       ("x", "y", "z", "theta_x", "theta_y", "theta_z")}}).encode(),
            json.dumps({"screen_id": "s1", "seq": 1, "t0": T0, "fs": 1000.0, "x": [1.0, 2.0], "y": [0.0],
                        "z": [0.0], "theta_x": [0.0], "theta_y": [0.0], "theta_z": [0.0]}).encode(),
+           b'{"screen_id": "s1", "seq": 2, "t0": 1765000000.0, "fs": 1000.0, "x": [null], "y": [0], '
+           b'"z": [0], "theta_x": [0], "theta_y": [0], "theta_z": [0]}',
            b'{"screen_id": "s1", "seq": 2, "t0": 1765000000.0, "fs": 1000.0, "x": [NaN], "y": [0], '
-           b'"z": [0], "theta_x": [0], "theta_y": [0], "theta_z": [0]}']
+           b'"z": [0], "theta_x": [0], "theta_y": [0], "theta_z": [0]}']  # NaN is not JSON
     port, mon_session, mon = _in_process_monitor(tmp_path / "b", [])
     try:
         with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
@@ -127,7 +129,7 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
         mon.stop()
         mon_session.close()
     n = len(range(5, len(blocks), 20))
-    assert rejected["bad_json"] == 2 * n and rejected["bad_seq"] == n and rejected["bad_fs"] == n
+    assert rejected["bad_json"] == 3 * n and rejected["bad_seq"] == n and rejected["bad_fs"] == n
     assert rejected["bad_length"] == n and rejected["non_finite"] == n
     assert rejected["repeated_seq"] == n and rejected["out_of_order"] == n and rejected["bad_key"] == n
     assert [f["health"] for f in got.features] == [f["health"] for f in reference]

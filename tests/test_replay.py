@@ -21,7 +21,7 @@ from monitor.transport import free_port, loopback, zenoh_config
 from replay.cli import main as replay_main
 from replay.replay import replay
 
-from .zenoh_helpers import client, daemon, wait_for_peer
+from .zenoh_helpers import client, daemon, wait_for_peer, wait_until
 
 RECORDINGS = sorted((Path(__file__).parent.parent / "recordings").glob("*.mcap"))
 MODEL = ScreenModel()
@@ -143,9 +143,7 @@ def test_publish_puts_every_recorded_block_back_on_zenoh(tmp_path):
         sub = s.declare_subscriber("screens/*/centroid", lambda x: got.append(json.loads(x.payload.to_bytes())))
         proc = subprocess.run([sys.executable, "-m", "replay", str(src), "--publish", "--speed", "0",
                                "--connect", loopback(port)], capture_output=True, text=True, timeout=120)
-        end = time.monotonic() + 10
-        while len(got) < 600 and time.monotonic() < end:
-            time.sleep(0.05)
+        wait_until(lambda: len(got) >= 600)
         sub.undeclare()
     assert proc.returncode == 0, proc.stderr
     assert [b["seq"] for b in got] == list(range(600))

@@ -15,6 +15,15 @@ import zenoh
 from monitor.transport import free_port, loopback, zenoh_config
 
 
+def wait_until(predicate, timeout: float = 10.0) -> bool:
+    end = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.05)
+    return True
+
+
 def wait_for_peer(session: zenoh.Session, timeout: float = 10.0) -> None:
     end = time.monotonic() + timeout
     while not list(session.info.peers_zid()):

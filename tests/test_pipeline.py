@@ -1,0 +1,135 @@
+"""The pipeline without any I/O: decisions, start-up, gaps, baselines, sequencing."""
+
+import math
+
+import numpy as np
+import pytest
+
+from monitor.baseline import BaselineStore
+from monitor.config import MonitorConfig, PipelineSettings
+from monitor.contract import CentroidBlock, InvalidBlock, encode_block
+from monitor.pipeline import Features, Pipeline
+from monitor.scenario import Scenario
+from monitor.simulator import simulate
+
+
+def run(p: Pipeline, sc: Scenario, blocks=None):
+    out = []
+    for b in blocks if blocks is not None else simulate(p.model, sc):
+        out += p.update(b)
+    feats = [o for o in out if isinstance(o, Features)]
+    alerts = [o for o in out if not isinstance(o, Features)]
+    return feats, alerts
+
+
+@pytest.mark.parametrize("group,health", [("B", 0.65), ("C", 0.85)])
+def test_paper_validation_cases_clean_and_noisy(group, health):
+    for noise in (0.0, 10.0):
+        p = Pipeline()
+        feats, _ = run(p, Scenario(duration_s=30, fault_group=group, fault_health=health, noise_um=noise, seed=2))
+        s = p.summary("s1")
+        assert (s["state"], s["location"]) == ("faulty", group)
+        assert s["health"] == pytest.approx(health, abs=0.005 if noise == 0 else 0.015)
+        assert feats[-1].health_sigma < 0.01
+
+
+def test_start_up_is_unknown_and_raises_no_alert():
+    p = Pipeline()
+    feats, alerts = run(p, Scenario(duration_s=45, ramp_s=10, load_drift=0.1, seed=4))
+    assert not alerts
+    early = [f for f in feats if f.time - 1765000000 < 16]
+    assert early and all(f.state == "unknown" for f in early)
+    assert feats[-1].state == "healthy" and p.summary("s1")["state"] == "healthy"
+
+
+def test_start_up_of_a_faulty_screen_alerts_only_once_running():
+    p = Pipeline()
+    feats, alerts = run(p, Scenario(duration_s=45, ramp_s=10, fault_group="D", fault_health=0.5, seed=5))
+    first = min(a.time for a in alerts) - 1765000000
+    assert first > 15 and alerts[0].location == "D"
+
+
+def test_stopped_screen_is_unknown():
+    p = Pipeline()
+    feats, alerts = run(p, Scenario(duration_s=25, force=1e-6, noise_um=10))
+    assert {f.state for f in feats} == {"unknown"} and not alerts
+    assert p.summary("s1")["state"] == "unknown"
+
+
+def test_gap_raises_and_clears_sensor_stale():
+    p = Pipeline()
+    blocks = list(simulate(p.model, Scenario(duration_s=40, seed=6)))
+    late = [CentroidBlock(b.screen_id, b.seq, b.t0 + 8.0, b.fs, b.data) for b in blocks[200:]]
+    _, alerts = run(p, None, blocks[:200] + late)
+    stale = [a for a in alerts if a.kind == "sensor_stale"]
+    assert [a.active for a in stale] == [True, False]
+    assert stale[0].time == pytest.approx(blocks[199].t_end + 5.0)
+    assert stale[1].time == pytest.approx(late[0].t0)
+    assert p.screens["s1"].gaps == 1
+
+
+def test_out_of_order_and_repeated_blocks_are_refused_without_effect():
+    ref, p = Pipeline(), Pipeline()
+    blocks = list(simulate(ref.model, Scenario(duration_s=16, fault_group="A", fault_health=0.5, seed=7)))
+    f_ref, _ = run(ref, None, blocks)
+    out = []
+    for i, b in enumerate(blocks):
+        out += p.update(b)
+        if i > 2:
+            for old in (b, blocks[i - 2]):
+                with pytest.raises(InvalidBlock):
+                    p.update(old)
+    assert [f.to_dict() for f in out if isinstance(f, Features)] == [f.to_dict() for f in f_ref]
+
+
+def test_feed_counts_bad_payloads_and_never_raises():
+    p = Pipeline()
+    block, out = p.feed(b"{not json")
+    assert block is None and out == [] and p.rejected["bad_json"] == 1
+    b = next(simulate(p.model, Scenario(duration_s=0.1)))
+    block, _ = p.feed(encode_block(b), key_screen="other")
+    assert block is None and p.rejected["id_mismatch"] == 1
+
+
+def test_sampling_rate_change_restarts_the_analysis():
+    p = Pipeline()
+    a = list(simulate(p.model, Scenario(duration_s=12, fs=1000.0, seed=1)))
+    b = list(simulate(p.model, Scenario(duration_s=14, fs=500.0, block=50, seed=2, t0=a[-1].t_end)))
+    feats, _ = run(p, None, a + b)
+    assert p.screens["s1"].fs == 500.0 and feats[-1].state == "healthy"
+
+
+def test_learned_baseline_is_persisted_and_never_learned_from_a_faulty_screen(tmp_path):
+    cfg = MonitorConfig(pipeline=PipelineSettings(baseline="learn", commissioning_s=10.0))
+    store = BaselineStore(tmp_path)
+    p = Pipeline(cfg, baselines=store)
+    run(p, Scenario(screen_id="ok", duration_s=30, mass=1.1, seed=3))
+    learned = store.load("ok")
+    assert learned is not None and learned.source == "learned" and learned.learned_from_s >= 10
+    # with more material, θz_pp is lower than the model's Table 1 figure, and the learned baseline knows it
+    assert learned.theta_z_pp < p.model_baseline.theta_z_pp
+    again = Pipeline(cfg, baselines=store)  # a restart loads it
+    feats, _ = run(again, Scenario(screen_id="ok", duration_s=14, mass=1.1, seed=4))
+    assert feats[-1].baseline == "learned" and abs(feats[-1].delta_theta_z_pp) < 0.02 * learned.theta_z_pp
+    bad = Pipeline(cfg, baselines=store)
+    run(bad, Scenario(screen_id="sick", duration_s=30, fault_group="B", fault_health=0.5, seed=5))
+    assert store.load("sick") is None
+    assert "faulty" in bad.screens["sick"].learner.aborted
+
+
+def test_noise_estimate_follows_the_sensor():
+    for noise in (5.0, 20.0):
+        p = Pipeline()
+        feats, _ = run(p, Scenario(duration_s=14, noise_um=noise, drive_hz=16.167 * 0.98, seed=8))
+        est = np.array(list(feats[-1].noise_rms.values()))
+        np.testing.assert_allclose(est, noise * 1e-6, rtol=0.1)
+
+
+def test_features_carry_the_papers_quantities():
+    p = Pipeline()
+    feats, _ = run(p, Scenario(duration_s=14, fault_group="A", fault_health=0.5, noise_um=0))
+    f = feats[-1]
+    assert f.delta_theta_z_pp < 0 and f.slope_theta_x_theta_z > 0 and f.slope_theta_y_theta_z < 0  # Table 3
+    assert f.location_paper == "A" and math.isclose(f.frequency_hz, 16.167, rel_tol=1e-3)
+    y = p.model.harmonic({"A": 0.5})
+    assert f.pp["theta_x"] == pytest.approx(2 * abs(y[3]), rel=2e-3)
