@@ -96,7 +96,7 @@ def cmd_run(args) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    with zenoh.open(session_from_args(args)) as session:
+    with zenoh.open(session_from_args(args, serve=True)) as session:
         mon = Monitor(session, cfg, opts)
         deadline = time.monotonic() + args.duration if args.duration else None
         while not stop.is_set() and (deadline is None or time.monotonic() < deadline):

@@ -10,15 +10,21 @@ def add_zenoh_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--listen", action="append", metavar="ENDPOINT",
                    help="Zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)")
     p.add_argument("--connect", action="append", metavar="ENDPOINT",
-                   help="Zenoh endpoint to connect to (repeatable)")
+                   help="Zenoh endpoint to connect to (repeatable). With neither: the monitor listens "
+                        "on tcp/127.0.0.1:7447, simulators and replay connect there")
     p.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config (routers, TLS, auth)")
     p.add_argument("--mode", choices=("peer", "client", "router"), help="Zenoh session mode (default peer)")
 
 
-def session_from_args(args):
-    from .transport import zenoh_config
+def session_from_args(args, serve: bool = False):
+    """The Zenoh config of a command; with no endpoint and no file, the monitor (``serve``)
+    listens on tcp/127.0.0.1:7447 and the other commands connect there."""
+    from .transport import DEFAULT_ENDPOINT, zenoh_config
 
-    return zenoh_config(args.listen, args.connect, args.zenoh_config, args.mode)
+    listen, connect = args.listen, args.connect
+    if not (listen or connect or args.zenoh_config):
+        listen, connect = ([DEFAULT_ENDPOINT], None) if serve else (None, [DEFAULT_ENDPOINT])
+    return zenoh_config(listen, connect, args.zenoh_config, args.mode)
 
 
 def setup_logging(level: str = "INFO") -> None:

@@ -9,17 +9,22 @@ from pathlib import Path
 import zenoh
 
 
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+
+
 def zenoh_config(listen: list[str] | None = None, connect: list[str] | None = None,
                  config_file: str | Path | None = None, mode: str | None = None) -> zenoh.Config:
     """A session config: a Zenoh JSON5 file if given, then explicit endpoints and mode on top.
 
-    Without a file, multicast scouting is off, so a session only meets the peers it is told of.
+    Without a file, multicast scouting is off, so a session only meets the peers it is told
+    of, and it listens only where told (Zenoh's own default would listen on every interface).
     """
     if config_file:
         conf = zenoh.Config.from_file(str(config_file))
     else:
         conf = zenoh.Config()
         conf.insert_json5("scouting/multicast/enabled", "false")
+        conf.insert_json5("listen/endpoints", json.dumps(list(listen or [])))
     if mode:
         conf.insert_json5("mode", json.dumps(mode))
     if listen:
