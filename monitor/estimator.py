@@ -7,9 +7,10 @@ complex scale c (force magnitude and phase) is a nuisance solved in closed form.
 Ratios of the six responses do not depend on force or phase; they depend on load
 only weakly and through the model, so μ is fitted too.
 
-χ²(G) = 2·(Σ|Z|²/v − |Σ Ḡ Z/v|² / Σ|G|²/v) for the best c. The fault hypothesis
-minimises χ² over (g, h, μ) (a grid, then Nelder-Mead); the healthy one over μ at h = 1.
-σ_h comes from the curvature of χ² (Δχ² = 1).
+χ²(G) = 2·(Σ|Z|²/v − |Σ Ḡ Z/v|² / Σ|G|²/v) for the best c. Each group's fault
+hypothesis minimises χ² over (h, μ, c), the healthy one over (μ, c) at h = 1, all five
+at once by batched Gauss-Newton with step halving (a grid gives the first start; later
+windows start from the previous fit). σ_h comes from the curvature of χ² (Δχ² = 1).
 
 >>> import numpy as np
 >>> from monitor.model import ScreenModel

@@ -59,7 +59,7 @@ class Resonator:
         self.f0_hz, self.fs = f0_hz, fs
         self.q = _process_noise(f0_hz, fs, bandwidth_hz)
         self.kf = design(f0_hz, fs, self.q)
-        self.gain, self.prior = steady_state(self.kf)
+        self.gain, _ = steady_state(self.kf)
         self.a = a = (np.eye(2) - self.gain @ self.kf.H) @ self.kf.F
         b = self.gain[:, 0]
         # x_k = a x_{k-1} + b y_k  →  X(z) = (I − a z⁻¹)⁻¹ b Y(z), common denominator
