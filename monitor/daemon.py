@@ -91,7 +91,11 @@ class Monitor:
             with self._lock:
                 ids = [sid] if sid in self.pipeline.screens else (
                     list(self.pipeline.screens) if "*" in str(query.key_expr) else [])
-                replies = [(key(self.opts.prefix, i, "status"), json.dumps(self.pipeline.status(i))) for i in ids]
+                c = self.counters
+                daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
+                          "callback_errors": c.callback_errors, "rejected": dict(self.pipeline.rejected)}
+                replies = [(key(self.opts.prefix, i, "status"), json.dumps({**self.pipeline.status(i), "monitor": daemon}))
+                           for i in ids]
             for k, body in replies:
                 query.reply(k, body, encoding=JSON)
         except Exception:  # noqa: BLE001

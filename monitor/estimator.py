@@ -41,8 +41,10 @@ class GroupFit:
     chi2: float
     health: float
     mass_factor: float
-    sigma: float
+    sigma: float  # of the health
     force_scale: float
+    mass_sigma: float = float("inf")
+    force_sigma: float = float("inf")
 
 
 @dataclass
@@ -190,10 +192,14 @@ class ModelEstimator:
         chi, h, mu, c, cov = self._refine(
             z, w, hyp, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],
             [False, True, True, True, True], omega, iterations)
-        var_h = cov[:, 0, 0]
-        sig = np.where(np.isfinite(var_h) & (var_h > 0), np.sqrt(np.abs(var_h)), np.inf)
-        fits = [GroupFit(float(chi[i]), float(h[i]), float(mu[i]), float(sig[i]), float(abs(c[i])))
-                for i in range(1, 5)]
+        def sd(v):
+            return np.where(np.isfinite(v) & (v > 0), np.sqrt(np.abs(v)), np.inf)
+
+        u = np.stack([c.real, c.imag], axis=1) / np.abs(c)[:, None]  # d|c| / d(Re c, Im c)
+        var_c = np.einsum("ni,nij,nj->n", u, cov[:, 2:, 2:], u)
+        sig_h, sig_mu, sig_c = sd(cov[:, 0, 0]), sd(cov[:, 1, 1]), sd(var_c)
+        fits = [GroupFit(float(chi[i]), float(h[i]), float(mu[i]), float(sig_h[i]), float(abs(c[i])),
+                         float(sig_mu[i]), float(sig_c[i])) for i in range(1, 5)]
         g = int(np.argmin(chi[1:]))
         f = fits[g]
         return Estimate(GROUPS[g], f.health, f.sigma, f.mass_factor, f.force_scale, f.chi2, float(chi[0]),

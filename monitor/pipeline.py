@@ -64,9 +64,12 @@ class Features:
     health_sigma: float | None
     health_paper: float | None  # Eq. 13 (clipped to 0..1)
     location_paper: str | None  # the paper's sign rules
-    mass_factor: float | None
-    force_scale: float | None
-    evidence: float | None  # Δχ² of the fault hypothesis over healthy
+    mass_factor: float | None  # material mass, × nominal m2 (the fit's nuisance parameter)
+    mass_factor_sigma: float | None
+    force_scale: float | None  # exciting force, × nominal
+    force_scale_sigma: float | None
+    evidence: float | None  # Δχ² of the fault hypothesis over healthy, this window
+    location_margin: float | None  # Δχ² of the runner-up group over the chosen one, recent windows
     noise_rms: dict  # per-sample noise estimate of the six channels, m and rad
     baseline: str  # model | learned
 
@@ -292,13 +295,17 @@ class Pipeline:
         amp = amplitudes(st.rolling, st.res)
         z = amp.z
         pp = 2 * np.abs(z)
-        est, why = None, steady_reason(amp, self.cfg.screen.drive_hz, self.cfg.decision)
+        est, margin, why = None, None, steady_reason(amp, self.cfg.screen.drive_hz, self.cfg.decision)
         if why:
             dec: Decision = unknown(why)
         else:
             est = st.estimate = self.estimator.fit(z, amp.var, 2 * math.pi * amp.frequency_hz, st.estimate)
             st.trail.append([f.chi2 for f in est.groups])
-            dec = decide(est, self.cfg.decision, GROUPS[int(np.argmin(np.sum(st.trail, axis=0)))])
+            summed = np.sum(st.trail, axis=0)
+            order = np.argsort(summed)
+            margin = float(summed[order[1]] - summed[order[0]])
+            dec = decide(est, self.cfg.decision, GROUPS[int(order[0])])
+        best = est.groups[GROUPS.index(dec.location or est.group)] if est else None
         slope_x, slope_y = ellipse_slope(z[5], z[3]), ellipse_slope(z[5], z[4])
         d_tz = float(pp[5] - st.baseline.theta_z_pp)
         loc_p = health_p = None
@@ -313,8 +320,11 @@ class Pipeline:
             location=dec.location, side=dec.side, health=_opt(dec.health),
             health_sigma=_opt(est.groups[GROUPS.index(dec.location)].sigma if dec.state == "faulty" else None),
             health_paper=_opt(health_p), location_paper=loc_p,
-            mass_factor=_opt(est.mass_factor if est else None), force_scale=_opt(est.force_scale if est else None),
-            evidence=_opt(est.evidence if est else None),
+            mass_factor=_opt(best.mass_factor if best else None),
+            mass_factor_sigma=_opt(best.mass_sigma if best else None),
+            force_scale=_opt(best.force_scale if best else None),
+            force_scale_sigma=_opt(best.force_sigma if best else None),
+            evidence=_opt(est.evidence if est else None), location_margin=_opt(margin),
             noise_rms={c: float(v) for c, v in zip(CHANNELS, np.sqrt(amp.var * amp.samples / 4))},
             baseline=st.baseline.source)
         st.latest = f
@@ -375,4 +385,5 @@ class Pipeline:
 
 
 def _opt(v) -> float | None:
-    return None if v is None else float(v)
+    """A JSON-safe number: None for missing or non-finite (no Infinity in the payloads)."""
+    return None if v is None or not math.isfinite(v) else float(v)

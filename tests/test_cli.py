@@ -79,3 +79,19 @@ def test_bench_prints_figures():
     out = subprocess.run([sys.executable, "-m", "monitor", "bench", "--seconds", "5", "--screens", "2"],
                          capture_output=True, text=True, timeout=600, check=True).stdout
     assert "x real time" in out and "% of a core per screen" in out
+
+
+def test_zenoh_config_file_is_used(tmp_path):
+    from monitor.transport import zenoh_config
+
+    port = free_port()
+    f = tmp_path / "zenoh.json5"
+    f.write_text('{ mode: "peer", listen: { endpoints: ["%s"] }, scouting: { multicast: { enabled: false } } }'
+                 % loopback(port))
+    with zenoh.open(zenoh_config(config_file=f)) as a, zenoh.open(zenoh_config(connect=[loopback(port)])) as b:
+        wait_for_peer(b)
+        got = []
+        a.declare_subscriber("t/x", lambda s: got.append(s.payload.to_bytes()))
+        time.sleep(0.3)
+        b.put("t/x", b"hello")
+        assert wait_until(lambda: got == [b"hello"])
