@@ -42,6 +42,8 @@ from .window import Rolling, Segment, amplitudes
 log = logging.getLogger("monitor.pipeline")
 WARMUP_PERIODS = 2.0  # filter settling after a (re)start, in units of 1/(2π·bandwidth)
 SUMMARY_HOPS = 30  # the summary averages the last this-many judged hops of the same verdict
+RESYNC_BLOCKS = 20  # this many blocks in a row from before accepted data: the sensor clock was reset
+MAX_SCREENS = 2000  # screens one pipeline keeps state for; more are refused
 
 
 @dataclass
@@ -92,6 +94,7 @@ class ScreenState:
         self.expected_t0 = 0.0
         self.stale = False
         self.blocks = self.samples = self.gaps = self.stale_raised = 0
+        self.behind = 0  # consecutive blocks timed before data already accepted
         self.rejected: Counter[str] = Counter()
         self.latest: Features | None = None
         self.history: deque[Features] = deque(maxlen=SUMMARY_HOPS)
@@ -178,13 +181,25 @@ class Pipeline:
         """Process one valid block; raises :class:`InvalidBlock` for out-of-order or repeated ones."""
         st = self.screens.get(block.screen_id)
         if st is None:
+            if len(self.screens) >= MAX_SCREENS:
+                raise InvalidBlock("too_many_screens", f"already {MAX_SCREENS} screens; {block.screen_id!r} refused")
             st = self.screens[block.screen_id] = self._new_screen(block.screen_id, block.fs)
         out: list = []
         tol = 0.5 / block.fs
+        if st.last_seq is not None and block.t0 < st.expected_t0 - tol:
+            if block.seq == st.last_seq:
+                raise InvalidBlock("repeated_seq", f"seq {block.seq} at t0 {block.t0:.3f} was accepted already")
+            st.behind += 1
+            if st.behind < RESYNC_BLOCKS:
+                raise InvalidBlock("out_of_order", f"seq {block.seq} at t0 {block.t0:.3f} overlaps data already "
+                                                   "accepted")
+            # the sensor's clock went back (or one block carried a bogus future time): start over
+            log.warning("%s: %d blocks in a row before t0 %.3f; restarting its timeline", st.screen_id,
+                        st.behind, st.expected_t0)
+            st.reset_signal()
+            st.last_seq = None
+        st.behind = 0
         if st.last_seq is not None:
-            if block.t0 < st.expected_t0 - tol:
-                reason = "repeated_seq" if block.seq == st.last_seq else "out_of_order"
-                raise InvalidBlock(reason, f"seq {block.seq} at t0 {block.t0:.3f} overlaps data already accepted")
             if block.fs != st.fs:
                 log.info("%s: sampling rate %g -> %g Hz, restarting its analysis", st.screen_id, st.fs, block.fs)
                 st.set_rate(block.fs)

@@ -133,3 +133,20 @@ def test_features_carry_the_papers_quantities():
     assert f.location_paper == "A" and math.isclose(f.frequency_hz, 16.167, rel_tol=1e-3)
     y = p.model.harmonic({"A": 0.5})
     assert f.pp["theta_x"] == pytest.approx(2 * abs(y[3]), rel=2e-3)
+
+
+def test_a_bogus_future_time_does_not_block_the_stream_for_ever():
+    p = Pipeline()
+    blocks = list(simulate(p.model, Scenario(duration_s=30, fault_group="C", fault_health=0.5, seed=9)))
+    bogus = CentroidBlock("s1", 50, blocks[50].t0 + 1e6, 1000.0, blocks[50].data)
+    out = []
+    for i, b in enumerate(blocks):
+        if i == 50:
+            out += p.update(bogus)
+            continue
+        try:
+            out += p.update(b)
+        except InvalidBlock as e:
+            assert e.reason == "out_of_order"
+    assert p.summary("s1")["location"] == "C"  # analysis resumed after 19 refused blocks
+    assert p.screens["s1"].blocks == len(blocks) - 19  # the bogus one counted, 19 refused
