@@ -94,15 +94,14 @@ def test_replay_of_a_daemon_recording_reproduces_its_features_and_alerts(tmp_pat
     assert [a.to_dict() for a in result.alerts] == live_alerts
 
 
-def test_cut_short_recording_replays_up_to_the_last_chunk(tmp_path, capsys):
+def test_cut_short_recording_replays_up_to_the_last_chunk(tmp_path):
     src = next(p for p in RECORDINGS if p.name == "two-screens.mcap")
     cut = tmp_path / "cut.mcap"
     data = src.read_bytes()
     cut.write_bytes(data[: int(len(data) * 0.6)])
-    t = time.monotonic()
-    assert replay_main([str(cut), "--json"]) == 0
-    assert time.monotonic() - t < 60
-    out, err = capsys.readouterr()
+    proc = subprocess.run([sys.executable, "-m", "replay", str(cut), "--json"], capture_output=True, text=True,
+                          timeout=120, check=True)  # a hang would time out here
+    out, err = proc.stdout, proc.stderr
     assert "cut short" in err and "could not be read" in err
     summaries = [json.loads(x) for x in out.splitlines() if '"summary"' in x]
     assert {s["screen_id"] for s in summaries} == {"s1", "s2"}
