@@ -47,6 +47,7 @@ class Counters:
     accepted: int = 0
     dropped_queue_full: int = 0
     callback_errors: int = 0
+    worker_errors: int = 0
     published: Counter = field(default_factory=Counter)
 
 
@@ -60,8 +61,10 @@ class Monitor:
         self.pipeline = Pipeline(config, baselines=store)
         self.cfg = self.pipeline.cfg
         self.counters = Counters()
-        self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s) \
-            if self.opts.record_dir else None
+        self.recorder = None
+        if self.opts.record_dir:
+            Path(self.opts.record_dir).mkdir(parents=True, exist_ok=True)  # fail now, not at the first block
+            self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s)
         self.on_alert = on_alert or (lambda a: None)
         self._queue: queue.Queue = queue.Queue(self.opts.queue_size)
         self._lock = threading.Lock()
@@ -93,7 +96,8 @@ class Monitor:
                     list(self.pipeline.screens) if "*" in str(query.key_expr) else [])
                 c = self.counters
                 daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
-                          "callback_errors": c.callback_errors, "rejected": dict(self.pipeline.rejected)}
+                          "callback_errors": c.callback_errors, "worker_errors": c.worker_errors,
+                          "rejected": dict(self.pipeline.rejected)}
                 replies = [(key(self.opts.prefix, i, "status"), json.dumps({**self.pipeline.status(i), "monitor": daemon}))
                            for i in ids]
             for k, body in replies:
@@ -113,6 +117,9 @@ class Monitor:
             if item is not None:
                 try:
                     self._handle(*item)
+                except Exception:  # noqa: BLE001 - e.g. a full disk: log it, keep serving
+                    self.counters.worker_errors += 1
+                    log.exception("failed to handle a block")
                 finally:
                     self._queue.task_done()
             now = time.monotonic()
