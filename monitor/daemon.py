@@ -97,7 +97,7 @@ class Monitor:
                 c = self.counters
                 daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
                           "callback_errors": c.callback_errors, "worker_errors": c.worker_errors,
-                          "rejected": dict(self.pipeline.rejected)}
+                          "published": dict(c.published), "rejected": dict(self.pipeline.rejected)}
                 replies = [(key(self.opts.prefix, i, "status"), json.dumps({**self.pipeline.status(i), "monitor": daemon}))
                            for i in ids]
             for k, body in replies:

@@ -26,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize, minimize_scalar
 
 from .model import GROUPS, ScreenModel, group_stiffness
 
@@ -180,7 +179,7 @@ class ModelEstimator:
         """
         w = 1.0 / np.maximum(var, 1e-300)
         if prior is None:  # coarse start: healthy μ, then every group over health in one batched solve
-            chi_h, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [1.0], [False], omega, 20)
+            _, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [1.0], [False], omega, 20)
             hs = np.linspace(H_MIN, 1.0, 20)
             starts = [(float(hs[int(np.argmin(self.chi2(z, w, self.responses(g, hs, mu_h[0], omega))[0]))]),
                       float(mu_h[0])) for g in range(4)]

@@ -40,7 +40,6 @@ class Recorder:
         self._writer.start(library=LIBRARY)
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
-        self.messages = 0
 
     def __enter__(self) -> "Recorder":
         return self
@@ -71,7 +70,6 @@ class Recorder:
         t = ns(time_s)
         self._writer.add_message(self._channel(topic, leaf), log_time=t, publish_time=t,
                                  data=data, sequence=sequence)
-        self.messages += 1
 
     def write_alert(self, topic: str, alert: Alert) -> None:
         """The alert on its own channel, and as a foxglove.Log line."""
