@@ -61,6 +61,7 @@ def test_status_queries_and_stale_sensor(tmp_path):
         mon.stop()
     status = json.loads(replies[0].ok.payload.to_bytes())
     assert status["screen_id"] == "q" and status["blocks"] == 120 and status["latest"]["state"] == "healthy"
+    assert status["monitor"]["accepted"] == 120 and status["monitor"]["published"]["features"] >= 1
     stale = [a for a in alerts if a.kind == "sensor_stale"]
     assert len(stale) == 1 and stale[0].active
 
