@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .estimator import Estimate
+from .estimator import DOF, Estimate
 from .model import GROUPS, SIDE
 from .window import WindowAmplitudes
 
@@ -62,13 +62,11 @@ def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Deci
     default the window's own best group.
     """
     group = group or est.group
-    fit = est.groups[GROUPS.index(group)] if est.groups else None
-    health = fit.health if fit else est.health
-    chi2 = fit.chi2 if fit else est.chi2_fault
+    fit = est.groups[GROUPS.index(group)]
     if est.force_scale < s.min_force_scale:
         return unknown("exciter force too low: stopped or starting")
-    if est.chi2_fault / est.dof > s.max_chi2_per_dof:
+    if est.chi2_fault / DOF > s.max_chi2_per_dof:
         return unknown("motion does not fit the model (transient?)")
-    if est.chi2_healthy - chi2 < s.fault_evidence or health >= 1.0:
+    if est.chi2_healthy - fit.chi2 < s.fault_evidence or fit.health >= 1.0:
         return Decision("healthy", None, None, est.health, "")
-    return Decision("faulty", group, SIDE[group], health, "")
+    return Decision("faulty", group, SIDE[group], fit.health, "")

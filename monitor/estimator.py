@@ -23,7 +23,7 @@ windows start from the previous fit). σ_h comes from the curvature of χ² (Δ�
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,20 +46,46 @@ class GroupFit:
     force_sigma: float = float("inf")
 
 
+DOF = 2 * 6 - 4  # degrees of freedom of a fit: 12 real residuals, 4 parameters
+
+
 @dataclass
 class Estimate:
-    """Best single-group fault hypothesis against the healthy one, for one window."""
+    """Every group's fault hypothesis against the healthy one, for one window."""
 
-    group: str
-    health: float
-    health_sigma: float
-    mass_factor: float
-    force_scale: float  # |c|: exciting force relative to the screen's nominal
-    chi2_fault: float
+    groups: list[GroupFit]  # per group A..D
     chi2_healthy: float
-    dof: int
-    mass_factor_healthy: float = 1.0  # μ of the healthy hypothesis' fit
-    groups: list[GroupFit] = field(default_factory=list)  # per group A..D
+    mass_factor_healthy: float  # μ of the healthy hypothesis' fit
+
+    @property
+    def best(self) -> GroupFit:
+        """The fit of the group this window alone favours."""
+        return min(self.groups, key=lambda f: f.chi2)
+
+    @property
+    def group(self) -> str:
+        return GROUPS[self.groups.index(self.best)]
+
+    @property
+    def health(self) -> float:
+        return self.best.health
+
+    @property
+    def health_sigma(self) -> float:
+        return self.best.sigma
+
+    @property
+    def mass_factor(self) -> float:
+        return self.best.mass_factor
+
+    @property
+    def force_scale(self) -> float:
+        """|c|: exciting force relative to the screen's nominal."""
+        return self.best.force_scale
+
+    @property
+    def chi2_fault(self) -> float:
+        return self.best.chi2
 
     @property
     def evidence(self) -> float:
@@ -199,7 +225,4 @@ class ModelEstimator:
         sig_h, sig_mu, sig_c = sd(cov[:, 0, 0]), sd(cov[:, 1, 1]), sd(var_c)
         fits = [GroupFit(float(chi[i]), float(h[i]), float(mu[i]), float(sig_h[i]), float(abs(c[i])),
                          float(sig_mu[i]), float(sig_c[i])) for i in range(1, 5)]
-        g = int(np.argmin(chi[1:]))
-        f = fits[g]
-        return Estimate(GROUPS[g], f.health, f.sigma, f.mass_factor, f.force_scale, f.chi2, float(chi[0]),
-                        dof=2 * 6 - 4, mass_factor_healthy=float(mu[0]), groups=fits)
+        return Estimate(fits, float(chi[0]), float(mu[0]))

@@ -120,6 +120,11 @@ class ScreenState:
         return c
 
     @property
+    def t_last(self) -> float | None:
+        """UNIX time just after the last sample processed."""
+        return None if self.t_ref is None else self.t_ref + self.k / self.fs
+
+    @property
     def alerts_raised(self) -> int:
         return self.tracker.raised + self.stale_raised
 
@@ -288,7 +293,7 @@ class Pipeline:
             i += take
             if st.acc_n == st.seg_n:
                 mid = (st.acc_start + st.seg_n / 2) / st.fs
-                st.rolling.update(Segment(mid, st.seg_n, st.acc_ph / st.seg_n, st.acc_in), st.fs)
+                st.rolling.update(Segment(mid, st.seg_n / st.fs, st.seg_n, st.acc_ph / st.seg_n, st.acc_in))
                 st.acc_n, st.acc_ph, st.acc_in, st.acc_start = 0, np.zeros(6, complex), np.zeros(6), st.k
                 out += self._maybe_hop(st)
         return out
@@ -304,7 +309,7 @@ class Pipeline:
             return []
         while st.next_hop <= t_end + 1e-6:
             st.next_hop += ps.hop_s
-        return self._hop(st, st.t_ref + t_end)
+        return self._hop(st, st.t_last)
 
     def _hop(self, st: ScreenState, time: float) -> list:
         amp = amplitudes(st.rolling, st.res)
@@ -333,7 +338,7 @@ class Pipeline:
             phasor={c: [float(v.real), float(v.imag)] for c, v in zip(CHANNELS, z)},
             delta_theta_z_pp=d_tz, slope_theta_x_theta_z=slope_x, slope_theta_y_theta_z=slope_y,
             location=dec.location, side=dec.side, health=_opt(dec.health),
-            health_sigma=_opt(est.groups[GROUPS.index(dec.location)].sigma if dec.state == "faulty" else None),
+            health_sigma=_opt(best.sigma if dec.state == "faulty" else None),
             health_paper=_opt(health_p), location_paper=loc_p,
             mass_factor=_opt(best.mass_factor if best else None),
             mass_factor_sigma=_opt(best.mass_sigma if best else None),

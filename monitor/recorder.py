@@ -95,14 +95,12 @@ class Recorder:
 
 
 def record_outputs(rec: "Recorder | RotatingRecorder", prefix: str, outputs: list) -> None:
-    """Write pipeline outputs (features, alerts) under ``<prefix>/<id>/features|alerts``."""
-    from .pipeline import Features  # the pipeline's own type; no import cycle at load time
-
+    """Write pipeline outputs (alerts, and features: the rest) under ``<prefix>/<id>/alerts|features``."""
     for o in outputs:
-        if isinstance(o, Features):
-            rec.write(f"{prefix}/{o.screen_id}/features", o.time, json.dumps(o.to_dict()).encode())
-        elif isinstance(o, Alert):
+        if isinstance(o, Alert):
             rec.write_alert(f"{prefix}/{o.screen_id}/alerts", o)
+        else:
+            rec.write(f"{prefix}/{o.screen_id}/features", o.time, json.dumps(o.to_dict()).encode())
 
 
 class RotatingRecorder:

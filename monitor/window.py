@@ -11,7 +11,7 @@ steadiness measures that tell start-up and run-down apart from steady running.
 
 >>> r = Rolling(window_s=1.0)
 >>> for i in range(15):
-...     r.update(Segment(t=0.1 * i + 0.05, n=100, phasor=np.ones(6, complex), noise2=np.zeros(6)))
+...     r.update(Segment(t=0.1 * i + 0.05, dt=0.1, n=100, phasor=np.ones(6, complex), noise2=np.zeros(6)))
 >>> len(r), round(r.span, 2)
 (10, 1.0)
 """
@@ -36,6 +36,7 @@ class Segment:
     """A ≤0.1 s piece of one screen's filtered signal."""
 
     t: float  # mid time, s since the screen's reference time
+    dt: float  # duration, s
     n: int  # samples
     phasor: np.ndarray  # (6,) mean of z·e^{-iψ}: complex amplitude at the design frequency
     noise2: np.ndarray  # (6,) sum of squared third differences of the filter residual
@@ -47,12 +48,9 @@ class Rolling:
     def __init__(self, window_s: float):
         self.window_s = window_s
         self._items: deque[Segment] = deque()
-        self._dt = 0.0  # duration of one segment, s
 
-    def update(self, seg: Segment, fs: float | None = None) -> None:
+    def update(self, seg: Segment) -> None:
         self._items.append(seg)
-        if fs:
-            self._dt = seg.n / fs
         while self._items and self._items[-1].t - self._items[0].t >= self.window_s - 1e-9:
             self._items.popleft()
 
@@ -67,8 +65,7 @@ class Rolling:
         """Seconds covered, first segment's start to last one's end (segments of equal length)."""
         if not self._items:
             return 0.0
-        dt = self._dt or (self._items[1].t - self._items[0].t if len(self._items) > 1 else 0.0)
-        return self._items[-1].t - self._items[0].t + dt
+        return self._items[-1].t - self._items[0].t + self._items[-1].dt
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Times (k,), sample counts (k,), phasors (k, 6), noise energies (k, 6)."""
@@ -97,10 +94,9 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     phase = np.unwrap(np.angle(ph[:, main]))
     wts = n * mag**2
     if len(t) > 1:
-        tm = np.average(t, weights=wts)
-        slope = float(np.sum(wts * (t - tm) * (phase - np.average(phase, weights=wts)))
-                      / max(np.sum(wts * (t - tm) ** 2), 1e-30))  # rad/s offset from f0
-        fit = np.average(phase, weights=wts) + slope * (t - tm)
+        tm, pm = np.average(t, weights=wts), np.average(phase, weights=wts)
+        slope = float(np.sum(wts * (t - tm) * (phase - pm)) / max(np.sum(wts * (t - tm) ** 2), 1e-30))  # rad/s
+        fit = pm + slope * (t - tm)
         phase_rms = float(np.sqrt(np.average((phase - fit) ** 2, weights=wts)))
     else:
         slope, phase_rms = 0.0, 0.0

@@ -23,6 +23,7 @@ import itertools
 import json
 import math
 import sys
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -71,8 +72,7 @@ def load(recordings: list, config: MonitorConfig) -> tuple[list[Screen], list[st
                 notes.append(f"{path}: screen {sid} has no scenario metadata; left out")
                 continue
             feats = [f for f in result.features if f.screen_id == sid]
-            t_last = st.t_ref + st.k / st.fs if st.t_ref is not None else st.t_first
-            screens.append(Screen(truth_of(metas[sid], st.t_first, t_last),
+            screens.append(Screen(truth_of(metas[sid], st.t_first, st.t_last),
                                   [(f.time, f.state, f.location, f.health) for f in feats]))
     return screens, notes
 
@@ -155,6 +155,7 @@ def format_row(r: dict) -> str:
 
 
 def run(args) -> int:
+    started = time.monotonic()
     cfg = MonitorConfig.load(args.config)
     paths = [p for arg in args.recordings for p in (sorted(Path(arg).glob("*.mcap")) if Path(arg).is_dir()
                                                     else [Path(arg)])]
@@ -175,7 +176,8 @@ def run(args) -> int:
         return 0
     faulty = sum(s.truth.fault_group is not None for s in screens)
     print(f"{len(screens)} labelled screens ({faulty} faulty, {len(screens) - faulty} healthy), "
-          f"{sum(s.truth.hours for s in screens) * 60:.1f} screen-minutes; {len(rows)} settings\n")
+          f"{sum(s.truth.hours for s in screens) * 60:.1f} screen-minutes; {len(rows)} settings "
+          f"({time.monotonic() - started:.1f} s)\n")
     header = f"{'warning':>7} {'alarm':>6} {'on-delay':>8} {'hyst':>6} | {'detected':>8} {'false/h':>10} {'delay s':>9}"
     print(header)
     ranked = sorted(rows, key=lambda r: (-r["detection_rate"], r["false_per_screen_hour"],

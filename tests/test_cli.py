@@ -8,10 +8,9 @@ import time
 import zenoh
 
 from monitor.config import MonitorConfig
-from monitor.daemon import DaemonOptions, Monitor
 from monitor.transport import free_port, loopback, zenoh_config
 
-from .zenoh_helpers import wait_for_peer, wait_until
+from .zenoh_helpers import live_monitor, wait_for_peer, wait_until
 
 
 def test_simulate_publishes_a_fleet_over_zenoh(tmp_path):
@@ -35,7 +34,6 @@ def test_simulate_paces_in_real_time():
     got = []
     with zenoh.open(zenoh_config(listen=[loopback(port)])) as s:
         s.declare_subscriber("screens/*/centroid", lambda x: got.append(time.monotonic()))
-        t = time.monotonic()
         subprocess.run([sys.executable, "-m", "monitor", "simulate", "--duration", "2", "--speed", "2",
                         "--connect", loopback(port)], capture_output=True, timeout=60, check=True)
     assert len(got) == 20 and got[-1] - got[0] > 0.8  # 2 s of data at 2x: about a second
@@ -48,17 +46,12 @@ def test_status_queries_and_stale_sensor(tmp_path):
     from monitor.scenario import Scenario
 
     cfg = MonitorConfig(alerts=AlertSettings(stale_after_s=1.5))
-    port = free_port()
     alerts = []
-    with zenoh.open(zenoh_config(listen=[loopback(port)])) as ms:
-        mon = Monitor(ms, cfg, DaemonOptions(record_dir=None), on_alert=alerts.append)
-        with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
-            wait_for_peer(s)
-            stream(s, ScreenModel(), [Scenario(screen_id="q", duration_s=12, seed=1)], speed=0)
-            mon.wait_idle(30)
-            replies = list(s.get("screens/q/status", timeout=5))
-            time.sleep(3.5)  # the sensor is now silent
-        mon.stop()
+    with live_monitor(None, cfg, alerts.append) as (mon, s):
+        stream(s, ScreenModel(), [Scenario(screen_id="q", duration_s=12, seed=1)], speed=0)
+        mon.wait_idle(30)
+        replies = list(s.get("screens/q/status", timeout=5))
+        time.sleep(3.5)  # the sensor is now silent
     status = json.loads(replies[0].ok.payload.to_bytes())
     assert status["screen_id"] == "q" and status["blocks"] == 120 and status["latest"]["state"] == "healthy"
     assert status["monitor"]["accepted"] == 120 and status["monitor"]["published"]["features"] >= 1
@@ -83,8 +76,6 @@ def test_bench_prints_figures():
 
 
 def test_zenoh_config_file_is_used(tmp_path):
-    from monitor.transport import zenoh_config
-
     port = free_port()
     f = tmp_path / "zenoh.json5"
     f.write_text('{ mode: "peer", listen: { endpoints: ["%s"] }, scouting: { multicast: { enabled: false } } }'

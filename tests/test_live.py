@@ -1,21 +1,15 @@
 """End to end over real Zenoh on loopback: simulator -> monitor daemon -> alerts, features, MCAP."""
 
 import json
-import time
 
-import pytest
-import zenoh
-
-from monitor.config import MonitorConfig
-from monitor.contract import parse_block
-from monitor.daemon import DaemonOptions, Monitor
+from monitor.contract import encode_block, parse_block
 from monitor.model import ScreenModel
 from monitor.publisher import stream
 from monitor.recording import RecordingReader
 from monitor.scenario import Scenario
-from monitor.transport import free_port, loopback, zenoh_config
+from monitor.simulator import simulate
 
-from .zenoh_helpers import Collector, client, daemon, wait_for_peer
+from .zenoh_helpers import Collector, client, daemon, live_monitor
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -53,26 +47,13 @@ def test_daemon_subprocess_faulty_and_healthy_screens_at_once(tmp_path):
     assert any("b65" in line and "alert" in line.lower() for line in log_lines)
 
 
-def _in_process_monitor(tmp_path, collected):
-    port = free_port()
-    mon_session = zenoh.open(zenoh_config(listen=[loopback(port)]))
-    mon = Monitor(mon_session, MonitorConfig(), DaemonOptions(record_dir=tmp_path), on_alert=collected.append)
-    return port, mon_session, mon
-
-
 def test_step_fault_alert_fires_within_20_s_and_clears_after_repair(tmp_path):
     sc = Scenario(screen_id="s1", duration_s=110, fault_group="B", fault_health=0.65, onset_s=30,
                   clear_s=70, seed=3, t0=T0)
     alerts = []
-    port, mon_session, mon = _in_process_monitor(tmp_path, alerts)
-    try:
-        with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
-            wait_for_peer(s)
-            stream(s, MODEL, [sc], speed=0)
-            assert mon.wait_idle(60)
-    finally:
-        mon.stop()
-        mon_session.close()
+    with live_monitor(tmp_path, on_alert=alerts.append) as (mon, s):
+        stream(s, MODEL, [sc], speed=0)
+        assert mon.wait_idle(60)
     spring = [a for a in alerts if a.kind == "spring_fault"]
     first = spring[0]
     assert first.active and first.location == "B"
@@ -83,18 +64,11 @@ def test_step_fault_alert_fires_within_20_s_and_clears_after_repair(tmp_path):
 
 def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
     good = Scenario(screen_id="s1", duration_s=25, fault_group="C", fault_health=0.6, seed=4, t0=T0)
-    reference = []
-    port, mon_session, mon = _in_process_monitor(tmp_path / "a", [])
-    try:
-        with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
-            wait_for_peer(s)
-            got = Collector(s)
-            stream(s, MODEL, [good], speed=0)
-            assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= 7)
-            reference = list(got.features)
-    finally:
-        mon.stop()
-        mon_session.close()
+    with live_monitor(tmp_path / "a") as (mon, s):
+        got = Collector(s)
+        stream(s, MODEL, [good], speed=0)
+        assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= 7)
+        reference = list(got.features)
 
     bad = [b"not json", b'{"screen_id": "s1"}', b"[1, 2]",
            json.dumps({"screen_id": "s1", "seq": 1, "t0": T0, "fs": 1e9, **{c: [0.0] for c in
@@ -105,29 +79,21 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
            b'"z": [0], "theta_x": [0], "theta_y": [0], "theta_z": [0]}',
            b'{"screen_id": "s1", "seq": 2, "t0": 1765000000.0, "fs": 1000.0, "x": [NaN], "y": [0], '
            b'"z": [0], "theta_x": [0], "theta_y": [0], "theta_z": [0]}']  # NaN is not JSON
-    port, mon_session, mon = _in_process_monitor(tmp_path / "b", [])
-    try:
-        with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
-            wait_for_peer(s)
-            got = Collector(s)
-            pub = s.declare_publisher("screens/s1/centroid")
-            from monitor.contract import encode_block
-            from monitor.simulator import simulate
-            blocks = list(simulate(MODEL, good))
-            for i, b in enumerate(blocks):
-                pub.put(encode_block(b))
-                if i % 20 == 5:
-                    for p in bad:
-                        pub.put(p)
-                    pub.put(encode_block(b))  # a repeat
-                    pub.put(encode_block(blocks[i - 1]))  # out of order
-                    s.put("screens/s%201/centroid", encode_block(b))  # id not allowed in the key
-            assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= len(reference))
-            rejected = dict(mon.pipeline.rejected)
-            pub.undeclare()
-    finally:
-        mon.stop()
-        mon_session.close()
+    with live_monitor(tmp_path / "b") as (mon, s):
+        got = Collector(s)
+        pub = s.declare_publisher("screens/s1/centroid")
+        blocks = list(simulate(MODEL, good))
+        for i, b in enumerate(blocks):
+            pub.put(encode_block(b))
+            if i % 20 == 5:
+                for p in bad:
+                    pub.put(p)
+                pub.put(encode_block(b))  # a repeat
+                pub.put(encode_block(blocks[i - 1]))  # out of order
+                s.put("screens/s%201/centroid", encode_block(b))  # id not allowed in the key
+        assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= len(reference))
+        rejected = dict(mon.pipeline.rejected)
+        pub.undeclare()
     n = len(range(5, len(blocks), 20))
     assert rejected["bad_json"] == 3 * n and rejected["bad_seq"] == n and rejected["bad_fs"] == n
     assert rejected["bad_length"] == n and rejected["non_finite"] == n

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from monitor.model import GROUPS, ModelError, ScreenModel, ellipse_slope, group_positions
+from monitor.model import ModelError, ScreenModel, ellipse_slope, group_positions
 from monitor.params import ParamsError, ScreenParams, load_params
 
 
@@ -99,4 +99,3 @@ def test_screen_file_errors_are_clear(tmp_path):
     f.write_text("[screen]\nm_box_kg = -1\n")
     with pytest.raises(ParamsError, match="m_box_kg"):
         load_params(f)
-    assert GROUPS == ("A", "B", "C", "D")

@@ -11,8 +11,6 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from monitor.config import MonitorConfig
-from monitor.daemon import DaemonOptions, Monitor
 from monitor.model import ScreenModel
 from monitor.publisher import stream
 from monitor.recording import RecordingReader
@@ -21,7 +19,7 @@ from monitor.transport import free_port, loopback, zenoh_config
 from replay.cli import main as replay_main
 from replay.replay import replay
 
-from .zenoh_helpers import client, daemon, wait_for_peer, wait_until
+from .zenoh_helpers import client, daemon, live_monitor, wait_until
 
 RECORDINGS = sorted((Path(__file__).parent.parent / "recordings").glob("*.mcap"))
 MODEL = ScreenModel()
@@ -76,14 +74,9 @@ def test_paper_validation_cases_through_the_full_pipeline():
 def test_replay_of_a_daemon_recording_reproduces_its_features_and_alerts(tmp_path):
     sc = [Scenario(screen_id="a", duration_s=50, fault_group="D", fault_health=0.6, onset_s=15, seed=7, t0=T0),
           Scenario(screen_id="b", duration_s=50, load_drift=0.1, seed=8, t0=T0)]
-    port = free_port()
-    with zenoh.open(zenoh_config(listen=[loopback(port)])) as ms:
-        mon = Monitor(ms, MonitorConfig(), DaemonOptions(record_dir=tmp_path))
-        with zenoh.open(zenoh_config(connect=[loopback(port)])) as s:
-            wait_for_peer(s)
-            stream(s, MODEL, sc, speed=0)
-            assert mon.wait_idle(60)
-        mon.stop()
+    with live_monitor(tmp_path) as (mon, s):
+        stream(s, MODEL, sc, speed=0)
+        assert mon.wait_idle(60)
     files = mon.recorder.files
     live = [m for f in files for m in RecordingReader(f)]
     live_features = [json.loads(m.data) for m in live if m.topic.endswith("/features")]

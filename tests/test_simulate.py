@@ -58,7 +58,7 @@ def test_faulty_screen_rocks_where_a_healthy_one_does_not(clean_recordings, mode
     ph, _ = _harmonic_fit(healthy, model.params.omega_rad_s, 10)
     for ch in (CHANNELS.index("theta_x"), CHANNELS.index("theta_y")):
         assert pf[ch] > 1e-6  # µrad-scale rocking
-        assert ph[ch] < 1e-12 * pf[ch] * 1e6
+        assert ph[ch] < 1e-6 * pf[ch]
 
 
 def test_recording_layout_follows_the_contract(clean_recordings):

@@ -27,7 +27,7 @@ def test_tune_writes_settings_that_replay_to_its_own_report(tmp_path):
         metas = {m["screen_id"]: m for f in result.files for m in f.scenarios}
         for sid, st in result.pipeline.screens.items():
             alerts = [a for a in result.alerts if a.screen_id == sid]
-            pairs.append((truth_of(metas[sid], st.t_first, st.t_ref + st.k / st.fs), alerts))
+            pairs.append((truth_of(metas[sid], st.t_first, st.t_last), alerts))
     replayed = score(pairs)
     for k in ("detection_rate", "false_per_screen_hour", "mean_delay_s", "detected", "false_alerts"):
         assert replayed[k] == chosen[k], k

@@ -51,13 +51,11 @@ class Collector:
             self.alerts.append(json.loads(s.payload.to_bytes()))
 
     def wait(self, predicate, timeout: float = 60.0) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
+        def holds():
             with self._lock:
-                if predicate(self):
-                    return True
-            time.sleep(0.05)
-        return False
+                return predicate(self)
+
+        return wait_until(holds, timeout)
 
 
 @contextmanager
@@ -89,6 +87,25 @@ def daemon(record_dir, *extra: str):
                 proc.wait(30)
             except subprocess.TimeoutExpired:
                 proc.kill()
+
+
+@contextmanager
+def live_monitor(record_dir, config=None, on_alert=None):
+    """An in-process :class:`Monitor` on a free loopback port, and a client session connected to it.
+
+    Yields (monitor, client session); on exit the client closes, then the monitor stops.
+    """
+    from monitor.config import MonitorConfig
+    from monitor.daemon import DaemonOptions, Monitor
+
+    port = free_port()
+    with zenoh.open(zenoh_config(listen=[loopback(port)])) as session:
+        mon = Monitor(session, config or MonitorConfig(), DaemonOptions(record_dir=record_dir), on_alert=on_alert)
+        try:
+            with client(port) as s:
+                yield mon, s
+        finally:
+            mon.stop()
 
 
 @contextmanager
