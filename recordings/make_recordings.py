@@ -10,9 +10,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from monitor.cli import write_simulation
-from monitor.model import ScreenModel
-from monitor.scenario import Scenario
+from monitor.apps.simulate import write_simulation
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
 
 T0 = 1765000000.0
 

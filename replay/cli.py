@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import time
 from pathlib import Path
 
-from monitor.cli_common import add_zenoh_options, session_from_args
-from monitor.config import ConfigError, MonitorConfig
-from monitor.recording import RecordingError
+from monitor.apps.cli_common import add_zenoh_options, run_main, session_from_args
+from monitor.pipeline.config import MonitorConfig
+
+__all__ = ["main", "replay_parser", "tune_parser"]
 
 
 def replay_parser() -> argparse.ArgumentParser:
@@ -38,19 +41,23 @@ def tune_parser() -> argparse.ArgumentParser:
     return p
 
 
-def run_replay(args) -> int:
-    from .report import json_lines, text_report
+def run_publish(args: argparse.Namespace) -> int:
+    import zenoh
+
+    from .publish import republish
+
+    with zenoh.open(session_from_args(args)) as session:
+        n = republish(session, args.files, args.speed)
+    print(f"published {n} blocks", file=sys.stderr)
+    return 0
+
+
+def run_replay(args: argparse.Namespace) -> int:
     from .replay import progress_bar, replay
+    from .report import json_lines, text_report
 
     if args.publish:
-        import zenoh
-
-        from .publish import republish
-
-        with zenoh.open(session_from_args(args)) as session:
-            n = republish(session, args.files, args.speed)
-        print(f"published {n} blocks", file=sys.stderr)
-        return 0
+        return run_publish(args)
     cfg = MonitorConfig.load(args.config)
     on_block = on_outputs = capture = None
     if args.plot:
@@ -62,10 +69,10 @@ def run_replay(args) -> int:
     show = progress_bar("replay") if big and not args.quiet and sys.stderr.isatty() else None
     result = replay(args.files, cfg, on_block, on_outputs, show)
     if args.out:
-        from monitor.recorder import Recorder, record_outputs
+        from monitor.io.recorder import Recorder, record_outputs
 
         with Recorder(args.out) as rec:
-            record_outputs(rec, result.prefix, sorted(result.features + result.alerts, key=lambda o: o.time))
+            record_outputs(rec, result.prefix, sorted([*result.features, *result.alerts], key=lambda o: o.time))
     if show:
         print(file=sys.stderr)
     if args.json:
@@ -74,7 +81,7 @@ def run_replay(args) -> int:
             print(f"warning: {w}", file=sys.stderr)
     else:
         print(text_report(result))
-    if args.plot:
+    if capture is not None:
         from .plots import write_plots
 
         for path in write_plots(result, capture, args.plot):
@@ -82,14 +89,29 @@ def run_replay(args) -> int:
     return 0
 
 
+def run_tune(args: argparse.Namespace) -> int:
+    from .tune import format_tuning, load, plot_tradeoff, recording_paths, tune
+
+    started = time.monotonic()
+    cfg = MonitorConfig.load(args.config)
+    screens, notes = load(recording_paths(args.recordings), cfg)
+    for n in notes:
+        print(f"note: {n}", file=sys.stderr)
+    t = tune(screens, cfg)
+    Path(args.out).write_text(t.config.to_toml())
+    plot_tradeoff(t.rows, t.chosen, Path(args.png))
+    if args.json:
+        print(json.dumps({"chosen": t.chosen, "rows": t.rows, "screens": len(t.screens)}, indent=2))
+        return 0
+    print(format_tuning(t, cfg.alerts, time.monotonic() - started, args.top))
+    print(f"wrote {args.out} (use: --config {args.out}) and {args.png}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    try:
-        if argv and argv[0] == "tune":
-            from .tune import run
-
-            return run(tune_parser().parse_args(argv[1:]))
-        return run_replay(replay_parser().parse_args(argv))
-    except (RecordingError, ConfigError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    if argv and argv[0] == "tune":
+        args = tune_parser().parse_args(argv[1:])
+        return run_main(lambda: run_tune(args))
+    args = replay_parser().parse_args(argv)
+    return run_main(lambda: run_replay(args))

@@ -11,11 +11,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from monitor.contract import Alert, CentroidBlock  # noqa: E402
-from monitor.kalman import Resonator  # noqa: E402
-from monitor.model import CHANNELS  # noqa: E402
+from monitor.constants import CHANNELS  # noqa: E402
+from monitor.dsp.demod import WARMUP_PERIODS  # noqa: E402
+from monitor.dsp.kalman import Resonator  # noqa: E402
+from monitor.io.replay import ReplayResult  # noqa: E402
+from monitor.pipeline.config import MonitorConfig  # noqa: E402
+from monitor.physics.model import ScreenModel  # noqa: E402
+from monitor.records import Alert, CentroidBlock, Features, Output  # noqa: E402
 
-from .replay import ReplayResult  # noqa: E402
+__all__ = ["SignalCapture", "write_plots"]
 
 UNITS = {"x": "mm", "y": "mm", "z": "mm", "theta_x": "mrad", "theta_y": "mrad", "theta_z": "mrad"}
 
@@ -37,7 +41,7 @@ class SignalCapture:
         if cap is not None and block.t0 <= cap[0] + self.after_s and (not cap[1] or block.t0 > cap[1][-1].t0):
             cap[1].append(block)
 
-    def on_outputs(self, outputs: list) -> None:
+    def on_outputs(self, outputs: list[Output]) -> None:
         for o in outputs:
             if isinstance(o, Alert) and o.kind == "spring_fault" and o.active and o.screen_id not in self.captured:
                 self.captured[o.screen_id] = (o.time, list(self._recent.get(o.screen_id, [])))
@@ -47,23 +51,26 @@ def write_plots(result: ReplayResult, capture: SignalCapture, directory: str | P
     out_dir = Path(directory)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
-    for sid in sorted(result.pipeline.screens):
+    cfg = result.pipeline.cfg
+    for sid in result.screen_ids:
         feats = [f for f in result.features if f.screen_id == sid]
         if not feats:
             continue
         alerts = [a for a in result.alerts if a.screen_id == sid]
-        t_first = result.pipeline.screens[sid].t_first or feats[0].time
-        written.append(_health_plot(sid, feats, alerts, t_first, result.pipeline.cfg, out_dir))
+        snap = result.snapshot(sid)
+        t_first = snap.t_first or feats[0].time
+        written.append(_health_plot(sid, feats, alerts, t_first, cfg, out_dir))
         if sid in capture.captured:
-            bw, fs = result.pipeline.cfg.pipeline.kalman_bandwidth_hz, result.pipeline.screens[sid].fs
-            res = Resonator(result.pipeline.cfg.screen.drive_hz, fs, bw)
-            settle = int(2 * fs / (2 * np.pi * bw))  # two filter time constants
+            bw, fs = cfg.pipeline.kalman_bandwidth_hz, snap.fs
+            res = Resonator(cfg.screen.drive_hz, fs, bw)
+            settle = int(WARMUP_PERIODS * fs / (2 * np.pi * bw))  # two filter time constants
             written.append(_signals_plot(sid, *capture.captured[sid], t_first, res, settle, out_dir))
-        written.append(_ellipse_plot(sid, feats, result.pipeline, out_dir))
+        written.append(_ellipse_plot(sid, feats, result.pipeline.model, out_dir))
     return written
 
 
-def _health_plot(sid, feats, alerts, t_first, cfg, out_dir) -> Path:
+def _health_plot(sid: str, feats: list[Features], alerts: list[Alert], t_first: float, cfg: MonitorConfig,
+                 out_dir: Path) -> Path:
     t = np.array([f.time - t_first for f in feats])
     h = np.array([np.nan if f.health is None else f.health for f in feats])
     sig = np.array([np.nan if f.health_sigma is None else f.health_sigma for f in feats])
@@ -92,7 +99,8 @@ def _health_plot(sid, feats, alerts, t_first, cfg, out_dir) -> Path:
     return path
 
 
-def _signals_plot(sid, alert_time, blocks, t_first, res, settle, out_dir) -> Path:
+def _signals_plot(sid: str, alert_time: float, blocks: list[CentroidBlock], t_first: float, res: Resonator,
+                  settle: int, out_dir: Path) -> Path:
     data = np.concatenate([b.data for b in blocks], axis=1)
     t = np.concatenate([b.t0 + np.arange(b.n) / b.fs for b in blocks]) - t_first
     smooth, _ = res.run(data, None)  # the pipeline's Kalman smoothing, for the eye
@@ -112,11 +120,11 @@ def _signals_plot(sid, alert_time, blocks, t_first, res, settle, out_dir) -> Pat
     return path
 
 
-def _ellipse_plot(sid, feats, pipeline, out_dir) -> Path:
+def _ellipse_plot(sid: str, feats: list[Features], model: ScreenModel, out_dir: Path) -> Path:
     steady = [f for f in feats if f.state != "unknown"]
     now = (steady or feats)[-1]
     z_now = np.array([complex(*now.phasor[c]) for c in CHANNELS])
-    healthy = pipeline.model.harmonic()
+    healthy = model.harmonic()
     healthy = healthy * (z_now[0] / healthy[0])  # the healthy model at this window's amplitude and phase
     phi = np.linspace(0, 2 * np.pi, 200)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))

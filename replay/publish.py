@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
+
 import zenoh
 
-from monitor.publisher import PacedPublisher
-from monitor.recording import RecordingReader
+from monitor.io.reader import RecordingReader
+from monitor.live.publisher import PacedPublisher
+
+__all__ = ["republish"]
 
 
-def republish(session: zenoh.Session, paths: list, speed: float = 1.0) -> int:
+def republish(session: zenoh.Session, paths: Sequence[str | Path], speed: float = 1.0) -> int:
     """Put every recorded CentroidBlock on its recorded key; ``speed`` × real time (0: at once)."""
     with PacedPublisher(session, speed) as out:
         for path in paths:

@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 import time
 
-from monitor.daemon import format_summary
+from monitor.io.replay import ReplayResult
+from monitor.pipeline.text import format_summary
 
-from .replay import ReplayResult
+__all__ = ["json_lines", "text_report"]
 
 
 def json_lines(result: ReplayResult) -> list[str]:
@@ -26,8 +27,8 @@ def text_report(result: ReplayResult) -> str:
     for f in result.files:
         state = "complete" if f.complete else "CUT SHORT"
         out.append(f"{f.path}: {f.blocks} blocks, {state}")
-    for sid in sorted(result.pipeline.screens):
-        st = result.pipeline.screens[sid]
+    for sid in result.screen_ids:
+        st = result.snapshot(sid)
         s = result.pipeline.summary(sid)
         out += ["", format_summary(s, st.blocks)]
         first = st.t_first if st.t_first is not None else 0.0

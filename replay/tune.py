@@ -3,7 +3,7 @@
 The pipeline runs once per recording; its per-hop decisions (state, location,
 health at each sample time) do not depend on the alert settings, so every
 setting only re-runs the cheap alert state machine
-(:class:`~monitor.alerts.SpringFaultTracker`) over those decisions. Each
+(:class:`~monitor.diagnosis.alerts.SpringFaultTracker`) over those decisions. Each
 setting is scored against the recordings' ``scenario`` metadata:
 
 - detection rate: faulty screens with a ``spring_fault`` alert raised after the
@@ -20,18 +20,20 @@ the quickest. The critical threshold stays at the 20 % replacement limit.
 from __future__ import annotations
 
 import itertools
-import json
 import math
-import sys
-import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
-from monitor.alerts import AlertSettings, SpringFaultTracker
-from monitor.config import MonitorConfig
-from monitor.contract import Alert
+from monitor.diagnosis.alerts import AlertSettings, SpringFaultTracker
+from monitor.errors import MonitorError
+from monitor.io.replay import replay
+from monitor.pipeline.config import MonitorConfig
+from monitor.records import Alert
 
-from .replay import replay
+__all__ = ["Truth", "Screen", "Tuning", "truth_of", "load", "alerts_for", "score", "sweep", "best", "tune",
+           "plot_tradeoff", "format_tuning", "recording_paths"]
 
 WARNING = (0.8, 0.85, 0.9, 0.95)
 ALARM = (0.6, 0.7, 0.75)
@@ -53,7 +55,7 @@ class Screen:
     decisions: list[tuple[float, str, str | None, float | None]]  # (time, state, location, health)
 
 
-def truth_of(meta: dict, t_first: float, t_last: float) -> Truth:
+def truth_of(meta: dict[str, str], t_first: float, t_last: float) -> Truth:
     group = meta.get("fault_group") or None
     if group is not None and float(meta.get("health", "1") or 1) >= 1.0:
         group = None
@@ -61,18 +63,19 @@ def truth_of(meta: dict, t_first: float, t_last: float) -> Truth:
     return Truth(meta["screen_id"], group, onset, (t_last - t_first) / 3600)
 
 
-def load(recordings: list, config: MonitorConfig) -> tuple[list[Screen], list[str]]:
+def load(recordings: Sequence[Path], config: MonitorConfig) -> tuple[list[Screen], list[str]]:
     """Run each recording through the pipeline once; returns the labelled screens and notes."""
     screens, notes = [], []
     for path in recordings:
         result = replay([path], config)
         metas = {m["screen_id"]: m for f in result.files for m in f.scenarios if "screen_id" in m}
-        for sid, st in sorted(result.pipeline.screens.items()):
+        for sid in result.screen_ids:
             if sid not in metas:
                 notes.append(f"{path}: screen {sid} has no scenario metadata; left out")
                 continue
+            st = result.snapshot(sid)
             feats = [f for f in result.features if f.screen_id == sid]
-            screens.append(Screen(truth_of(metas[sid], st.t_first, st.t_last),
+            screens.append(Screen(truth_of(metas[sid], st.t_first or 0.0, st.t_last or 0.0),
                                   [(f.time, f.state, f.location, f.health) for f in feats]))
     return screens, notes
 
@@ -85,7 +88,7 @@ def alerts_for(screen: Screen, settings: AlertSettings) -> list[Alert]:
     return out
 
 
-def score(pairs: list[tuple[Truth, list[Alert]]]) -> dict:
+def score(pairs: list[tuple[Truth, list[Alert]]]) -> dict[str, Any]:
     """Detection rate, false alerts per screen-hour and mean delay from alerts against the truth."""
     faulty = detected = false = 0
     delays = []
@@ -96,13 +99,15 @@ def score(pairs: list[tuple[Truth, list[Alert]]]) -> dict:
             if a.active and not active:
                 raised.append(a)
             active = a.active
-        good = [a for a in raised if truth.fault_group and a.time >= truth.onset and a.location == truth.fault_group]
+        onset = truth.onset
+        good = [a for a in raised if truth.fault_group and onset is not None and a.time >= onset
+                and a.location == truth.fault_group]
         false += len(raised) - len(good[:1]) if good else len(raised)
         if truth.fault_group:
             faulty += 1
             if good:
                 detected += 1
-                delays.append(good[0].time - truth.onset)
+                delays.append(good[0].time - (onset or 0.0))
     return {"detection_rate": detected / faulty if faulty else math.nan,
             "false_per_screen_hour": false / hours if hours else math.nan,
             "mean_delay_s": sum(delays) / len(delays) if delays else math.nan,
@@ -110,7 +115,7 @@ def score(pairs: list[tuple[Truth, list[Alert]]]) -> dict:
             "screen_hours": hours}
 
 
-def sweep(screens: list[Screen], base: AlertSettings) -> list[dict]:
+def sweep(screens: list[Screen], base: AlertSettings) -> list[dict[str, Any]]:
     rows = []
     for w, a, d, h in itertools.product(WARNING, ALARM, ON_DELAY, HYSTERESIS):
         if a >= w:
@@ -121,14 +126,14 @@ def sweep(screens: list[Screen], base: AlertSettings) -> list[dict]:
     return rows
 
 
-def best(rows: list[dict]) -> dict:
-    def key(r):
+def best(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    def key(r: dict[str, Any]) -> tuple[float, ...]:
         delay = r["mean_delay_s"] if not math.isnan(r["mean_delay_s"]) else math.inf
         return (-r["detection_rate"], r["false_per_screen_hour"], delay, -r["on_delay_s"], -r["hysteresis"])
     return min(rows, key=key)
 
 
-def plot_tradeoff(rows: list[dict], chosen: dict, path: Path) -> None:
+def plot_tradeoff(rows: list[dict[str, Any]], chosen: dict[str, Any], path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -149,47 +154,51 @@ def plot_tradeoff(rows: list[dict], chosen: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def format_row(r: dict) -> str:
+def format_row(r: dict[str, Any]) -> str:
     return (f"{r['warning']:7.2f} {r['alarm']:6.2f} {r['on_delay_s']:8.1f} {r['hysteresis']:6.2f} | "
             f"{r['detection_rate']:8.1%} {r['false_per_screen_hour']:10.2f} {r['mean_delay_s']:9.1f}")
 
 
-def run(args) -> int:
-    started = time.monotonic()
-    cfg = MonitorConfig.load(args.config)
-    paths = [p for arg in args.recordings for p in (sorted(Path(arg).glob("*.mcap")) if Path(arg).is_dir()
-                                                    else [Path(arg)])]
-    screens, notes = load(paths, cfg)
-    for n in notes:
-        print(f"note: {n}", file=sys.stderr)
+def recording_paths(args: Sequence[str]) -> list[Path]:
+    """MCAP files, folders expanded to the ``*.mcap`` in them."""
+    return [p for arg in args for p in (sorted(Path(arg).glob("*.mcap")) if Path(arg).is_dir() else [Path(arg)])]
+
+
+@dataclass
+class Tuning:
+    screens: list[Screen]
+    rows: list[dict[str, Any]]  # every setting's scores
+    chosen: dict[str, Any]  # the best row
+    config: MonitorConfig  # the starting settings with the chosen alert settings
+
+
+def tune(screens: list[Screen], config: MonitorConfig) -> Tuning:
+    """Sweep the alert settings on labelled screens and choose the best."""
     if not screens:
-        print("error: no recording with scenario metadata to tune on", file=sys.stderr)
-        return 2
-    rows = sweep(screens, cfg.alerts)
+        raise MonitorError("no recording with scenario metadata to tune on")
+    rows = sweep(screens, config.alerts)
     chosen = best(rows)
-    tuned = replace(cfg, alerts=replace(cfg.alerts, warning=chosen["warning"], alarm=chosen["alarm"],
-                                        on_delay_s=chosen["on_delay_s"], hysteresis=chosen["hysteresis"]))
-    Path(args.out).write_text(tuned.to_toml())
-    plot_tradeoff(rows, chosen, Path(args.png))
-    if args.json:
-        print(json.dumps({"chosen": chosen, "rows": rows, "screens": len(screens)}, indent=2))
-        return 0
+    tuned = replace(config, alerts=replace(config.alerts, warning=chosen["warning"], alarm=chosen["alarm"],
+                                           on_delay_s=chosen["on_delay_s"], hysteresis=chosen["hysteresis"]))
+    return Tuning(screens, rows, chosen, tuned)
+
+
+def format_tuning(t: Tuning, current: AlertSettings, seconds: float, top: int) -> str:
+    """The trade-off table (``top`` rows), the current settings' row and the choice."""
+    screens, rows, chosen = t.screens, t.rows, t.chosen
     faulty = sum(s.truth.fault_group is not None for s in screens)
-    print(f"{len(screens)} labelled screens ({faulty} faulty, {len(screens) - faulty} healthy), "
-          f"{sum(s.truth.hours for s in screens) * 60:.1f} screen-minutes; {len(rows)} settings "
-          f"({time.monotonic() - started:.1f} s)\n")
-    header = f"{'warning':>7} {'alarm':>6} {'on-delay':>8} {'hyst':>6} | {'detected':>8} {'false/h':>10} {'delay s':>9}"
-    print(header)
+    lines = [f"{len(screens)} labelled screens ({faulty} faulty, {len(screens) - faulty} healthy), "
+             f"{sum(s.truth.hours for s in screens) * 60:.1f} screen-minutes; {len(rows)} settings "
+             f"({seconds:.1f} s)\n",
+             f"{'warning':>7} {'alarm':>6} {'on-delay':>8} {'hyst':>6} | {'detected':>8} {'false/h':>10} {'delay s':>9}"]
     ranked = sorted(rows, key=lambda r: (-r["detection_rate"], r["false_per_screen_hour"],
                                          r["mean_delay_s"] if not math.isnan(r["mean_delay_s"]) else math.inf))
-    for r in ranked[: args.top]:
-        print(format_row(r) + ("   <- chosen" if r is chosen else ""))
-    current = next((r for r in rows if (r["warning"], r["alarm"], r["on_delay_s"], r["hysteresis"]) ==
-                    (cfg.alerts.warning, cfg.alerts.alarm, cfg.alerts.on_delay_s, cfg.alerts.hysteresis)), None)
-    if current is not None and current is not chosen:
-        print(format_row(current) + "   <- current settings")
-    print(f"\nchosen: warning {chosen['warning']}, alarm {chosen['alarm']}, on-delay {chosen['on_delay_s']} s, "
-          f"hysteresis {chosen['hysteresis']}: detects {chosen['detected']}/{chosen['faulty_screens']}, "
-          f"{chosen['false_alerts']} false alerts, mean delay {chosen['mean_delay_s']:.1f} s")
-    print(f"wrote {args.out} (use: --config {args.out}) and {args.png}")
-    return 0
+    lines += [format_row(r) + ("   <- chosen" if r is chosen else "") for r in ranked[:top]]
+    now = next((r for r in rows if (r["warning"], r["alarm"], r["on_delay_s"], r["hysteresis"]) ==
+                (current.warning, current.alarm, current.on_delay_s, current.hysteresis)), None)
+    if now is not None and now is not chosen:
+        lines.append(format_row(now) + "   <- current settings")
+    lines.append(f"\nchosen: warning {chosen['warning']}, alarm {chosen['alarm']}, on-delay {chosen['on_delay_s']} s, "
+                 f"hysteresis {chosen['hysteresis']}: detects {chosen['detected']}/{chosen['faulty_screens']}, "
+                 f"{chosen['false_alerts']} false alerts, mean delay {chosen['mean_delay_s']:.1f} s")
+    return "\n".join(lines)

@@ -1,6 +1,6 @@
 import pytest
 
-from monitor.model import ScreenModel
+from monitor.physics.model import ScreenModel
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from monitor.alerts import AlertSettings, SpringFaultTracker
+from monitor.diagnosis.alerts import AlertSettings, SpringFaultTracker
 
 
 def feed(tracker, times, states, locations, healths):

@@ -7,8 +7,8 @@ import time
 
 import zenoh
 
-from monitor.config import MonitorConfig
-from monitor.transport import free_port, loopback, zenoh_config
+from monitor.live.transport import free_port, loopback, zenoh_config
+from monitor.pipeline.config import MonitorConfig
 
 from .zenoh_helpers import live_monitor, wait_for_peer, wait_until
 
@@ -40,10 +40,10 @@ def test_simulate_paces_in_real_time():
 
 
 def test_status_queries_and_stale_sensor(tmp_path):
-    from monitor.alerts import AlertSettings
-    from monitor.model import ScreenModel
-    from monitor.publisher import stream
-    from monitor.scenario import Scenario
+    from monitor.diagnosis.alerts import AlertSettings
+    from monitor.live.publisher import stream
+    from monitor.physics.model import ScreenModel
+    from monitor.physics.scenario import Scenario
 
     cfg = MonitorConfig(alerts=AlertSettings(stale_after_s=1.5))
     alerts = []

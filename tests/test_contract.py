@@ -5,9 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from monitor.config import ConfigError, MonitorConfig
-from monitor.contract import CentroidBlock, InvalidBlock, encode_block, key, parse_block, screen_of_key
-from monitor.model import CHANNELS
+from monitor.constants import CHANNELS
+from monitor.errors import ConfigError
+from monitor.errors import InvalidBlock
+from monitor.io.contract import encode_block, key, parse_block, screen_of_key
+from monitor.pipeline.config import MonitorConfig
+from monitor.records import CentroidBlock
 
 
 def block_json(**over):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from monitor.kalman import Resonator
+from monitor.dsp.kalman import Resonator
 
 F0, FS = 16.167, 1000.0
 

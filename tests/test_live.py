@@ -2,12 +2,12 @@
 
 import json
 
-from monitor.contract import encode_block, parse_block
-from monitor.model import ScreenModel
-from monitor.publisher import stream
-from monitor.recording import RecordingReader
-from monitor.scenario import Scenario
-from monitor.simulator import simulate
+from monitor.io.contract import encode_block, parse_block
+from monitor.io.reader import RecordingReader
+from monitor.live.publisher import stream
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate
 
 from .zenoh_helpers import Collector, client, daemon, live_monitor
 

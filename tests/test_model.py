@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from monitor.model import ModelError, ScreenModel, ellipse_slope, group_positions
-from monitor.params import ParamsError, ScreenParams, load_params
+from monitor.errors import ModelError, ParamsError
+from monitor.physics.model import ScreenModel, ellipse_slope, group_positions
+from monitor.physics.params import ScreenParams, load_params
 
 
 def test_stiffness_is_symmetric_positive_definite(model):

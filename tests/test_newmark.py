@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from monitor.newmark import State, Stepper
+from monitor.physics.newmark import State, Stepper
 
 
 def textbook_newmark(m, c, k, qhat, q0, v0, u, dt, beta=0.25, gamma=0.5):

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from monitor.paper import PAPER
+from monitor.physics.paper import PAPER
 
 
 @pytest.fixture(scope="module")

@@ -5,12 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from monitor.baseline import BaselineStore
-from monitor.config import MonitorConfig, PipelineSettings
-from monitor.contract import CentroidBlock, InvalidBlock, encode_block
+from monitor.errors import InvalidBlock
+from monitor.io.baseline_store import BaselineFiles
+from monitor.io.contract import encode_block
+from monitor.io.feed import feed
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate
 from monitor.pipeline import Features, Pipeline
-from monitor.scenario import Scenario
-from monitor.simulator import simulate
+from monitor.pipeline.config import MonitorConfig, PipelineSettings
+from monitor.records import CentroidBlock
 
 
 def run(p: Pipeline, sc: Scenario, blocks=None):
@@ -65,7 +68,7 @@ def test_gap_raises_and_clears_sensor_stale():
     assert [a.active for a in stale] == [True, False]
     assert stale[0].time == pytest.approx(blocks[199].t_end + 5.0)
     assert stale[1].time == pytest.approx(late[0].t0)
-    assert p.screens["s1"].gaps == 1
+    assert p.snapshot("s1").gaps == 1
 
 
 def test_out_of_order_and_repeated_blocks_are_refused_without_effect():
@@ -84,10 +87,10 @@ def test_out_of_order_and_repeated_blocks_are_refused_without_effect():
 
 def test_feed_counts_bad_payloads_and_never_raises():
     p = Pipeline()
-    block, out = p.feed(b"{not json")
+    block, out = feed(p, b"{not json")
     assert block is None and out == [] and p.rejected["bad_json"] == 1
     b = next(simulate(p.model, Scenario(duration_s=0.1)))
-    block, _ = p.feed(encode_block(b), key_screen="other")
+    block, _ = feed(p, encode_block(b), key_screen="other")
     assert block is None and p.rejected["id_mismatch"] == 1
 
 
@@ -96,12 +99,12 @@ def test_sampling_rate_change_restarts_the_analysis():
     a = list(simulate(p.model, Scenario(duration_s=12, fs=1000.0, seed=1)))
     b = list(simulate(p.model, Scenario(duration_s=14, fs=500.0, block=50, seed=2, t0=a[-1].t_end)))
     feats, _ = run(p, None, a + b)
-    assert p.screens["s1"].fs == 500.0 and feats[-1].state == "healthy"
+    assert p.snapshot("s1").fs == 500.0 and feats[-1].state == "healthy"
 
 
 def test_learned_baseline_is_persisted_and_never_learned_from_a_faulty_screen(tmp_path):
     cfg = MonitorConfig(pipeline=PipelineSettings(baseline="learn", commissioning_s=10.0))
-    store = BaselineStore(tmp_path)
+    store = BaselineFiles(tmp_path)
     p = Pipeline(cfg, baselines=store)
     run(p, Scenario(screen_id="ok", duration_s=30, mass=1.1, seed=3))
     learned = store.load("ok")
@@ -114,7 +117,7 @@ def test_learned_baseline_is_persisted_and_never_learned_from_a_faulty_screen(tm
     bad = Pipeline(cfg, baselines=store)
     run(bad, Scenario(screen_id="sick", duration_s=30, fault_group="B", fault_health=0.5, seed=5))
     assert store.load("sick") is None
-    assert "faulty" in bad.screens["sick"].learner.aborted
+    assert "faulty" in bad.snapshot("sick").learning_aborted
 
 
 def test_noise_estimate_follows_the_sensor():
@@ -149,4 +152,4 @@ def test_a_bogus_future_time_does_not_block_the_stream_for_ever():
         except InvalidBlock as e:
             assert e.reason == "out_of_order"
     assert p.summary("s1")["location"] == "C"  # analysis resumed after 19 refused blocks
-    assert p.screens["s1"].blocks == len(blocks) - 19  # the bogus one counted, 19 refused
+    assert p.snapshot("s1").blocks == len(blocks) - 19  # the bogus one counted, 19 refused

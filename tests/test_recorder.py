@@ -2,9 +2,9 @@
 
 import json
 
-from monitor.contract import Alert
-from monitor.recorder import Recorder, RotatingRecorder
-from monitor.recording import RecordingReader
+from monitor.io.reader import RecordingReader
+from monitor.io.recorder import Recorder, RotatingRecorder
+from monitor.records import Alert
 
 
 def test_rotation_by_size_keeps_every_message(tmp_path):

@@ -11,11 +11,11 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from monitor.model import ScreenModel
-from monitor.publisher import stream
-from monitor.recording import RecordingReader
-from monitor.scenario import Scenario
-from monitor.transport import free_port, loopback, zenoh_config
+from monitor.io.reader import RecordingReader
+from monitor.live.publisher import stream
+from monitor.live.transport import free_port, loopback, zenoh_config
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
 from replay.cli import main as replay_main
 from replay.replay import replay
 

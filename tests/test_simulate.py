@@ -5,12 +5,13 @@ import json
 import numpy as np
 import pytest
 
-from monitor.cli import main
-from monitor.contract import parse_block
-from monitor.model import CHANNELS
-from monitor.recording import RecordingReader
-from monitor.scenario import Scenario, ScenarioError
-from monitor.simulator import simulate
+from monitor.apps.cli import main
+from monitor.constants import CHANNELS
+from monitor.errors import ScenarioError
+from monitor.io.contract import parse_block
+from monitor.io.reader import RecordingReader
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate
 
 
 def _read(path):

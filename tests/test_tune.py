@@ -5,7 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from monitor.config import MonitorConfig
+from monitor.pipeline.config import MonitorConfig
 from replay.replay import replay
 from replay.tune import Truth, score, truth_of
 
@@ -25,7 +25,8 @@ def test_tune_writes_settings_that_replay_to_its_own_report(tmp_path):
     for path in sorted(RECORDINGS.glob("*.mcap")):
         result = replay([path], cfg)
         metas = {m["screen_id"]: m for f in result.files for m in f.scenarios}
-        for sid, st in result.pipeline.screens.items():
+        for sid in result.screen_ids:
+            st = result.snapshot(sid)
             alerts = [a for a in result.alerts if a.screen_id == sid]
             pairs.append((truth_of(metas[sid], st.t_first, st.t_last), alerts))
     replayed = score(pairs)
@@ -35,7 +36,7 @@ def test_tune_writes_settings_that_replay_to_its_own_report(tmp_path):
 
 
 def test_score_counts_false_and_late_alerts():
-    from monitor.contract import Alert
+    from monitor.records import Alert
 
     def alert(t, loc, active=True):
         return Alert("s", t, "spring_fault", "warning", active, loc, None, 0.5, "")

@@ -12,7 +12,7 @@ from contextlib import contextmanager
 
 import zenoh
 
-from monitor.transport import free_port, loopback, zenoh_config
+from monitor.live.transport import free_port, loopback, zenoh_config
 
 
 def wait_until(predicate, timeout: float = 10.0) -> bool:
@@ -95,8 +95,8 @@ def live_monitor(record_dir, config=None, on_alert=None):
 
     Yields (monitor, client session); on exit the client closes, then the monitor stops.
     """
-    from monitor.config import MonitorConfig
-    from monitor.daemon import DaemonOptions, Monitor
+    from monitor.live.daemon import DaemonOptions, Monitor
+    from monitor.pipeline.config import MonitorConfig
 
     port = free_port()
     with zenoh.open(zenoh_config(listen=[loopback(port)])) as session:

@@ -1,0 +1,111 @@
+"""``python -m monitor bench``: CPU cost figures (printed, never asserted).
+
+- the simulator: CPU seconds per 60 s of one screen at 1 kHz;
+- the daemon: CPU of a live monitor (Zenoh receive, validation, pipeline,
+  publishing, MCAP recording) per screen streaming at 1 kHz, with the sensors in
+  another process;
+- replay: screen-seconds replayed per second, i.e. × real time per screen.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..io.replay import replay
+from ..physics.model import ScreenModel
+from ..physics.scenario import Scenario
+from ..physics.simulator import simulate
+
+__all__ = ["bench", "format_bench", "BenchReport", "bench_simulator", "bench_daemon", "bench_replay", "cpu"]
+
+
+def cpu(fn: Callable[[], object]) -> float:
+    """Process CPU seconds spent in ``fn()``."""
+    t = time.process_time()
+    fn()
+    return time.process_time() - t
+
+
+def bench_simulator(model: ScreenModel, seconds: float) -> list[tuple[str, float]]:
+    cases = {
+        "steady, noise": Scenario(duration_s=seconds),
+        "step fault B:0.65": Scenario(duration_s=seconds, fault_group="B", fault_health=0.65, onset_s=seconds / 2),
+        "degrading + load drift": Scenario(duration_s=seconds, fault_group="C", fault_health=0.3,
+                                           degrade=(0, seconds), load_drift=0.1),
+    }
+    def run(sc: Scenario) -> Callable[[], int]:
+        return lambda: sum(1 for _ in simulate(model, sc))
+
+    return [(name, cpu(run(sc))) for name, sc in cases.items()]
+
+
+def bench_daemon(screens: int, seconds: float) -> tuple[float, float, int]:
+    """(monitor CPU s, screen-seconds processed, blocks) for ``screens`` sensors of ``seconds`` each."""
+    import zenoh
+
+    from ..live.daemon import DaemonOptions, Monitor
+    from ..live.transport import free_port, loopback, zenoh_config
+    from ..pipeline.config import MonitorConfig
+
+    port = free_port()
+    with tempfile.TemporaryDirectory() as tmp, zenoh.open(zenoh_config(listen=[loopback(port)])) as session:
+        mon = Monitor(session, MonitorConfig(), DaemonOptions(record_dir=Path(tmp)))
+        ids = [arg for i in range(screens) for arg in ("--screen", f"b{i}")]
+        sensors = subprocess.Popen([sys.executable, "-m", "monitor", "simulate", *ids, "--duration", str(seconds),
+                                    "--speed", "0", "--connect", loopback(port), "--t0", "1765000000"],
+                                   stderr=subprocess.DEVNULL)
+        t = time.process_time()
+        sensors.wait()
+        mon.wait_idle(120)
+        used = time.process_time() - t
+        blocks = mon.counters.accepted
+        mon.stop()
+    return used, blocks * 0.1, blocks
+
+
+def bench_replay(paths: Sequence[Path]) -> tuple[float, float, float]:
+    """(wall s, CPU s, screen-seconds) to replay ``paths``."""
+    t, c = time.perf_counter(), time.process_time()
+    result = replay(paths)
+    wall, used = time.perf_counter() - t, time.process_time() - c
+    data = sum(s.samples / s.fs for s in map(result.snapshot, result.screen_ids))
+    return wall, used, data
+
+
+@dataclass
+class BenchReport:
+    seconds: float  # simulated per case
+    screens: int  # for the daemon figure
+    simulator: list[tuple[str, float]]  # (case, CPU s)
+    daemon: tuple[float, float, int]  # (CPU s, screen-seconds, blocks)
+    recordings: str  # the folder replayed
+    replay: tuple[float, float, float] | None  # (wall s, CPU s, screen-seconds); None: no recordings
+    replayed: list[Path] = field(default_factory=list)
+
+
+def bench(seconds: float = 60.0, screens: int = 10, recordings: str | Path = "recordings") -> BenchReport:
+    """Measure the three figures (the daemon's with ``screens`` sensors in another process)."""
+    sim = bench_simulator(ScreenModel(), seconds)
+    daemon = bench_daemon(screens, seconds)
+    paths = sorted(Path(recordings).glob("*.mcap"))
+    return BenchReport(seconds, screens, sim, daemon, str(recordings), bench_replay(paths) if paths else None, paths)
+
+
+def format_bench(r: BenchReport) -> str:
+    lines = [f"simulator: {r.seconds:g} s of one screen at 1 kHz (Newmark-beta, 4 substeps)"]
+    lines += [f"  {name:26} {s:6.3f} s CPU   ({r.seconds / s:6.0f}x real time)" for name, s in r.simulator]
+    used, data, blocks = r.daemon
+    lines.append(f"\ndaemon: {r.screens} screens x {r.seconds:g} s at 1 kHz streamed over Zenoh ({blocks} blocks)")
+    lines.append(f"  {used:.2f} s CPU for {data:.0f} screen-seconds = {100 * used / data:.2f} % of a core per screen"
+                 f" (so one core carries about {data / used:.0f} screens)")
+    if r.replay is not None:
+        wall, used, data = r.replay
+        lines.append(f"\nreplay: {len(r.replayed)} recordings in {r.recordings}, {data:.0f} screen-seconds")
+        lines.append(f"  {wall:.2f} s wall, {used:.2f} s CPU = {data / wall:.0f}x real time per screen")
+    return "\n".join(lines)

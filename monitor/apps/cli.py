@@ -1,0 +1,205 @@
+"""``python -m monitor``: paper | simulate | run | demo | evaluate | bench.
+
+Each command parses its options, calls the library and prints; errors end as
+one line ``error: ...`` with exit code 2 (:func:`~monitor.apps.cli_common.run_main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from ..io.contract import DEFAULT_PREFIX
+from ..physics.fleet import parse_fleet, scenario_from
+from ..physics.model import ScreenModel
+from ..physics.params import load_params
+from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
+from .cli_common import add_zenoh_options, run_main, session_from_args, setup_logging
+
+__all__ = ["main", "build_parser", "scenarios_from_args"]
+
+
+def _model(args: argparse.Namespace) -> ScreenModel:
+    return ScreenModel(load_params(args.screen_params)) if getattr(args, "screen_params", None) else ScreenModel()
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from ..diagnosis.reproduce import reproduce
+    from .paper_report import format_report
+
+    r = reproduce(_model(args))
+    print(json.dumps(r, indent=2) if args.json else format_report(r))
+    return 0
+
+
+def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
+    """The simulated screens: a fleet file, or one scenario per ``--screen``."""
+    if args.fleet:
+        return parse_fleet(Path(args.fleet).read_text())
+    base = {"duration_s": args.duration, "fs": args.fs, "block": args.block, "mass": args.mass,
+            "load_drift": args.load_drift, "force": args.force, "ramp_s": args.ramp,
+            "noise_um": args.noise, "onset_s": args.onset, "drive_hz": args.drive_hz}
+    optional = {"fault": args.fault, "degrade": args.degrade, "clear_s": args.clear, "t0": args.t0}
+    base.update({k: v for k, v in optional.items() if v is not None and v != ""})
+    ids = args.screen or ["s1"]
+    return [scenario_from({**base, "screen_id": sid, "seed": args.seed + i}) for i, sid in enumerate(ids)]
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .simulate import publish_live, write_simulation
+
+    scenarios = scenarios_from_args(args)
+    model = _model(args)
+    if args.t0 is None:  # screens that do not set their own t0 start now
+        now = round(time.time(), 3)
+        scenarios = [replace(s, t0=now) if s.t0 == Scenario.t0 else s for s in scenarios]
+    if args.out:
+        n = write_simulation(model, scenarios, Path(args.out), args.prefix)
+        print(f"wrote {n} blocks of {len(scenarios)} screen(s) to {args.out}", file=sys.stderr)
+        return 0
+    ids = ", ".join(sc.screen_id for sc in scenarios)
+    print(f"publishing {ids} on {args.prefix}/<id>/centroid at {args.speed:g}x real time", file=sys.stderr)
+    n = publish_live(session_from_args(args), model, scenarios, args.prefix, args.speed)
+    print(f"published {n} blocks", file=sys.stderr)
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    import signal
+    import threading
+
+    from ..live.daemon import DaemonOptions, serve
+    from ..pipeline.config import MonitorConfig
+
+    setup_logging(args.log_level)
+    cfg = MonitorConfig.load(args.config)
+    opts = DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
+                         rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
+                         state_dir=Path(args.state_dir) if args.state_dir else None,
+                         summary_every_s=args.summary_every)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration)
+    for line in mon.summary_lines():
+        print(line)
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import format_ending, run_demo
+
+    setup_logging("ERROR")  # the demo prints alerts itself
+    record_dir = Path(args.record_dir)
+    result = run_demo(args.duration, args.speed, record_dir, lambda line: print(line, flush=True))
+    print(format_ending(result, record_dir))
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from ..pipeline.config import MonitorConfig
+    from .evaluate import evaluate, format_text
+
+    result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config))
+    print(json.dumps(result, indent=2) if args.json else format_text(result))
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import bench, format_bench
+
+    print(format_bench(bench(args.seconds, args.screens, args.recordings)))
+    return 0
+
+
+def _add_sim_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--screen", action="append", help="screen id (repeatable); default s1")
+    p.add_argument("--fleet", help="TOML fleet file: one scenario per screen (overrides the options below)")
+    p.add_argument("--fault", help="GROUP:HEALTH, e.g. B:0.65")
+    p.add_argument("--onset", type=float, default=0.0, help="s: the step fault appears here (default 0)")
+    p.add_argument("--degrade", help="START:END s: health falls linearly from 1 to the fault's value")
+    p.add_argument("--clear", type=float, help="s: the fault is repaired here")
+    p.add_argument("--mass", type=float, default=1.0, help="material-mass factor (x m2, default 1)")
+    p.add_argument("--load-drift", type=float, nargs="?", const=0.1, default=0.0,
+                   help="slow random load variation, fraction of m2 (default off; bare flag: 0.1)")
+    p.add_argument("--force", type=float, default=1.0, help="exciting-force factor (default 1)")
+    p.add_argument("--drive-hz", type=float, help="exciter frequency, Hz (default: the screen's 16.167)")
+    p.add_argument("--ramp", type=float, default=0.0, help="start-up ramp duration, s (default 0: running)")
+    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_UM,
+                   help=f"white noise, um RMS on x,y,z and urad RMS on angles (default {DEFAULT_NOISE_UM:g})")
+    p.add_argument("--duration", type=float, default=60.0, help="s (default 60)")
+    p.add_argument("--fs", type=float, default=1000.0, help="sampling rate, Hz (default 1000)")
+    p.add_argument("--block", type=int, default=100, help="samples per block (default 100)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--t0", type=float, help="UNIX time of the first sample (default: now)")
+    p.add_argument("--screen-params", help="TOML file describing another screen (default: Table 1)")
+
+
+def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("run", help="the monitor daemon: subscribe, analyse, alert, publish, record")
+    add_zenoh_options(p)
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
+    p.add_argument("--config", help="monitor settings TOML (see README); default: built-in")
+    p.add_argument("--record-dir", default="monitor-recordings", help="MCAP folder (default monitor-recordings)")
+    p.add_argument("--no-record", action="store_true", help="do not record")
+    p.add_argument("--rotate-mb", type=float, default=256.0, help="start a new file past this size (default 256)")
+    p.add_argument("--rotate-min", type=float, default=60.0, help="start a new file after this long (default 60)")
+    p.add_argument("--state-dir", help="folder for learned baselines (with baseline = \"learn\")")
+    p.add_argument("--summary-every", type=float, default=30.0, help="s between health summary lines")
+    p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until signalled)")
+    p.add_argument("--log-level", default="INFO")
+    p.set_defaults(func=cmd_run)
+
+
+def _add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("evaluate", help="both estimators on a scenario grid, through the real pipeline")
+    p.add_argument("--quick", action="store_true", help="a small corner of the grid (seconds, for tests)")
+    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_UM, help="um / urad RMS (default 10)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=float, default=24.0, help="s simulated per case (default 24)")
+    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per core)")
+    p.add_argument("--config", help="monitor settings TOML")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("bench", help="print CPU cost figures")
+    p.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per case (default 60)")
+    p.add_argument("--screens", type=int, default=10, help="screens for the daemon figure (default 10)")
+    p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
+    p.set_defaults(func=cmd_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m monitor", description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("paper", help="the model beside the paper's tables")
+    p.add_argument("--json", action="store_true", help="one JSON object instead of tables")
+    p.add_argument("--screen-params", help="TOML file describing another screen")
+    p.set_defaults(func=cmd_paper)
+
+    p = sub.add_parser("simulate", help="simulated sensor: to an MCAP file (--out) or over Zenoh")
+    _add_sim_options(p)
+    p.add_argument("--out", help="write an MCAP recording as fast as possible, no network")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
+    p.add_argument("--speed", type=float, default=1.0, help="live: x real time (default 1; 0: no pacing)")
+    add_zenoh_options(p)
+    p.set_defaults(func=cmd_simulate)
+
+    _add_run(sub)
+    p = sub.add_parser("demo", help="simulated screens -> live monitor over Zenoh, alerts, recording")
+    p.add_argument("--duration", type=float, default=150.0, help="s of screen time (default 150)")
+    p.add_argument("--speed", type=float, default=4.0, help="x real time (default 4: under 40 s)")
+    p.add_argument("--record-dir", default="demo-recordings", help="where the recording goes")
+    p.set_defaults(func=cmd_demo)
+    _add_checks(sub)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return run_main(lambda: int(args.func(args)))

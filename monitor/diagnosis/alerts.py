@@ -1,0 +1,122 @@
+"""Alerts that do not chatter: levels with on-delay, hysteresis and a clear delay.
+
+Each hop gives a decision (state, location, health) at a sample time. The
+level it asks for is the worst threshold the health is at or below
+(``critical`` ≤ 0.20, the paper's replacement limit; ``alarm`` ≤ 0.70;
+``warning`` ≤ 0.90 by default). A level is raised, or raised further, only
+after it has been asked for continuously for ``on_delay_s``; it is lowered or
+cleared only after the health has stayed above its threshold plus
+``hysteresis`` for ``clear_delay_s``. ``unknown`` windows (start-up, stops)
+neither raise nor clear. Times are the samples' own times, so live and replay
+agree.
+
+>>> t = SpringFaultTracker("s1", AlertSettings(on_delay_s=2, clear_delay_s=2))
+>>> [a.level for k in range(6) for a in t.update(float(k), "faulty", "B", 0.6)]
+['alarm']
+>>> [a.active for k in range(6, 12) for a in t.update(float(k), "healthy", None, 1.0)]
+[False]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..constants import LEVELS, SIDE, AlertKind, Level, State
+from ..records import Alert
+
+__all__ = ["AlertSettings", "SpringFaultTracker"]
+
+
+@dataclass(frozen=True)
+class AlertSettings:
+    warning: float = 0.90  # health at or below: warning
+    alarm: float = 0.70
+    critical: float = 0.20  # the replacement limit
+    on_delay_s: float = 5.0
+    clear_delay_s: float = 10.0
+    hysteresis: float = 0.03
+    stale_after_s: float = 5.0  # no data for this long: sensor_stale
+
+    def threshold(self, level: str) -> float:
+        """The health threshold of ``level`` (0..1)."""
+        return {"warning": self.warning, "alarm": self.alarm, "critical": self.critical}[level]
+
+    def level_for(self, health: float, margin: float = 0.0) -> Level | None:
+        """Worst level whose threshold (+ margin) the health is at or below."""
+        for level in reversed(LEVELS):
+            if health <= self.threshold(level) + margin:
+                return Level(level)
+        return None
+
+
+def _rank(level: str | None) -> int:
+    return 0 if level is None else LEVELS.index(level) + 1
+
+
+class SpringFaultTracker:
+    """The ``spring_fault`` alert of one screen."""
+
+    def __init__(self, screen_id: str, settings: AlertSettings):
+        self.screen_id, self.s = screen_id, settings
+        self.level: Level | None = None  # active level, None when clear
+        self.location: str | None = None
+        self._up_since: float | None = None  # when a higher level was first asked for
+        self._down_since: float | None = None  # when a lower level was first allowed
+        self._loc_since: float | None = None
+        self.raised = 0  # alerts raised (not counting level changes and clears)
+
+    def update(self, time: float, state: str, location: str | None, health: float | None) -> list[Alert]:
+        """Advance to one hop's decision; returns the alerts to send (usually none)."""
+        if state == State.UNKNOWN:
+            return []
+        s = self.s
+        wanted = s.level_for(health) if state == State.FAULTY and health is not None else None
+        # the level the health still holds once hysteresis is granted to the current one
+        held = s.level_for(health, s.hysteresis) if state == State.FAULTY and health is not None else None
+        out: list[Alert] = []
+        if _rank(wanted) > _rank(self.level):
+            self._down_since = None
+            self._up_since = time if self._up_since is None else self._up_since
+            if time - self._up_since >= s.on_delay_s:
+                first = self.level is None
+                self.level, self.location = wanted, location
+                self._up_since = None
+                self.raised += first
+                out.append(self._alert(time, True, health, "raised" if first else "raised to"))
+            return out
+        self._up_since = None
+        if self.level is None:
+            return out
+        if _rank(held) < _rank(self.level):
+            self._down_since = time if self._down_since is None else self._down_since
+            if time - self._down_since >= s.clear_delay_s:
+                self._down_since = None
+                if held is None:
+                    out.append(self._alert(time, False, health, "cleared"))
+                    self.level, self.location = None, None
+                else:
+                    self.level = held
+                    out.append(self._alert(time, True, health, "lowered to"))
+            return out
+        self._down_since = None
+        if state == State.FAULTY and location != self.location:
+            self._loc_since = time if self._loc_since is None else self._loc_since
+            if time - self._loc_since >= s.on_delay_s:
+                self.location, self._loc_since = location, None
+                out.append(self._alert(time, True, health, "moved to"))
+        else:
+            self._loc_since = None
+        return out
+
+    def _alert(self, time: float, active: bool, health: float | None, verb: str) -> Alert:
+        loc = self.location
+        side = SIDE[loc] if loc else None
+        if active:
+            msg = (f"spring group {loc} ({side} end) {verb} {self.level}: health {health:.0%}"
+                   if verb != "moved to" else f"spring fault {verb} group {loc} ({side} end): health {health:.0%}")
+            if self.level == "critical":
+                msg += " - at the replacement limit, replace the springs"
+        else:
+            msg = f"spring fault {verb}" + (f": health {health:.0%}" if health is not None else "")
+        return Alert(self.screen_id, time, AlertKind.SPRING_FAULT, self.level or Level.WARNING, active, loc, side,
+                     None if health is None else round(float(health), 4), msg)

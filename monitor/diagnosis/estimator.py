@@ -1,0 +1,194 @@
+"""Model-based diagnosis: fit the 6-DOF model to a window's complex amplitudes.
+
+Measured: Z (6 complex amplitudes at the running frequency ω) and their noise
+variances v (E|noise|²). Model: Z ≈ c·G(g, h, μ, ω), where G is the response
+of the model with group g at health h and material-mass factor μ, and the
+complex scale c (force magnitude and phase) is a nuisance solved in closed form.
+Ratios of the six responses do not depend on force or phase; they depend on load
+only weakly and through the model, so μ is fitted too.
+
+χ²(G) = 2·(Σ|Z|²/v − |Σ Ḡ Z/v|² / Σ|G|²/v) for the best c. Each group's fault
+hypothesis minimises χ² over (h, μ, c), the healthy one over (μ, c) at h = 1, all five
+at once by batched Gauss-Newton with step halving (a grid gives the first start; later
+windows start from the previous fit). σ_h comes from the curvature of χ² (Δχ² = 1).
+
+>>> import numpy as np
+>>> from monitor.physics.model import ScreenModel
+>>> m = ScreenModel()
+>>> z = 0.9 * np.exp(0.3j) * m.harmonic({"C": 0.6}, 1.1)
+>>> e = ModelEstimator(m).fit(z, np.full(6, 1e-16), m.params.omega_rad_s)
+>>> e.group, round(float(e.health), 3), round(float(e.mass_factor), 2), round(e.force_scale, 2)
+('C', 0.6, 1.1, 0.9)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..constants import GROUPS
+from ..physics.model import ScreenModel, dynamic_stiffness, group_stiffness
+from .gauss_newton import H_MIN, MU_RANGE, GaussNewton, Linearised, chi2_best_scale
+
+__all__ = ["ModelEstimator", "Estimate", "GroupFit", "DOF", "H_MIN", "MU_RANGE"]
+
+# χ², h, μ, c per hypothesis and their (n, 4, 4) parameter covariances
+Refined = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class GroupFit:
+    """The best fit of one group's fault hypothesis."""
+
+    chi2: float
+    health: float
+    mass_factor: float
+    sigma: float  # of the health
+    force_scale: float
+    mass_sigma: float = float("inf")
+    force_sigma: float = float("inf")
+
+
+DOF = 2 * 6 - 4  # degrees of freedom of a fit: 12 real residuals, 4 parameters
+
+
+@dataclass
+class Estimate:
+    """Every group's fault hypothesis against the healthy one, for one window."""
+
+    groups: list[GroupFit]  # per group A..D
+    chi2_healthy: float
+    mass_factor_healthy: float  # μ of the healthy hypothesis' fit
+
+    @property
+    def best(self) -> GroupFit:
+        """The fit of the group this window alone favours."""
+        return min(self.groups, key=lambda f: f.chi2)
+
+    @property
+    def group(self) -> str:
+        return GROUPS[self.groups.index(self.best)]
+
+    @property
+    def health(self) -> float:
+        return self.best.health
+
+    @property
+    def health_sigma(self) -> float:
+        return self.best.sigma
+
+    @property
+    def mass_factor(self) -> float:
+        return self.best.mass_factor
+
+    @property
+    def force_scale(self) -> float:
+        """|c|: exciting force relative to the screen's nominal."""
+        return self.best.force_scale
+
+    @property
+    def chi2_fault(self) -> float:
+        return self.best.chi2
+
+    @property
+    def evidence(self) -> float:
+        """Δχ² of the fault hypothesis over the healthy screen (≥ 0)."""
+        return max(self.chi2_healthy - self.chi2_fault, 0.0)
+
+
+class ModelEstimator:
+    """Fits (group, health, mass) with force scale and phase as nuisance parameters."""
+
+    def __init__(self, model: ScreenModel):
+        self.model = model
+        p = model.params
+        self._k_groups = group_stiffness(p)
+        self._k_all = self._k_groups.sum(axis=0)
+        self._m0 = model.mass_matrix(0.0)
+        self._m_material = model.mass_matrix(1.0) - self._m0
+        self._rhs = -1j * model.force_vector()
+        self._a, self._b = p.rayleigh_a, p.rayleigh_b
+
+    def responses(self, group: int, h: np.ndarray, mu: np.ndarray, omega: float) -> np.ndarray:
+        """G for arrays of health and mass factor (same shape S): (S..., 6) complex."""
+        h, mu = np.broadcast_arrays(np.asarray(h, float), np.asarray(mu, float))
+        k = self._k_all + (h[..., None, None] - 1.0) * self._k_groups[group]
+        m = self._m0 + mu[..., None, None] * self._m_material
+        d = dynamic_stiffness(k, m, omega, self._a, self._b)
+        return np.linalg.solve(d, np.broadcast_to(self._rhs, d.shape[:-1])[..., None])[..., 0]
+
+    chi2 = staticmethod(chi2_best_scale)
+
+    def _refine(self, z: np.ndarray, w: np.ndarray, groups: Sequence[int], h: Sequence[float],
+                mu: Sequence[float], free_h: Sequence[bool], omega: float, iterations: int) -> Refined:
+        """Gauss-Newton on (h, μ, Re c, Im c) for several hypotheses at once (batched solves).
+
+        ``groups``, ``h``, ``mu``, ``free_h``: one entry per hypothesis; a hypothesis with
+        ``free_h`` False keeps h fixed (the healthy screen, h = 1). Returns arrays of χ², h,
+        μ, c and the parameter covariances (n, 4, 4).
+        """
+        lin = self._linearise(np.asarray(groups), omega)
+        gn = GaussNewton(lin, z, w, np.array(h, float), np.array(mu, float), np.asarray(free_h, bool))
+        for _ in range(iterations):
+            step = gn.step()
+            if step is None:
+                break  # converged (health is reported to 1e-4)
+            gn.line_search(step)
+        try:
+            cov = np.linalg.inv(gn.jtj)
+        except np.linalg.LinAlgError:
+            cov = np.full_like(gn.jtj, np.inf)
+        return gn.chi, gn.h, gn.mu, gn.c, cov
+
+    def _linearise(self, groups: np.ndarray, omega: float) -> Linearised:
+        """D(h, μ) = d0 + h·dd_h + μ·dd_mu: the dynamic stiffness, linear in both."""
+        dd_h = (1 + 1j * omega * self._b) * self._k_groups[groups]
+        dd_mu = (-(omega**2) + 1j * omega * self._a) * self._m_material
+        k0 = self._k_all - self._k_groups[groups]
+        d0 = dynamic_stiffness(k0, self._m0, omega, self._a, self._b)
+        rhs = np.broadcast_to(self._rhs, (len(groups), 6))[..., None]
+        return Linearised(d0, dd_h, dd_mu, rhs)
+
+    def fit(self, z: np.ndarray, var: np.ndarray, omega: float, prior: Estimate | None = None) -> Estimate:
+        """Fit one window: Z (6 complex), var (6, E|noise|²), ω (rad/s).
+
+        Every group is fitted (its χ² is kept in ``Estimate.groups``): A and D, or B and
+        C, differ mainly in θz, which load also moves, so a pair can be close in one
+        window and is told apart by accumulating windows. ``prior``, the previous
+        window's estimate, only sets the starting points.
+        """
+        w = 1.0 / np.maximum(var, 1e-300)
+        starts, mu_start_h, iterations = self._starts(z, w, omega, prior)
+        hyp = [0, 0, 1, 2, 3]  # the healthy screen, then a fault in each group
+        chi, h, mu, c, cov = self._refine(
+            z, w, hyp, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],
+            [False, True, True, True, True], omega, iterations)
+        return _estimate(chi, h, mu, c, cov)
+
+    def _starts(self, z: np.ndarray, w: np.ndarray, omega: float,
+                prior: Estimate | None) -> tuple[list[tuple[float, float]], float, int]:
+        """Starting (h, μ) per group, the healthy hypothesis' μ and the iteration budget."""
+        if prior is None:  # coarse start: healthy μ, then every group over health in one batched solve
+            _, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [1.0], [False], omega, 20)
+            hs = np.linspace(H_MIN, 1.0, 20)
+            starts = [(float(hs[int(np.argmin(self.chi2(z, w, self.responses(g, hs, mu_h[0], omega))[0]))]),
+                      float(mu_h[0])) for g in range(4)]
+            return starts, float(mu_h[0]), 20
+        # the previous, overlapping window's fit: a few steps suffice to track it
+        return [(f.health, f.mass_factor) for f in prior.groups], prior.mass_factor_healthy, 1
+
+
+def _sd(v: np.ndarray) -> np.ndarray:
+    return np.where(np.isfinite(v) & (v > 0), np.sqrt(np.abs(v)), np.inf)
+
+
+def _estimate(chi: np.ndarray, h: np.ndarray, mu: np.ndarray, c: np.ndarray, cov: np.ndarray) -> Estimate:
+    """The five hypotheses' fits (healthy first) as an :class:`Estimate`, σ from the covariances."""
+    u = np.stack([c.real, c.imag], axis=1) / np.abs(c)[:, None]  # d|c| / d(Re c, Im c)
+    var_c = np.einsum("ni,nij,nj->n", u, cov[:, 2:, 2:], u)
+    sig_h, sig_mu, sig_c = _sd(cov[:, 0, 0]), _sd(cov[:, 1, 1]), _sd(var_c)
+    fits = [GroupFit(float(chi[i]), float(h[i]), float(mu[i]), float(sig_h[i]), float(abs(c[i])),
+                     float(sig_mu[i]), float(sig_c[i])) for i in range(1, 5)]
+    return Estimate(fits, float(chi[0]), float(mu[0]))

@@ -1,0 +1,110 @@
+"""Batched, bounded Gauss-Newton for the model fit of :mod:`monitor.diagnosis.estimator`.
+
+Each hypothesis (the healthy screen, or a fault in one group) has parameters
+(h, μ, Re c, Im c): health 0 < h ≤ 1, material-mass factor μ and the complex
+force scale c. All hypotheses are iterated at once with batched solves; a step
+that does not lower χ² is halved (at most six times), h and μ are clipped to
+their bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["H_MIN", "MU_RANGE", "Linearised", "GaussNewton", "chi2_best_scale"]
+
+H_MIN = 0.05  # lowest health fitted
+MU_RANGE = (0.5, 1.6)  # material-mass factors fitted
+
+
+def chi2_best_scale(z: np.ndarray, w: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """χ² and best complex scale c for each model response in ``g`` (..., 6); w = 1/v."""
+    zz = np.sum(np.abs(z) ** 2 * w)
+    gz = np.sum(np.conj(g) * z * w, axis=-1)
+    gg = np.sum(np.abs(g) ** 2 * w, axis=-1)
+    return 2.0 * (zz - np.abs(gz) ** 2 / gg), gz / gg
+
+
+@dataclass(frozen=True)
+class Linearised:
+    """The dynamic stiffness of each hypothesis, D = d0 + h·dd_h + μ·dd_mu, and the load −i·Q̂."""
+
+    d0: np.ndarray  # (n, 6, 6)
+    dd_h: np.ndarray  # (n, 6, 6)
+    dd_mu: np.ndarray  # (6, 6)
+    rhs: np.ndarray  # (n, 6, 1)
+
+    def evaluate(self, h: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """D and the responses G = D⁻¹(−i·Q̂) at health ``h`` and mass factor ``mu`` (n,)."""
+        d = self.d0 + h[:, None, None] * self.dd_h + mu[:, None, None] * self.dd_mu
+        return d, np.linalg.solve(d, self.rhs)[..., 0]
+
+
+class GaussNewton:
+    """The iterate of :meth:`~monitor.diagnosis.estimator.ModelEstimator._refine`: bounded Gauss-Newton with step halving."""
+
+    LO, HI = np.array([H_MIN, MU_RANGE[0]]), np.array([1.0, MU_RANGE[1]])
+
+    def __init__(self, lin: Linearised, z: np.ndarray, w: np.ndarray, h: np.ndarray, mu: np.ndarray,
+                 free: np.ndarray):
+        self.lin, self.z, self.free = lin, z, free
+        self.sw = np.sqrt(2.0 * w)
+        self.h, self.mu = h, mu
+        self.d, self.g = lin.evaluate(h, mu)
+        _, self.c = chi2_best_scale(z, w, self.g)
+        self.chi = self._chi(self.c, self.g)
+        n = len(h)
+        self.jtj = np.tile(np.eye(4), (n, 1, 1))
+        self.done = np.zeros(n, bool)  # converged, or no step improves χ²
+
+    def _chi(self, c: np.ndarray, g: np.ndarray) -> np.ndarray:
+        return np.sum(np.abs(self.sw * (self.z - c[:, None] * g)) ** 2, axis=1)
+
+    def step(self) -> np.ndarray | None:
+        """The Gauss-Newton step (n, 4), or None once every hypothesis has converged."""
+        lin, c, g, sw = self.lin, self.c, self.g, self.sw
+        cols = np.empty((len(g), 6, 4), complex)
+        cols[..., :2] = c[:, None, None] * np.linalg.solve(  # dG/dh, dG/dμ = −D⁻¹ (∂D) G
+            self.d, -np.stack([(lin.dd_h @ g[..., None])[..., 0], g @ lin.dd_mu.T], axis=-1))
+        cols[..., 2], cols[..., 3] = g, 1j * g
+        cols[~self.free, :, 0] = 0.0
+        jc = cols * -sw[None, :, None]
+        jac = np.concatenate([jc.real, jc.imag], axis=1)  # (n, 12, 4)
+        e = sw * (self.z - c[:, None] * g)
+        res = np.concatenate([e.real, e.imag], axis=1)
+        jt = jac.transpose(0, 2, 1)
+        self.jtj = jt @ jac
+        self.jtj[~self.free, 0, 0] = 1.0
+        step = np.linalg.solve(self.jtj, -(jt @ res[..., None]))[..., 0]
+        # a parameter held at a bound by a step pushing outward stays there
+        x = np.stack([self.h, self.mu], axis=1)
+        step[:, :2] *= ~(((x >= self.HI) & (step[:, :2] > 0)) | ((x <= self.LO) & (step[:, :2] < 0)))
+        self.done |= np.all(np.abs(step[:, :2]) < 1e-5, axis=1)
+        if self.done.all():
+            return None
+        step[self.done] = 0.0
+        return step
+
+    def line_search(self, step: np.ndarray) -> None:
+        """Step halving: χ² never rises, h and μ stay in bounds."""
+        improved = np.zeros(len(step), bool)
+        x = np.stack([self.h, self.mu], axis=1)
+        for _ in range(6):
+            x1 = np.minimum(np.maximum(x + step[:, :2], self.LO), self.HI)
+            c1 = self.c + step[:, 2] + 1j * step[:, 3]
+            d1, g1 = self.lin.evaluate(x1[:, 0], x1[:, 1])
+            chi1 = self._chi(c1, g1)
+            ok = chi1 <= self.chi + 1e-9
+            improved |= ok
+            if ok.all():
+                self.h, self.mu, self.c, self.chi, self.d, self.g = x1[:, 0], x1[:, 1], c1, chi1, d1, g1
+                break
+            self.h, self.mu = np.where(ok, x1[:, 0], self.h), np.where(ok, x1[:, 1], self.mu)
+            self.c, self.chi = np.where(ok, c1, self.c), np.where(ok, chi1, self.chi)
+            self.d, self.g = np.where(ok[:, None, None], d1, self.d), np.where(ok[:, None], g1, self.g)
+            x = np.stack([self.h, self.mu], axis=1)
+            step[ok] = 0.0
+            step = step / 2
+        self.done |= ~improved

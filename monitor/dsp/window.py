@@ -1,0 +1,113 @@
+"""Rolling window of segment summaries, and the window's complex amplitudes.
+
+Each incoming block is Kalman-filtered and cut into segments of at most 0.1 s;
+a :class:`Segment` keeps the segment's demodulated phasor (6 complex), the
+energy of the third difference of the filter residual (a white-noise measure
+the 16 Hz signal cannot leak into: it is attenuated by (ω/fs)³ ≈ 1e-3) and its
+sample count. :class:`Rolling` keeps the last
+``window_s`` seconds of segments. :func:`amplitudes` turns a window into the
+complex amplitudes Z at the running frequency, their noise variances and the
+steadiness measures that tell start-up and run-down apart from steady running.
+
+>>> r = Rolling(window_s=1.0)
+>>> for i in range(15):
+...     r.update(Segment(t=0.1 * i + 0.05, dt=0.1, n=100, phasor=np.ones(6, complex), noise2=np.zeros(6)))
+>>> len(r), round(r.span, 2)
+(10, 1.0)
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kalman import Resonator
+
+__all__ = ["Segment", "Rolling", "WindowAmplitudes", "amplitudes"]
+
+REL_FLOOR = 2e-5  # relative precision floor of a complex amplitude
+ABS_FLOOR = 1e-12  # m or rad
+
+
+@dataclass
+class Segment:
+    """A ≤0.1 s piece of one screen's filtered signal."""
+
+    t: float  # mid time, s since the screen's reference time
+    dt: float  # duration, s
+    n: int  # samples
+    phasor: np.ndarray  # (6,) mean of z·e^{-iψ}: complex amplitude at the design frequency
+    noise2: np.ndarray  # (6,) sum of squared third differences of the filter residual
+
+
+class Rolling:
+    """The last ``window_s`` seconds of segments (by their own sample times)."""
+
+    def __init__(self, window_s: float):
+        self.window_s = window_s
+        self._items: deque[Segment] = deque()
+
+    def update(self, seg: Segment) -> None:
+        self._items.append(seg)
+        while self._items and self._items[-1].t - self._items[0].t >= self.window_s - 1e-9:
+            self._items.popleft()
+
+    def clear(self) -> None:
+        self._items.clear()
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    @property
+    def span(self) -> float:
+        """Seconds covered, first segment's start to last one's end (segments of equal length)."""
+        if not self._items:
+            return 0.0
+        return self._items[-1].t - self._items[0].t + self._items[-1].dt
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Times (k,), sample counts (k,), phasors (k, 6), noise energies (k, 6)."""
+        items = self._items
+        return (np.array([s.t for s in items]), np.array([s.n for s in items]),
+                np.array([s.phasor for s in items]), np.array([s.noise2 for s in items]))
+
+
+@dataclass
+class WindowAmplitudes:
+    """What a window says about the screen's steady harmonic motion."""
+
+    z: np.ndarray  # (6,) complex amplitudes at the running frequency, q = Re(Z e^{iωt}), m and rad
+    var: np.ndarray  # (6,) noise variance E|δZ|²
+    frequency_hz: float
+    amplitude_spread: float  # (max − min)/mean of the main channel's segment amplitudes
+    phase_rms: float  # rad: residual of the linear phase fit (frequency not steady when large)
+    samples: int
+
+
+def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
+    """Complex amplitudes of the window at its running frequency (phase-slope estimate)."""
+    t, n, ph, noise2 = rolling.arrays()
+    main = int(np.argmax(np.abs(ph).sum(axis=0)))
+    mag = np.abs(ph[:, main])
+    phase = np.unwrap(np.angle(ph[:, main]))
+    wts = n * mag**2
+    if len(t) > 1:
+        tm, pm = np.average(t, weights=wts), np.average(phase, weights=wts)
+        slope = float(np.sum(wts * (t - tm) * (phase - pm)) / max(np.sum(wts * (t - tm) ** 2), 1e-30))  # rad/s
+        fit = pm + slope * (t - tm)
+        phase_rms = float(np.sqrt(np.average((phase - fit) ** 2, weights=wts)))
+    else:
+        slope, phase_rms = 0.0, 0.0
+    t_end = t[-1]
+    derot = np.exp(-1j * slope * (t - t_end))  # refer every segment to the window's end
+    z = np.sum(ph * (n * derot)[:, None], axis=0) / n.sum()
+    omega = 2 * math.pi * res.f0_hz + slope
+    z = z / res.response(omega / res.fs)  # the filter's exact gain at the running frequency
+    sigma2 = noise2.sum(axis=0) / n.sum() / 20.0  # white noise: E[(Δ³n)²] = 20σ²
+    # a floor for noise-free data: the model and the 7-digit encoding are exact to about 1e-5
+    var = np.maximum(4.0 * sigma2 / n.sum(), (REL_FLOOR * np.abs(z)) ** 2 + ABS_FLOOR**2)
+    spread = float((mag.max() - mag.min()) / max(mag.mean(), 1e-30))
+    return WindowAmplitudes(z, var, omega / (2 * math.pi), spread, phase_rms, int(n.sum()))

@@ -1,0 +1,93 @@
+"""The external contract (``../shared/contract.md``): keys, CentroidBlock payloads and their limits.
+
+>>> import numpy as np
+>>> b = CentroidBlock("s1", 0, 1765000000.0, 1000.0, np.zeros((6, 3)))
+>>> parse_block(encode_block(b)).n
+3
+>>> parse_block(b'{"screen_id": "s 1"}')
+Traceback (most recent call last):
+...
+monitor.errors.InvalidBlock: bad_screen_id: screen_id must be 1-64 of A-Z a-z 0-9 _ -
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TypeGuard
+
+import numpy as np
+import orjson
+
+from ..constants import CHANNELS, LEVELS, SCREEN_ID, valid_screen_id
+from ..errors import InvalidBlock, MonitorError
+from ..records import CentroidBlock
+
+__all__ = ["parse_block", "encode_block", "key", "screen_of_key", "valid_screen_id", "InvalidBlock",
+           "CentroidBlock", "SCREEN_ID", "MAX_SAMPLES", "FS_RANGE", "DEFAULT_PREFIX", "LEVELS"]
+
+MAX_SAMPLES = 10_000
+FS_RANGE = (50.0, 100_000.0)  # Hz: below 50 Hz a 16 Hz screen cannot be analysed
+DEFAULT_PREFIX = "screens"
+
+
+def key(prefix: str, screen_id: str, leaf: str) -> str:
+    """``<prefix>/<id>/<leaf>``; refuses an id that is not in the contract's alphabet."""
+    if not valid_screen_id(screen_id):
+        raise MonitorError(f"invalid screen id {screen_id!r}")
+    return f"{prefix}/{screen_id}/{leaf}"
+
+
+def screen_of_key(prefix: str, k: str, leaf: str) -> str | None:
+    """The screen id in ``<prefix>/<id>/<leaf>``, or None when ``k`` is not such a key."""
+    head, sep, rest = k.partition(prefix + "/")
+    if head or not sep or not rest.endswith("/" + leaf):
+        return None
+    sid = rest[: -len(leaf) - 1]
+    return sid if valid_screen_id(sid) else None
+
+
+def parse_block(payload: bytes | str) -> CentroidBlock:
+    """Decode and validate one CentroidBlock; raises :class:`InvalidBlock`."""
+    try:
+        obj = orjson.loads(payload)  # 5x the standard library's speed; strict JSON (no NaN literals)
+    except orjson.JSONDecodeError as exc:
+        raise InvalidBlock("bad_json", str(exc)[:80]) from None
+    if not isinstance(obj, dict):
+        raise InvalidBlock("bad_json", "not a JSON object")
+    sid = obj.get("screen_id")
+    if not valid_screen_id(sid):
+        raise InvalidBlock("bad_screen_id", "screen_id must be 1-64 of A-Z a-z 0-9 _ -")
+    seq, t0, fs = obj.get("seq"), obj.get("t0"), obj.get("fs")
+    if not isinstance(seq, int) or isinstance(seq, bool) or seq < 0:
+        raise InvalidBlock("bad_seq", f"seq must be an integer >= 0, got {seq!r}")
+    if not _is_number(t0) or not math.isfinite(t0) or t0 < 0:
+        raise InvalidBlock("bad_t0", f"t0 must be a finite UNIX time, got {t0!r}")
+    if not _is_number(fs) or not FS_RANGE[0] <= fs <= FS_RANGE[1]:
+        raise InvalidBlock("bad_fs", f"fs must be in {FS_RANGE[0]:g}..{FS_RANGE[1]:g} Hz, got {fs!r}")
+    rows = []
+    for ch in CHANNELS:
+        v = obj.get(ch)
+        if not isinstance(v, list) or not 1 <= len(v) <= MAX_SAMPLES:
+            raise InvalidBlock("bad_length", f"{ch} must be a list of 1..{MAX_SAMPLES} numbers")
+        rows.append(v)
+    if len({len(r) for r in rows}) != 1:
+        raise InvalidBlock("bad_length", "the six arrays differ in length")
+    try:
+        data = np.array(rows, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidBlock("bad_value", "arrays must hold numbers only") from None
+    if not np.all(np.isfinite(data)):
+        raise InvalidBlock("non_finite", "arrays must hold finite numbers")
+    return CentroidBlock(sid, seq, float(t0), float(fs), data)
+
+
+def _is_number(v: object) -> TypeGuard[int | float]:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def encode_block(b: CentroidBlock) -> bytes:
+    """UTF-8 JSON of a block; samples with 7 significant digits (≪ sensor noise)."""
+    parts = [f'{{"screen_id": "{b.screen_id}", "seq": {b.seq}, "t0": {b.t0!r}, "fs": {b.fs!r}']
+    for ch, row in zip(CHANNELS, b.data):
+        parts.append(f'"{ch}": [' + ",".join(["%.7g" % v for v in row.tolist()]) + "]")
+    return (", ".join(parts) + "}").encode()

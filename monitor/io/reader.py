@@ -1,0 +1,78 @@
+"""Reading MCAP recordings in one sequential pass, including files cut short.
+
+A recording whose writer was killed has no footer and may end inside a chunk.
+:class:`RecordingReader` yields every message of every complete chunk, then
+stops and says how much of the file it could not use (``lost_bytes``); it never
+raises for a truncated file. A file that is not MCAP raises
+:class:`RecordingError` at once.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from mcap.exceptions import EndOfFile, InvalidMagic, McapError
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+
+from ..errors import RecordingError
+
+__all__ = ["RecordingReader", "RecordedMessage", "RecordingError"]
+
+
+@dataclass
+class RecordedMessage:
+    topic: str
+    schema: str  # schema name, "" when the channel has none
+    log_time_ns: int
+    data: bytes
+
+
+class RecordingReader:
+    """Iterate a recording's messages in file order; metadata is collected on the way."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        try:
+            self.file_size = self.path.stat().st_size
+        except OSError as exc:
+            raise RecordingError(f"cannot read {self.path}: {exc.strerror}") from None
+        self.metadata: list[tuple[str, dict[str, str]]] = []  # (name, values), in file order
+        self.complete = False  # the footer was reached
+        self.error: str | None = None
+        self.bytes_used = 0  # end of the last record read whole
+
+    @property
+    def lost_bytes(self) -> int:
+        return 0 if self.complete else max(self.file_size - self.bytes_used, 0)
+
+    def __iter__(self) -> Iterator[RecordedMessage]:
+        channels: dict[int, tuple[str, int]] = {}
+        schemas: dict[int, str] = {}
+        with open(self.path, "rb") as f:
+            records = StreamReader(f, record_size_limit=1 << 30).records
+            try:
+                for rec in records:
+                    if isinstance(rec, Message):
+                        topic, sid = channels.get(rec.channel_id, ("", 0))
+                        yield RecordedMessage(topic, schemas.get(sid, ""), rec.log_time, rec.data)
+                    elif isinstance(rec, Channel):
+                        channels[rec.id] = (rec.topic, rec.schema_id)
+                    elif isinstance(rec, Schema):
+                        schemas[rec.id] = rec.name
+                    elif isinstance(rec, Metadata):
+                        self.metadata.append((rec.name, dict(rec.metadata)))
+                    self.bytes_used = f.tell()
+                self.complete = True
+                self.bytes_used = self.file_size
+            except InvalidMagic as exc:
+                if self.bytes_used == 0:
+                    raise RecordingError(f"{self.path} is not an MCAP file") from exc
+                self.error = f"bad trailing data: {exc}"
+            except (EndOfFile, McapError, struct.error, ValueError, EOFError) as exc:
+                if self.bytes_used == 0 and self.file_size < 8:
+                    raise RecordingError(f"{self.path} is not an MCAP file") from exc
+                self.error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__

@@ -1,0 +1,118 @@
+"""Offline replay: MCAP recordings through the daemon's own pipeline, as fast as the CPU allows.
+
+Any recording works whose channels end in ``/centroid`` and carry CentroidBlocks
+(JSON), whoever wrote it. Several files are one stream, in the order given
+(rotated files of a daemon). The screen id comes from the topic
+(``…/<id>/centroid``) and must match the payload's. Blocks the daemon rejected
+were never recorded, and blocks rejected here change nothing, so replaying a
+daemon's recording reproduces its features and alerts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..pipeline.config import MonitorConfig
+from ..pipeline.core import Pipeline
+from ..pipeline.snapshot import ScreenSnapshot
+from ..records import Alert, CentroidBlock, Features, Output
+from .feed import feed
+from .reader import RecordingReader
+
+__all__ = ["replay", "ReplayResult", "FileReport", "CENTROID_SCHEMAS"]
+
+CENTROID_SCHEMAS = {"", "vibscreen.CentroidBlock"}
+
+
+@dataclass
+class FileReport:
+    path: Path
+    blocks: int = 0
+    complete: bool = True
+    lost_bytes: int = 0
+    error: str | None = None
+    scenarios: list[dict[str, str]] = field(default_factory=list)  # ground-truth metadata records
+
+
+@dataclass
+class ReplayResult:
+    pipeline: Pipeline
+    alerts: list[Alert] = field(default_factory=list)
+    features: list[Features] = field(default_factory=list)
+    files: list[FileReport] = field(default_factory=list)
+    prefix: str = "screens"
+
+    @property
+    def screen_ids(self) -> list[str]:
+        """The screens replayed, sorted."""
+        return sorted(self.pipeline.screen_ids)
+
+    def snapshot(self, screen_id: str) -> ScreenSnapshot:
+        return self.pipeline.snapshot(screen_id)
+
+    def summaries(self) -> list[dict[str, Any]]:
+        return [self.pipeline.summary(sid) for sid in self.screen_ids]
+
+    def warnings(self) -> list[str]:
+        out = []
+        for f in self.files:
+            if not f.complete:
+                pct = 100 * f.lost_bytes / max(f.path.stat().st_size, 1)
+                out.append(f"{f.path} was cut short ({f.error}): replayed its {f.blocks} blocks up to the last "
+                           f"complete chunk; {f.lost_bytes} bytes ({pct:.1f} % of the file) could not be read")
+        rej = self.pipeline.rejected
+        if rej:
+            out.append("rejected blocks: " + ", ".join(f"{k} {v}" for k, v in sorted(rej.items())))
+        return out
+
+
+OnBlock = Callable[[str, CentroidBlock, bytes], None]
+OnOutputs = Callable[[list[Output]], None]
+Progress = Callable[[int, int], None]
+
+
+def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_block: OnBlock | None = None,
+           on_outputs: OnOutputs | None = None, progress: Progress | None = None) -> ReplayResult:
+    """Run recordings through a fresh pipeline; outputs are collected and passed to ``on_outputs``.
+
+    ``on_block(topic, block, payload)`` sees every accepted block; ``progress(bytes read,
+    file size)`` is called every 200 messages of a file.
+    """
+    result = ReplayResult(Pipeline(config))
+    for path in paths:
+        result.files.append(_replay_file(result, Path(path), on_block, on_outputs, progress))
+    return result
+
+
+def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_outputs: OnOutputs | None,
+                 progress: Progress | None) -> FileReport:
+    reader = RecordingReader(path)
+    rep = FileReport(path)
+    for i, msg in enumerate(reader):
+        if not msg.topic.endswith("/centroid") or msg.schema not in CENTROID_SCHEMAS:
+            continue
+        parts = msg.topic.rsplit("/", 2)
+        sid = parts[-2] if len(parts) == 3 else None
+        if len(parts) == 3:
+            result.prefix = parts[0]
+        block, outputs = feed(result.pipeline, msg.data, sid)
+        if block is None:
+            continue
+        rep.blocks += 1
+        if on_block is not None:
+            on_block(msg.topic, block, msg.data)
+        for o in outputs:
+            if isinstance(o, Features):
+                result.features.append(o)
+            else:
+                result.alerts.append(o)
+        if outputs and on_outputs is not None:
+            on_outputs(outputs)
+        if progress is not None and i % 200 == 0:
+            progress(reader.bytes_used, reader.file_size)
+    rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error
+    rep.scenarios = [values for name, values in reader.metadata if name == "scenario"]
+    return rep

@@ -1,0 +1,235 @@
+"""The live monitor: Zenoh in, pipeline, Zenoh and MCAP out.
+
+The Zenoh subscriber callback only copies the key and payload into a bounded
+queue (counted when full); one worker thread runs the pipeline, publishes
+features and alerts, records, answers status queries and watches for silent
+sensors. Stopping (``stop()``, SIGINT or SIGTERM) drains the queue, finishes
+the MCAP file and closes the session.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import queue
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import zenoh
+
+from ..io.baseline_store import BaselineFiles
+from ..io.contract import DEFAULT_PREFIX, key, screen_of_key
+from ..io.feed import feed
+from ..io.recorder import RotatingRecorder, record_outputs
+from ..pipeline.config import MonitorConfig
+from ..pipeline.core import Pipeline
+from ..pipeline.text import format_alert, format_summary
+from ..records import Alert, Features, Output
+
+__all__ = ["Monitor", "DaemonOptions", "Counters", "serve"]
+
+log = logging.getLogger("monitor.daemon")
+JSON = zenoh.Encoding.APPLICATION_JSON
+
+
+@dataclass
+class DaemonOptions:
+    prefix: str = DEFAULT_PREFIX
+    record_dir: Path | None = Path("monitor-recordings")
+    rotate_bytes: int = 256 << 20
+    rotate_s: float = 3600.0
+    state_dir: Path | None = None  # learned baselines
+    summary_every_s: float = 30.0
+    queue_size: int = 20000
+
+
+@dataclass
+class Counters:
+    received: int = 0
+    accepted: int = 0
+    dropped_queue_full: int = 0
+    callback_errors: int = 0
+    worker_errors: int = 0
+    published: Counter[str] = field(default_factory=Counter)  # messages published, by leaf
+
+
+class Monitor:
+    """One monitor process: a Zenoh session feeding one :class:`Pipeline`."""
+
+    def __init__(self, session: zenoh.Session, config: MonitorConfig | None = None,
+                 options: DaemonOptions | None = None, on_alert: Callable[[Alert], None] | None = None):
+        self.session, self.opts = session, options or DaemonOptions()
+        store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
+        self.pipeline = Pipeline(config, baselines=store)
+        self.cfg = self.pipeline.cfg
+        self.counters = Counters()
+        self.recorder: RotatingRecorder | None = None
+        if self.opts.record_dir:
+            Path(self.opts.record_dir).mkdir(parents=True, exist_ok=True)  # fail now, not at the first block
+            self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s)
+        self.on_alert = on_alert or (lambda a: None)
+        self._queue: queue.Queue[tuple[str, bytes, float]] = queue.Queue(self.opts.queue_size)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._last_arrival: dict[str, float] = {}
+        self._last_summary = time.monotonic()
+        p = self.opts.prefix
+        self._sub = session.declare_subscriber(f"{p}/*/centroid", self._on_sample)
+        self._queryable = session.declare_queryable(f"{p}/*/status", self._on_query)
+        self._worker = threading.Thread(target=self._run, name="monitor-worker", daemon=True)
+        self._worker.start()
+        log.info("monitoring %s/*/centroid%s", p, f", recording to {self.opts.record_dir}" if self.recorder else "")
+
+    # --- zenoh threads: keep these tiny -----------------------------------
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            self._queue.put_nowait((str(sample.key_expr), sample.payload.to_bytes(), time.monotonic()))
+        except queue.Full:
+            self.counters.dropped_queue_full += 1
+        except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead
+            self.counters.callback_errors += 1
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        try:
+            sid = screen_of_key(self.opts.prefix, str(query.key_expr), "status")
+            with self._lock:
+                ids = [sid] if sid is not None and sid in self.pipeline else (
+                    list(self.pipeline.screen_ids) if "*" in str(query.key_expr) else [])
+                c = self.counters
+                daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
+                          "callback_errors": c.callback_errors, "worker_errors": c.worker_errors,
+                          "published": dict(c.published), "rejected": dict(self.pipeline.rejected)}
+                replies = [(key(self.opts.prefix, i, "status"), json.dumps({**self.pipeline.status(i), "monitor": daemon}))
+                           for i in ids]
+            for k, body in replies:
+                query.reply(k, body, encoding=JSON)
+        except Exception:  # noqa: BLE001
+            self.counters.callback_errors += 1
+            log.exception("status query failed")
+
+    # --- worker -------------------------------------------------------------
+    def _run(self) -> None:
+        next_tick = time.monotonic() + 1.0
+        while True:
+            try:
+                item = self._queue.get(timeout=0.2)
+            except queue.Empty:
+                item = None
+            if item is not None:
+                try:
+                    self._handle(*item)
+                except Exception:  # noqa: BLE001 - e.g. a full disk: log it, keep serving
+                    self.counters.worker_errors += 1
+                    log.exception("failed to handle a block")
+                finally:
+                    self._queue.task_done()
+            now = time.monotonic()
+            if now >= next_tick:
+                self._tick(now)
+                next_tick = now + 1.0
+            if self._stop.is_set() and self._queue.empty():
+                return
+
+    def _handle(self, k: str, payload: bytes, arrival: float) -> None:
+        self.counters.received += 1
+        sid = screen_of_key(self.opts.prefix, k, "centroid")
+        with self._lock:
+            if sid is None:
+                self.pipeline.reject("bad_key", f"key {k[:80]!r} is not {self.opts.prefix}/<id>/centroid")
+                return
+            try:
+                block, outputs = feed(self.pipeline, payload, sid)
+            except Exception:  # noqa: BLE001 - a bug must not take the daemon down
+                self.pipeline.reject("internal_error", "pipeline failed on this block", sid)
+                log.exception("pipeline failed on a block of %s", sid)
+                return
+        if block is None:
+            return
+        self.counters.accepted += 1
+        self._last_arrival[sid] = arrival
+        if self.recorder:
+            self.recorder.write(k, block.t0, payload, sequence=block.seq)
+        self._emit(outputs)
+
+    def _emit(self, outputs: Sequence[Output]) -> None:
+        if self.recorder:
+            record_outputs(self.recorder, self.opts.prefix, outputs)
+        for o in outputs:
+            leaf = "features" if isinstance(o, Features) else "alerts"
+            self._publish(key(self.opts.prefix, o.screen_id, leaf), json.dumps(o.to_dict()).encode())
+            if isinstance(o, Alert):
+                log.log(logging.WARNING if o.active else logging.INFO, "ALERT %s", format_alert(o))
+                self.on_alert(o)
+
+    def _publish(self, topic: str, body: bytes) -> None:
+        pub = self._publishers.get(topic)
+        if pub is None:
+            pub = self._publishers[topic] = self.session.declare_publisher(topic, encoding=JSON)
+        pub.put(body)
+        self.counters.published[topic.rsplit("/", 1)[-1]] += 1
+
+    def _tick(self, now: float) -> None:
+        stale_after = self.cfg.alerts.stale_after_s
+        for sid, last in list(self._last_arrival.items()):
+            if now - last >= stale_after:
+                with self._lock:
+                    alerts = self.pipeline.mark_stale(sid)
+                self._emit(alerts)
+        if self.recorder:
+            self.recorder.tick()
+        if now - self._last_summary >= self.opts.summary_every_s:
+            self._last_summary = now
+            for line in self.summary_lines():
+                log.info("%s", line)
+
+    # --- control ------------------------------------------------------------
+    def summary_lines(self) -> list[str]:
+        with self._lock:
+            return [format_summary(self.pipeline.summary(sid), self.pipeline.snapshot(sid).blocks)
+                    for sid in sorted(self.pipeline.screen_ids)]
+
+    def wait_idle(self, timeout: float = 10.0) -> bool:
+        """Block until the queue is empty and the last item processed (tests, demo)."""
+        end = time.monotonic() + timeout
+        while self._queue.unfinished_tasks:
+            if time.monotonic() > end:
+                return False
+            time.sleep(0.02)
+        return True
+
+    def stop(self) -> None:
+        """Undeclare, drain what was received, finish the recording."""
+        if self._stop.is_set():
+            return
+        self._sub.undeclare()
+        self._queryable.undeclare()
+        self._stop.set()
+        self._worker.join(timeout=30)
+        for pub in self._publishers.values():
+            pub.undeclare()
+        if self.recorder:
+            self.recorder.close()
+        r = self.pipeline.rejected
+        log.info("stopped: %d blocks received, %d accepted, %d rejected %s, %d dropped (queue full)",
+                 self.counters.received, self.counters.accepted, sum(r.values()), dict(r),
+                 self.counters.dropped_queue_full)
+
+
+def serve(conf: zenoh.Config, config: MonitorConfig, options: DaemonOptions, stop: threading.Event,
+          duration_s: float | None = None) -> Monitor:
+    """Run a monitor on a session of ``conf`` until ``stop`` is set or ``duration_s`` has passed.
+
+    Returns the stopped monitor (its recording finished, its session closed).
+    """
+    with zenoh.open(conf) as session:
+        mon = Monitor(session, config, options)
+        deadline = time.monotonic() + duration_s if duration_s else None
+        while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
+            stop.wait(0.2)
+        mon.stop()
+    return mon

@@ -1,0 +1,69 @@
+"""The simulated sensor on Zenoh: CentroidBlocks of one or more screens, paced in real time."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Sequence
+
+import zenoh
+
+from ..io.contract import DEFAULT_PREFIX, encode_block, key
+from ..physics.model import ScreenModel
+from ..physics.scenario import Scenario
+from ..physics.simulator import simulate_fleet
+
+__all__ = ["PacedPublisher", "stream", "LINGER_S"]
+
+LINGER_S = 0.5  # closing a session drops what is still queued: give the queue time to drain
+
+
+class PacedPublisher:
+    """Puts payloads on their keys, each when its own time is due (``speed`` × real time; 0: at once).
+
+    Publishers are declared once per key and reused; ``close`` lets the queue drain, then undeclares.
+    """
+
+    def __init__(self, session: zenoh.Session, speed: float = 1.0):
+        self.session, self.speed = session, speed
+        self._pubs: dict[str, zenoh.Publisher] = {}
+        self._start: tuple[float, float] | None = None  # (wall, data time) of the first put
+        self.sent = 0
+
+    def put(self, k: str, due: float, payload: bytes) -> None:
+        """Publish ``payload`` on ``k`` once data time ``due`` (s) has come."""
+        if self._start is None:
+            self._start = (time.monotonic(), due)
+        if self.speed > 0:
+            delay = self._start[0] + (due - self._start[1]) / self.speed - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+        pub = self._pubs.get(k)
+        if pub is None:
+            pub = self._pubs[k] = self.session.declare_publisher(
+                k, encoding=zenoh.Encoding.APPLICATION_JSON, congestion_control=zenoh.CongestionControl.BLOCK)
+        pub.put(payload)
+        self.sent += 1
+
+    def close(self) -> None:
+        time.sleep(LINGER_S)
+        for p in self._pubs.values():
+            p.undeclare()
+        self._pubs.clear()
+
+    def __enter__(self) -> "PacedPublisher":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def stream(session: zenoh.Session, model: ScreenModel, scenarios: Sequence[Scenario], prefix: str = DEFAULT_PREFIX,
+           speed: float = 1.0, stop: threading.Event | None = None) -> int:
+    """Publish every block when its last sample is due; returns the number of blocks published."""
+    with PacedPublisher(session, speed) as out:
+        for b in simulate_fleet(model, list(scenarios)):
+            if stop is not None and stop.is_set():
+                break
+            out.put(key(prefix, b.screen_id, "centroid"), b.t_end, encode_block(b))
+    return out.sent

@@ -1,0 +1,91 @@
+"""Scenarios for several simulated screens, from command-line options or a TOML fleet file.
+
+A fleet file gives defaults and one table per screen; keys are the
+:class:`~monitor.physics.scenario.Scenario` fields, plus ``fault = "B:0.65"`` and
+``degrade = "10:50"`` as on the command line::
+
+    [defaults]
+    duration_s = 120
+    load_drift = 0.1
+
+    [[screen]]
+    screen_id = "s1"
+    fault = "B:0.65"
+    onset_s = 30
+
+    [[screen]]
+    screen_id = "s2"
+
+>>> [s.fault_group for s in parse_fleet('[[screen]]\\nscreen_id="a"\\nfault="C:0.5"\\n[[screen]]\\nscreen_id="b"')]
+['C', None]
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import fields
+from typing import Any, Mapping
+
+from ..constants import valid_screen_id
+from ..errors import ScenarioError
+from .scenario import Scenario
+
+__all__ = ["parse_fault", "parse_span", "scenario_from", "parse_fleet"]
+
+_FIELDS = {f.name for f in fields(Scenario)} - {"fault_group", "fault_health", "degrade"}
+
+
+def parse_fault(text: str) -> tuple[str, float]:
+    """``"B:0.65"`` → ("B", 0.65)."""
+    group, sep, health = text.partition(":")
+    try:
+        return group.strip().upper(), float(health)
+    except ValueError:
+        raise ScenarioError(f"fault must look like B:0.65, got {text!r}") from None
+
+
+def parse_span(text: str) -> tuple[float, float]:
+    """``"10:50"`` → (10.0, 50.0)."""
+    a, sep, b = text.partition(":")
+    try:
+        return float(a), float(b)
+    except ValueError:
+        raise ScenarioError(f"a time span must look like 10:50, got {text!r}") from None
+
+
+def scenario_from(values: Mapping[str, Any]) -> Scenario:
+    """A Scenario from fleet-file or option values (``fault``, ``degrade`` as text)."""
+    values = dict(values)
+    kw: dict[str, Any] = {}
+    if (fault := values.pop("fault", None)) is not None:
+        kw["fault_group"], kw["fault_health"] = parse_fault(fault)
+    if (span := values.pop("degrade", None)) is not None:
+        kw["degrade"] = parse_span(span) if isinstance(span, str) else tuple(span)
+    unknown = sorted(set(values) - _FIELDS)
+    if unknown:
+        raise ScenarioError(f"unknown scenario key(s): {', '.join(unknown)}")
+    kw.update(values)
+    sid = kw.get("screen_id", "s1")
+    if not valid_screen_id(sid):
+        raise ScenarioError(f"invalid screen id {sid!r}: 1-64 of A-Z a-z 0-9 _ -")
+    return Scenario(**kw)
+
+
+def parse_fleet(text: str) -> list[Scenario]:
+    """Scenarios of a fleet TOML document; each screen gets its own seed unless it sets one."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"bad fleet file: {exc}") from None
+    defaults = doc.get("defaults", {})
+    screens = doc.get("screen", [])
+    if not screens:
+        raise ScenarioError("a fleet file needs at least one [[screen]] table")
+    out = []
+    for i, s in enumerate(screens):
+        merged = {**defaults, **s}
+        merged.setdefault("seed", int(defaults.get("seed", 0)) + i)
+        out.append(scenario_from(merged))
+    if len({s.screen_id for s in out}) != len(out):
+        raise ScenarioError("screen ids in a fleet must be unique")
+    return out

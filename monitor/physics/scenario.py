@@ -1,0 +1,102 @@
+"""What a simulated screen does over time: its fault, load, force, speed and noise.
+
+A :class:`Scenario` is pure description (the ground truth of a recording). Its
+``health_at``/``mass_at`` give the state at a time since the start (s).
+
+>>> s = Scenario(fault_group="B", fault_health=0.65, onset_s=20.0)
+>>> s.health_at(10.0).tolist(), s.health_at(25.0).tolist()
+([1.0, 1.0, 1.0, 1.0], [1.0, 0.65, 1.0, 1.0])
+>>> Scenario(fault_group="C", fault_health=0.5, degrade=(10.0, 30.0)).health_at(20.0)[2].item()
+0.75
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..constants import GROUPS
+from ..errors import ScenarioError
+
+__all__ = ["Scenario", "DEFAULT_NOISE_UM"]
+
+DEFAULT_NOISE_UM = 10.0  # µm RMS on x, y, z and µrad RMS on θx, θy, θz, per sample
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Ground truth of one simulated screen. Times are seconds since the start."""
+
+    screen_id: str = "s1"
+    duration_s: float = 60.0
+    fs: float = 1000.0
+    block: int = 100  # samples per CentroidBlock
+    seed: int = 0
+    fault_group: str | None = None
+    fault_health: float = 1.0
+    onset_s: float = 0.0  # a step fault appears here...
+    degrade: tuple[float, float] | None = None  # ...or health falls linearly over (start, end)
+    clear_s: float | None = None  # the fault is repaired here (health back to 1)
+    mass: float = 1.0  # material-mass factor μ (× m2)
+    load_drift: float = 0.0  # amplitude of slow random load variation (fraction of m2)
+    force: float = 1.0  # exciting-force factor
+    drive_hz: float | None = None  # exciter frequency; None: the screen's nominal
+    ramp_s: float = 0.0  # start-up: speed ramps from 0 over this time
+    from_rest: bool = False  # start at rest (implied by a ramp) instead of in the steady state
+    noise_um: float = DEFAULT_NOISE_UM
+    t0: float = 1765000000.0  # UNIX time of the first sample
+
+    def __post_init__(self) -> None:
+        if self.fault_group is not None and self.fault_group not in GROUPS:
+            raise ScenarioError(f"fault group must be one of A, B, C, D, got {self.fault_group!r}")
+        if not 0.0 < self.fault_health <= 1.0:
+            raise ScenarioError(f"fault health must be in (0, 1], got {self.fault_health}")
+        if self.duration_s <= 0 or self.fs <= 0 or self.block < 1 or self.block > 10000:
+            raise ScenarioError("duration and fs must be > 0 and block in 1..10000")
+        if self.degrade is not None and not 0 <= self.degrade[0] < self.degrade[1]:
+            raise ScenarioError(f"degrade needs 0 <= start < end, got {self.degrade}")
+        if self.mass * (1 - self.load_drift) < 0 or self.force <= 0 or self.noise_um < 0 or self.ramp_s < 0:
+            raise ScenarioError("mass, force, noise and ramp must be non-negative (force > 0)")
+
+    def health_at(self, t: float) -> np.ndarray:
+        """Health of groups A..D at ``t`` seconds since the start."""
+        h = np.ones(4)
+        if self.fault_group is None or (self.clear_s is not None and t >= self.clear_s):
+            return h
+        target = self.fault_health
+        if self.degrade is not None:
+            a, b = self.degrade
+            frac = min(max((t - a) / (b - a), 0.0), 1.0)
+            value = 1.0 + frac * (target - 1.0)
+        else:
+            value = target if t >= self.onset_s else 1.0
+        h[GROUPS.index(self.fault_group)] = value
+        return h
+
+    def mass_at(self, t: float) -> float:
+        """Material-mass factor at ``t``: nominal × (1 + slow drift within ±load_drift)."""
+        if self.load_drift == 0:
+            return self.mass
+        periods, phases = self._drift_waves
+        wave = float(np.sin(2 * math.pi * t / periods + phases).sum()) / len(periods)
+        return self.mass * (1.0 + self.load_drift * wave)
+
+    @cached_property
+    def _drift_waves(self) -> tuple[np.ndarray, np.ndarray]:
+        """Periods (20-120 s) and phases of the four sines of the load drift, from the seed."""
+        rng = np.random.default_rng([self.seed, 7919])
+        return rng.uniform(20.0, 120.0, 4), rng.uniform(0, 2 * math.pi, 4)
+
+    def metadata(self) -> dict[str, str]:
+        """The ground truth as an MCAP ``scenario`` metadata record (string values)."""
+        d = asdict(self)
+        out = {k: ("" if v is None else str(v)) for k, v in d.items() if k != "degrade"}
+        out["health"] = str(self.fault_health)
+        out["fault_group"] = self.fault_group or ""
+        if self.degrade is not None:
+            out["degrade_start_s"], out["degrade_end_s"] = (str(v) for v in self.degrade)
+            out["onset_s"] = str(self.degrade[0])
+        return out

@@ -1,0 +1,135 @@
+"""The monitor's settings: one TOML file for the daemon, replay and tuning.
+
+::
+
+    [pipeline]
+    window_s = 10.0          # analysis window, s of samples
+    hop_s = 2.0              # one feature object per hop
+    kalman_bandwidth_hz = 1.0
+    baseline = "model"       # or "learn"
+    commissioning_s = 300.0  # with baseline = "learn"
+
+    [decision]
+    fault_evidence = 30.0    # Δχ² needed to call a fault
+
+    [alerts]
+    warning = 0.90
+    alarm = 0.70
+    critical = 0.20
+    on_delay_s = 5.0
+    clear_delay_s = 10.0
+    hysteresis = 0.03
+    stale_after_s = 5.0
+
+    [screen]                 # overrides of Table 1 for another screen (monitor.physics.params)
+
+>>> c = MonitorConfig.from_toml(MonitorConfig().to_toml())
+>>> c == MonitorConfig()
+True
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Literal
+
+from ..diagnosis.alerts import AlertSettings
+from ..diagnosis.decision import DecisionSettings
+from ..errors import ConfigError
+from ..physics.params import ScreenParams
+
+__all__ = ["MonitorConfig", "PipelineSettings", "DecisionSettings", "AlertSettings", "ScreenParams"]
+
+
+@dataclass(frozen=True)
+class PipelineSettings:
+    window_s: float = 10.0
+    hop_s: float = 2.0
+    kalman_bandwidth_hz: float = 1.0
+    segment_s: float = 0.1
+    baseline: Literal["model", "learn"] = "model"
+    commissioning_s: float = 300.0
+
+    def __post_init__(self) -> None:
+        if not (self.window_s >= 1.0 and 0 < self.hop_s <= self.window_s and self.kalman_bandwidth_hz > 0
+                and 0 < self.segment_s <= self.window_s / 4):
+            raise ConfigError("need window_s >= 1, 0 < hop_s <= window_s, bandwidth > 0, "
+                              "0 < segment_s <= window_s / 4")
+        if self.baseline not in ("model", "learn"):
+            raise ConfigError(f"baseline must be 'model' or 'learn', got {self.baseline!r}")
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    pipeline: PipelineSettings = field(default_factory=PipelineSettings)
+    decision: DecisionSettings = field(default_factory=DecisionSettings)
+    alerts: AlertSettings = field(default_factory=AlertSettings)
+    screen: ScreenParams = field(default_factory=ScreenParams)
+
+    @classmethod
+    def from_toml(cls, text: str) -> "MonitorConfig":
+        try:
+            doc = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"bad TOML: {exc}") from None
+        unknown = sorted(set(doc) - {"pipeline", "decision", "alerts", "screen"})
+        if unknown:
+            raise ConfigError(f"unknown section(s): {', '.join(unknown)}")
+        base = cls()
+        try:
+            return cls(pipeline=_merge(base.pipeline, doc.get("pipeline", {}), "pipeline"),
+                       decision=_merge(base.decision, doc.get("decision", {}), "decision"),
+                       alerts=_merge(base.alerts, doc.get("alerts", {}), "alerts"),
+                       screen=base.screen.with_overrides(doc.get("screen", {})))
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(str(exc)) from None
+
+    @classmethod
+    def load(cls, path: str | Path | None) -> "MonitorConfig":
+        if path is None:
+            return cls()
+        try:
+            return cls.from_toml(Path(path).read_text())
+        except OSError as exc:
+            raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
+
+    def to_toml(self) -> str:
+        """The settings as TOML (the screen table lists only what differs from Table 1)."""
+        out = []
+        for name in ("pipeline", "decision", "alerts"):
+            out.append(f"[{name}]")
+            out += [f"{k} = {_toml_value(v)}" for k, v in asdict(getattr(self, name)).items()]
+            out.append("")
+        default = ScreenParams()
+        diff = {f.name: getattr(self.screen, f.name) for f in fields(ScreenParams)
+                if getattr(self.screen, f.name) != getattr(default, f.name)}
+        if diff:
+            out.append("[screen]")
+            out += [f"{k} = {_toml_value(v)}" for k, v in diff.items()]
+        return "\n".join(out) + "\n"
+
+
+def _merge(obj: Any, values: dict[str, Any], section: str) -> Any:
+    known = {f.name for f in fields(obj)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ConfigError(f"unknown key(s) in [{section}]: {', '.join(unknown)}")
+    typed = {}
+    for k, v in values.items():
+        want = type(getattr(obj, k))
+        if want is float and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        if not isinstance(v, want):
+            raise ConfigError(f"[{section}] {k} must be {want.__name__}, got {v!r}")
+        typed[k] = v
+    return replace(obj, **typed)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return repr(float(v)) if isinstance(v, float) else repr(v)

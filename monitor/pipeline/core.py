@@ -1,0 +1,131 @@
+"""The pipeline: CentroidBlocks in, feature objects and alerts out. No I/O.
+
+One :class:`Pipeline` serves many screens; each gets its own
+:class:`~monitor.pipeline.screen.ScreenPipeline` on first sight. Per block:
+sequencing checks, steady-state Kalman smoothing of the six channels,
+demodulation into ≤0.1 s segments, the rolling window. Per hop (``hop_s`` of
+sample time): the window's complex amplitudes, the paper's features and
+estimate, the model-based estimate, the decision and the alerts. Analysis time
+is always the samples' own time, so the daemon (fed from Zenoh) and replay (fed
+from MCAP) produce the same outputs from the same blocks. Parsing payloads is
+:func:`monitor.io.feed`'s; learned baselines are kept by a
+:class:`~monitor.pipeline.stage.BaselineStore` the caller gives.
+
+>>> from monitor.physics.simulator import simulate
+>>> from monitor.physics.scenario import Scenario
+>>> p = Pipeline()
+>>> out = [o for b in simulate(p.model, Scenario(duration_s=14, fault_group="B", fault_health=0.6))
+...        for o in p.update(b)]
+>>> f = [o for o in out if isinstance(o, Features)][-1]
+>>> f.state, f.location, round(f.health, 1)
+('faulty', 'B', 0.6)
+>>> p.snapshot("s1").blocks
+140
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from dataclasses import asdict
+from typing import Any
+
+from ..constants import BaselineSource
+from ..diagnosis.baseline import Baseline, BaselineLearner
+from ..diagnosis.estimator import ModelEstimator
+from ..errors import InvalidBlock
+from ..physics.model import ScreenModel
+from ..records import Alert, CentroidBlock, Features, Output  # noqa: F401 (Features: the doctest)
+from .config import MonitorConfig
+from .screen import ScreenPipeline
+from .snapshot import ScreenSnapshot
+from .stage import BaselineStore
+
+__all__ = ["Pipeline", "MAX_SCREENS"]
+
+log = logging.getLogger("monitor.pipeline")
+MAX_SCREENS = 2000  # screens one pipeline keeps state for; more are refused
+
+
+class Pipeline:
+    """Feed valid blocks with :meth:`update`; read :meth:`snapshot`, :meth:`summary`, :meth:`status`.
+
+    ``config``: the settings (default: built-in); ``model``: the screen model (default: from
+    ``config.screen``); ``baselines``: where learned baselines are loaded from and saved to
+    (with ``baseline = "learn"``; none: learned afresh each run, never saved).
+    """
+
+    def __init__(self, config: MonitorConfig | None = None, model: ScreenModel | None = None,
+                 baselines: BaselineStore | None = None):
+        self.cfg = config or MonitorConfig()
+        self.model = model or ScreenModel(self.cfg.screen)
+        self.estimator = ModelEstimator(self.model)
+        self.store = baselines
+        self.model_baseline = Baseline(BaselineSource.MODEL, 2 * abs(self.model.harmonic()[5]))
+        self._screens: dict[str, ScreenPipeline] = {}
+        self.rejected: Counter[str] = Counter()  # refused blocks by reason, all screens
+
+    @property
+    def screen_ids(self) -> tuple[str, ...]:
+        """The screens seen so far, in order of first sight."""
+        return tuple(self._screens)
+
+    def __contains__(self, screen_id: object) -> bool:
+        return screen_id in self._screens
+
+    def update(self, block: CentroidBlock) -> list[Output]:
+        """Process one valid block; raises :class:`~monitor.errors.InvalidBlock` for out-of-order or
+        repeated ones (they change nothing)."""
+        st = self._screens.get(block.screen_id)
+        if st is None:
+            if len(self._screens) >= MAX_SCREENS:
+                raise InvalidBlock("too_many_screens", f"already {MAX_SCREENS} screens; {block.screen_id!r} refused")
+            st = self._screens[block.screen_id] = self._new_screen(block.screen_id, block.fs)
+        return st.update(block)
+
+    def reject(self, reason: str, detail: str, screen_id: str | None = None) -> None:
+        """Count (and log, sparingly) a refused block."""
+        self.rejected[reason] += 1
+        if screen_id is not None and screen_id in self._screens:
+            self._screens[screen_id].sequencer.rejected[reason] += 1
+        n = self.rejected[reason]
+        if n <= 10 or n % 1000 == 0:
+            log.warning("rejected block%s (%s, %d so far): %s",
+                        f" for {screen_id}" if screen_id else "", reason, n, detail)
+
+    def mark_stale(self, screen_id: str) -> list[Alert]:
+        """The sensor has been silent for ``stale_after_s`` (the daemon's wall clock says so)."""
+        st = self._screens.get(screen_id)
+        return [] if st is None else st.mark_stale()
+
+    def _new_screen(self, screen_id: str, fs: float) -> ScreenPipeline:
+        baseline, learner = self.model_baseline, None
+        if self.cfg.pipeline.baseline == "learn":
+            stored = self.store.load(screen_id) if self.store else None
+            if stored is not None:
+                baseline = stored
+                log.info("%s: learned baseline loaded (theta_z_pp %.4e rad)", screen_id, stored.theta_z_pp)
+            else:
+                learner = BaselineLearner(self.cfg.pipeline.commissioning_s, self.cfg.pipeline.hop_s)
+        save = self.store.save if self.store is not None else None
+        return ScreenPipeline(screen_id, fs, self.cfg, self.estimator, baseline, learner, save)
+
+    # --- reading ------------------------------------------------------------
+    def snapshot(self, screen_id: str) -> ScreenSnapshot:
+        """A frozen copy of one screen's counters and latest results (KeyError: never seen)."""
+        return self._screens[screen_id].snapshot()
+
+    def summary(self, screen_id: str) -> dict[str, Any]:
+        """The replay summary of one screen (contract: ``type`` = ``summary``)."""
+        st = self._screens[screen_id]
+        return st.summary.summary(st.snapshot().alerts_raised)
+
+    def status(self, screen_id: str) -> dict[str, Any]:
+        """Latest state of one screen (answers ``<prefix>/<id>/status``)."""
+        s = self.snapshot(screen_id)
+        return {"screen_id": screen_id, "summary": self.summary(screen_id),
+                "latest": s.latest.to_dict() if s.latest else None,
+                "active_alerts": [a.to_dict() for a in s.active_alerts],
+                "blocks": s.blocks, "samples": s.samples, "gaps": s.gaps, "rejected": dict(s.rejected),
+                "stale": s.stale, "baseline": asdict(s.baseline), "learning_baseline": s.learning_baseline}
+

@@ -1,0 +1,55 @@
+"""Feature building: one hop's window amplitudes and diagnosis as a :class:`~monitor.records.Features`.
+
+Besides the model-based estimate, the paper's quantities: peak-to-peaks, Δθz_pp
+against the baseline, the long-axis slopes of the (θx, θz) and (θy, θz)
+ellipses, and the paper's location and Eq. 13 health (judged windows only).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..constants import CHANNELS, State
+from ..diagnosis.baseline import Baseline
+from ..diagnosis.paper_method import eq13, locate
+from ..dsp.window import WindowAmplitudes
+from ..physics.model import ellipse_slope
+from ..records import Features
+from .diagnoser import Diagnosis
+
+__all__ = ["build_features", "finite_or_none"]
+
+
+def finite_or_none(v: float | None) -> float | None:
+    """A JSON-safe number: None for missing or non-finite (no Infinity in the payloads)."""
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def build_features(screen_id: str, time: float, amp: WindowAmplitudes, diag: Diagnosis,
+                   baseline: Baseline) -> Features:
+    """The feature object of one hop ending at ``time`` (UNIX s)."""
+    z, dec, est, best, opt = amp.z, diag.decision, diag.estimate, diag.best, finite_or_none
+    pp = 2 * np.abs(z)
+    slope_x, slope_y = ellipse_slope(z[5], z[3]), ellipse_slope(z[5], z[4])
+    d_tz = float(pp[5] - baseline.theta_z_pp)
+    loc_p = health_p = None
+    if dec.state != State.UNKNOWN:
+        loc_p, side_p = locate(d_tz, slope_x)
+        health_p = min(max(eq13(pp[0], pp[1], pp[2], side_p), 0.0), 1.0)
+    return Features(
+        screen_id=screen_id, time=time, state=dec.state, reason=dec.reason,
+        frequency_hz=amp.frequency_hz, pp={c: float(v) for c, v in zip(CHANNELS, pp)},
+        phasor={c: [float(v.real), float(v.imag)] for c, v in zip(CHANNELS, z)},
+        delta_theta_z_pp=d_tz, slope_theta_x_theta_z=slope_x, slope_theta_y_theta_z=slope_y,
+        location=dec.location, side=dec.side, health=opt(dec.health),
+        health_sigma=opt(best.sigma if best and dec.state == State.FAULTY else None),
+        health_paper=opt(health_p), location_paper=loc_p,
+        mass_factor=opt(best.mass_factor if best else None),
+        mass_factor_sigma=opt(best.mass_sigma if best else None),
+        force_scale=opt(best.force_scale if best else None),
+        force_scale_sigma=opt(best.force_sigma if best else None),
+        evidence=opt(est.evidence if est else None), location_margin=opt(diag.margin),
+        noise_rms={c: float(v) for c, v in zip(CHANNELS, np.sqrt(amp.var * amp.samples / 4))},
+        baseline=baseline.source)

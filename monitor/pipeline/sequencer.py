@@ -1,0 +1,136 @@
+"""Sequencing of one screen's blocks: order, gaps, resync, sampling-rate changes, staleness.
+
+A block that overlaps data already accepted is refused (``repeated_seq``,
+``out_of_order``) and changes nothing, except that ``RESYNC_BLOCKS`` of them in
+a row mean the sensor's clock went back (or one block carried a bogus future
+time): the timeline starts over. A gap restarts the signal; a gap of
+``stale_after_s`` or more raises ``sensor_stale`` first, and the next block
+clears it. A new sampling rate restarts the analysis.
+
+>>> import numpy as np
+>>> from monitor.records import CentroidBlock
+>>> s = Sequencer("s1", 1000.0, stale_after_s=5.0)
+>>> s.update(CentroidBlock("s1", 0, 100.0, 1000.0, np.zeros((6, 100)))).restart
+False
+>>> a = s.update(CentroidBlock("s1", 1, 110.0, 1000.0, np.zeros((6, 100))))
+>>> a.restart, [(x.kind, x.active) for x in a.alerts], s.get().gaps
+(True, [('sensor_stale', True), ('sensor_stale', False)], 1)
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from dataclasses import dataclass, field
+
+from ..constants import AlertKind, Level
+from ..errors import InvalidBlock
+from ..records import Alert, CentroidBlock
+
+__all__ = ["Sequencer", "Admission", "SequenceCounts", "RESYNC_BLOCKS"]
+
+log = logging.getLogger("monitor.pipeline")
+RESYNC_BLOCKS = 20  # this many blocks in a row from before accepted data: the sensor clock was reset
+
+
+@dataclass
+class Admission:
+    """What accepting a block means for the rest of the pipeline."""
+
+    alerts: list[Alert] = field(default_factory=list)  # sensor_stale raised and/or cleared
+    restart: bool = False  # the signal starts afresh (gap, resync)
+    new_rate: bool = False  # the sampling rate changed: rebuild the filter and start afresh
+
+
+@dataclass(frozen=True)
+class SequenceCounts:
+    blocks: int
+    samples: int
+    gaps: int
+    stale: bool
+    stale_raised: int
+    t_first: float | None  # UNIX s of the first sample ever accepted
+    fs: float  # Hz
+
+
+class Sequencer:
+    """Admits the blocks of one screen, or raises :class:`~monitor.errors.InvalidBlock`."""
+
+    def __init__(self, screen_id: str, fs: float, stale_after_s: float):
+        self.screen_id, self.fs, self.stale_after_s = screen_id, fs, stale_after_s
+        self.last_seq: int | None = None
+        self.expected_t0 = 0.0  # UNIX s where the next block should start
+        self.stale = False
+        self.blocks = self.samples = self.gaps = self.stale_raised = 0
+        self.behind = 0  # consecutive blocks timed before data already accepted
+        self.t_first: float | None = None
+        self.rejected: Counter[str] = Counter()
+
+    def reset(self) -> None:
+        """Start the timeline over: the next block is accepted whatever its time."""
+        self.last_seq = None
+
+    def get(self) -> SequenceCounts:
+        return SequenceCounts(self.blocks, self.samples, self.gaps, self.stale, self.stale_raised,
+                              self.t_first, self.fs)
+
+    def update(self, block: CentroidBlock) -> Admission:
+        """Admit one block; raises ``InvalidBlock`` for a repeated or out-of-order one."""
+        adm = Admission()
+        tol = 0.5 / block.fs
+        if self.last_seq is not None and block.t0 < self.expected_t0 - tol:
+            self._behind(block)
+            adm.restart = True
+        self.behind = 0
+        if self.last_seq is not None:
+            if block.fs != self.fs:
+                log.info("%s: sampling rate %g -> %g Hz, restarting its analysis", self.screen_id, self.fs, block.fs)
+                self.fs, adm.new_rate = block.fs, True
+            elif block.t0 > self.expected_t0 + tol:
+                adm.alerts += self._gap(block.t0)
+                adm.restart = True
+        if self.stale:
+            adm.alerts.append(self._stale_clear(block.t0))
+        if self.t_first is None:
+            self.t_first = block.t0
+        self.last_seq, self.expected_t0 = block.seq, block.t_end
+        self.blocks += 1
+        self.samples += block.n
+        return adm
+
+    def _behind(self, block: CentroidBlock) -> None:
+        if block.seq == self.last_seq:
+            raise InvalidBlock("repeated_seq", f"seq {block.seq} at t0 {block.t0:.3f} was accepted already")
+        self.behind += 1
+        if self.behind < RESYNC_BLOCKS:
+            raise InvalidBlock("out_of_order", f"seq {block.seq} at t0 {block.t0:.3f} overlaps data already "
+                                               "accepted")
+        # the sensor's clock went back (or one block carried a bogus future time): start over
+        log.warning("%s: %d blocks in a row before t0 %.3f; restarting its timeline", self.screen_id,
+                    self.behind, self.expected_t0)
+        self.reset()
+
+    def mark_stale(self) -> list[Alert]:
+        """The sensor has been silent for ``stale_after_s`` (a wall clock says so)."""
+        if self.stale:
+            return []
+        return [self._stale_raise(self.expected_t0 + self.stale_after_s)]
+
+    def _gap(self, t0: float) -> list[Alert]:
+        out = []
+        if not self.stale and t0 - self.expected_t0 >= self.stale_after_s:
+            out.append(self._stale_raise(self.expected_t0 + self.stale_after_s))
+        self.gaps += 1
+        return out
+
+    def _stale_raise(self, time: float) -> Alert:
+        self.stale = True
+        silent = time - self.expected_t0
+        self.stale_raised += 1
+        return Alert(self.screen_id, time, AlertKind.SENSOR_STALE, Level.WARNING, True, None, None, None,
+                     f"no data from the sensor for {silent:.0f} s")
+
+    def _stale_clear(self, time: float) -> Alert:
+        self.stale = False
+        return Alert(self.screen_id, time, AlertKind.SENSOR_STALE, Level.WARNING, False, None, None, None,
+                     "sensor data resumed")

@@ -1,0 +1,97 @@
+"""The records the monitor reads and writes, as typed dataclasses.
+
+- :class:`CentroidBlock`: samples of the six centroid DOF (the input; ``../shared/contract.md``);
+- :class:`Features`: one analysis hop of one screen (``<prefix>/<id>/features``);
+- :class:`Alert`: a raise, change or clear (``<prefix>/<id>/alerts``);
+- :data:`Output`: what :meth:`monitor.Pipeline.update` returns, ``Features | Alert``.
+
+>>> import numpy as np
+>>> CentroidBlock("s1", 0, 100.0, 1000.0, np.zeros((6, 250))).t_end
+100.25
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, TypeAlias
+
+import numpy as np
+
+from .constants import AlertKind, BaselineSource, Level, Side, State
+
+__all__ = ["CentroidBlock", "Features", "Alert", "Output"]
+
+
+@dataclass
+class CentroidBlock:
+    """Samples of the six centroid DOF; sample i is at ``t0 + i/fs`` (s). data: (6, n), m and rad."""
+
+    screen_id: str
+    seq: int
+    t0: float  # UNIX s of sample 0
+    fs: float  # Hz
+    data: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Samples per channel."""
+        return int(self.data.shape[1])
+
+    @property
+    def t_end(self) -> float:
+        """Time just after the last sample (where the next block should start), s."""
+        return self.t0 + self.n / self.fs
+
+
+@dataclass
+class Alert:
+    """An alert as published and recorded (contract fields; ``time`` in UNIX s)."""
+
+    screen_id: str
+    time: float
+    kind: AlertKind
+    level: Level
+    active: bool
+    location: str | None  # group A..D
+    side: Side | None
+    health: float | None  # 0..1
+    message: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class Features:
+    """One analysis hop of one screen (published on ``<prefix>/<id>/features``)."""
+
+    screen_id: str
+    time: float  # UNIX s, end of the window
+    state: State
+    reason: str  # why unknown
+    frequency_hz: float | None
+    pp: dict[str, float]  # peak-to-peak of the six channels at the running frequency, m and rad
+    phasor: dict[str, list[float]]  # complex amplitudes [re, im]: q(t) = Re(Z e^{iωt}), t from the window's end
+    delta_theta_z_pp: float | None  # rad, θz_pp minus the healthy baseline
+    slope_theta_x_theta_z: float | None  # long-axis slopes, θz on the horizontal axis
+    slope_theta_y_theta_z: float | None
+    location: str | None
+    side: Side | None
+    health: float | None  # model-based estimate
+    health_sigma: float | None
+    health_paper: float | None  # Eq. 13 (clipped to 0..1)
+    location_paper: str | None  # the paper's sign rules
+    mass_factor: float | None  # material mass, × nominal m2 (the fit's nuisance parameter)
+    mass_factor_sigma: float | None
+    force_scale: float | None  # exciting force, × nominal
+    force_scale_sigma: float | None
+    evidence: float | None  # Δχ² of the fault hypothesis over healthy, this window
+    location_margin: float | None  # Δχ² of the runner-up group over the chosen one, recent windows
+    noise_rms: dict[str, float]  # per-sample noise estimate of the six channels, m and rad
+    baseline: BaselineSource
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+Output: TypeAlias = Features | Alert
