@@ -85,10 +85,13 @@ class Features:
     mass_factor_sigma: float | None
     force_scale: float | None  # exciting force, × nominal
     force_scale_sigma: float | None
-    evidence: float | None  # Δχ² of the fault hypothesis over healthy, this window
+    evidence: float | None  # Δχ² of the fault over healthy, this window, ÷ the Birge ratio (≥ 1) of the fit
     location_margin: float | None  # Δχ² of the runner-up group over the chosen one, recent windows
     noise_rms: dict[str, float]  # per-sample noise estimate of the six channels, m and rad
-    baseline: BaselineSource
+    baseline: BaselineSource  # model: the nominal Table 1 screen; learned: this screen's commissioning
+    as_built_deviation: float | None = None  # fraction of the motion the nominal model does not explain
+    misfit: float | None = None  # fraction of the motion the fit in use leaves unexplained, this window
+    commissioning: str = ""  # commissioning's progress or refusal; "" when not commissioning
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -1,4 +1,5 @@
-"""``python -m replay FILE.mcap [FILE…]`` and ``python -m replay tune RECORDINGS…``."""
+"""``python -m replay FILE.mcap [FILE…]``, ``python -m replay tune RECORDINGS…`` and
+``python -m replay commission FILE.mcap… --state-dir DIR``."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 from monitor.apps.cli_common import add_zenoh_options, run_main, session_from_args
 from monitor.pipeline.config import MonitorConfig
 
-__all__ = ["main", "replay_parser", "tune_parser"]
+__all__ = ["main", "replay_parser", "tune_parser", "commission_parser"]
 
 
 def replay_parser() -> argparse.ArgumentParser:
@@ -22,6 +23,8 @@ def replay_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write the features and alerts to this MCAP file")
     p.add_argument("--plot", metavar="DIR", help="write PNG plots per screen into DIR")
     p.add_argument("--config", help="monitor settings TOML (as the daemon's)")
+    p.add_argument("--state-dir", help="commissioned screens' baselines (read, never written; with "
+                                       "baseline = \"learn\")")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--publish", action="store_true", help="re-publish the blocks over Zenoh instead")
     p.add_argument("--speed", type=float, default=1.0, help="with --publish: x real time (0: at once)")
@@ -39,6 +42,30 @@ def tune_parser() -> argparse.ArgumentParser:
     p.add_argument("--top", type=int, default=12, help="rows of the trade-off table")
     p.add_argument("--json", action="store_true")
     return p
+
+
+def commission_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m replay commission", description="Commission screens from a "
+                                "recording of healthy running; save their learned baselines for the daemon.")
+    p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
+    p.add_argument("--state-dir", required=True, help="where the learned baselines go (the daemon's --state-dir)")
+    p.add_argument("--screen", action="append", help="only this screen (repeatable; default: every screen)")
+    p.add_argument("--config", help="monitor settings TOML (commissioning_s and the rest)")
+    return p
+
+
+def run_commission(args: argparse.Namespace) -> int:
+    from monitor.apps.cli_common import progress_printer
+
+    from .commission import commission
+
+    show = progress_printer("commission") if sys.stderr.isatty() else None
+    results = commission(args.files, args.state_dir, MonitorConfig.load(args.config), args.screen, show)
+    for r in results:
+        print(f"{r.screen_id}: {r.message}" + (f" -> {r.path}" if r.path else ""))
+    if not results:
+        print("error: no screen in the recording", file=sys.stderr)
+    return 0 if results and all(r.ok for r in results) else 1
 
 
 def run_publish(args: argparse.Namespace) -> int:
@@ -67,7 +94,12 @@ def run_replay(args: argparse.Namespace) -> int:
         on_block, on_outputs = capture.on_block, capture.on_outputs
     big = sum(Path(f).stat().st_size for f in args.files if Path(f).exists()) > 4 << 20
     show = progress_bar("replay") if big and not args.quiet and sys.stderr.isatty() else None
-    result = replay(args.files, cfg, on_block, on_outputs, show)
+    store = None
+    if args.state_dir:
+        from monitor.io.baseline_store import BaselineFiles
+
+        store = BaselineFiles(args.state_dir, read_only=True)
+    result = replay(args.files, cfg, on_block, on_outputs, show, store)
     if args.out:
         from monitor.io.recorder import Recorder, record_outputs
 
@@ -113,5 +145,8 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] == "tune":
         args = tune_parser().parse_args(argv[1:])
         return run_main(lambda: run_tune(args))
+    if argv and argv[0] == "commission":
+        args = commission_parser().parse_args(argv[1:])
+        return run_main(lambda: run_commission(args))
     args = replay_parser().parse_args(argv)
     return run_main(lambda: run_replay(args))

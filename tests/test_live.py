@@ -2,6 +2,8 @@
 
 import json
 
+import zenoh
+
 from monitor.io.contract import encode_block, parse_block
 from monitor.io.reader import RecordingReader
 from monitor.live.publisher import stream
@@ -81,7 +83,8 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
            b'"z": [0], "theta_x": [0], "theta_y": [0], "theta_z": [0]}']  # NaN is not JSON
     with live_monitor(tmp_path / "b") as (mon, s):
         got = Collector(s)
-        pub = s.declare_publisher("screens/s1/centroid")
+        # BLOCK: a burst must not be dropped by Zenoh's queue, or the counts below would be short
+        pub = s.declare_publisher("screens/s1/centroid", congestion_control=zenoh.CongestionControl.BLOCK)
         blocks = list(simulate(MODEL, good))
         for i, b in enumerate(blocks):
             pub.put(encode_block(b))
@@ -90,7 +93,8 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
                     pub.put(p)
                 pub.put(encode_block(b))  # a repeat
                 pub.put(encode_block(blocks[i - 1]))  # out of order
-                s.put("screens/s%201/centroid", encode_block(b))  # id not allowed in the key
+                s.put("screens/s%201/centroid", encode_block(b),  # id not allowed in the key
+                      congestion_control=zenoh.CongestionControl.BLOCK)
         assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= len(reference))
         rejected = dict(mon.pipeline.rejected)
         pub.undeclare()

@@ -1,4 +1,4 @@
-"""``python -m monitor``: paper | simulate | run | demo | evaluate | bench.
+"""``python -m monitor``: paper | simulate | run | commission | demo | evaluate | bench.
 
 Each command parses its options, calls the library and prints; errors end as
 one line ``error: ...`` with exit code 2 (:func:`~monitor.apps.cli_common.run_main`).
@@ -18,6 +18,7 @@ from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
+from .cli_checks import add_checks
 from .cli_common import add_zenoh_options, run_main, session_from_args, setup_logging
 
 __all__ = ["main", "build_parser", "scenarios_from_args"]
@@ -43,10 +44,13 @@ def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
     base = {"duration_s": args.duration, "fs": args.fs, "block": args.block, "mass": args.mass,
             "load_drift": args.load_drift, "force": args.force, "ramp_s": args.ramp,
             "noise_um": args.noise, "onset_s": args.onset, "drive_hz": args.drive_hz}
-    optional = {"fault": args.fault, "degrade": args.degrade, "clear_s": args.clear, "t0": args.t0}
+    optional = {"fault": args.fault, "degrade": args.degrade, "clear_s": args.clear, "t0": args.t0,
+                "speed_wander": args.speed_wander}
     base.update({k: v for k, v in optional.items() if v is not None and v != ""})
     ids = args.screen or ["s1"]
-    return [scenario_from({**base, "screen_id": sid, "seed": args.seed + i}) for i, sid in enumerate(ids)]
+    as_built = {} if args.as_built is None else {"as_built": args.as_built}
+    return [scenario_from({**base, "screen_id": sid, "seed": args.seed + i,
+                           **{k: v + i for k, v in as_built.items()}}) for i, sid in enumerate(ids)]
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -72,7 +76,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     import signal
     import threading
 
-    from ..live.daemon import DaemonOptions, serve
+    from ..live.daemon import DaemonOptions
+    from ..live.serve import serve
     from ..pipeline.config import MonitorConfig
 
     setup_logging(args.log_level)
@@ -100,20 +105,23 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_evaluate(args: argparse.Namespace) -> int:
-    from ..pipeline.config import MonitorConfig
-    from .evaluate import evaluate, format_text
+def cmd_commission(args: argparse.Namespace) -> int:
+    """Ask the running monitor to commission one screen afresh (after a spring replacement)."""
+    import zenoh
 
-    result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config))
-    print(json.dumps(result, indent=2) if args.json else format_text(result))
-    return 0
+    from ..io.contract import key
 
-
-def cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import bench, format_bench
-
-    print(format_bench(bench(args.seconds, args.screens, args.recordings)))
-    return 0
+    with zenoh.open(session_from_args(args)) as session:
+        replies = list(session.get(key(args.prefix, args.screen, "commission"), timeout=args.timeout))
+    for r in replies:
+        if r.ok is not None:
+            print(r.ok.payload.to_string())
+            return 0
+        print(f"error: {r.err.payload.to_string() if r.err is not None else 'no answer'}", file=sys.stderr)
+        return 1
+    print(f"error: no monitor answered on {args.prefix}/{args.screen}/commission within {args.timeout:g} s",
+          file=sys.stderr)
+    return 1
 
 
 def _add_sim_options(p: argparse.ArgumentParser) -> None:
@@ -137,6 +145,10 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--t0", type=float, help="UNIX time of the first sample (default: now)")
     p.add_argument("--screen-params", help="TOML file describing another screen (default: Table 1)")
+    p.add_argument("--as-built", type=int, metavar="SEED",
+                   help="an as-built screen drawn from SEED (tolerances of springs, inertia, exciter, sensors; "
+                        "material on a deck); several --screen get SEED, SEED+1, ...")
+    p.add_argument("--speed-wander", type=float, help="slow random exciter-speed variation, fraction (e.g. 0.006)")
 
 
 def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -155,22 +167,13 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(func=cmd_run)
 
 
-def _add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("evaluate", help="both estimators on a scenario grid, through the real pipeline")
-    p.add_argument("--quick", action="store_true", help="a small corner of the grid (seconds, for tests)")
-    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_UM, help="um / urad RMS (default 10)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--duration", type=float, default=24.0, help="s simulated per case (default 24)")
-    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per core)")
-    p.add_argument("--config", help="monitor settings TOML")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_evaluate)
-
-    p = sub.add_parser("bench", help="print CPU cost figures")
-    p.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per case (default 60)")
-    p.add_argument("--screens", type=int, default=10, help="screens for the daemon figure (default 10)")
-    p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
-    p.set_defaults(func=cmd_bench)
+def _add_commission(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("commission", help="restart a screen's commissioning in the running monitor")
+    p.add_argument("screen", help="screen id")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
+    p.add_argument("--timeout", type=float, default=5.0, help="s to wait for the monitor (default 5)")
+    add_zenoh_options(p)
+    p.set_defaults(func=cmd_commission)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -196,7 +199,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=4.0, help="x real time (default 4: under 40 s)")
     p.add_argument("--record-dir", default="demo-recordings", help="where the recording goes")
     p.set_defaults(func=cmd_demo)
-    _add_checks(sub)
+    add_checks(sub)
+    _add_commission(sub)
     return ap
 
 

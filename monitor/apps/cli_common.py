@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -18,7 +19,8 @@ from ..errors import MonitorError
 if TYPE_CHECKING:
     import zenoh
 
-__all__ = ["add_zenoh_options", "session_from_args", "setup_logging", "run_main", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+__all__ = ["add_zenoh_options", "session_from_args", "setup_logging", "run_main", "progress_printer", "EXIT_USAGE",
+           "EXIT_INTERRUPTED"]
 
 EXIT_USAGE = 2  # bad input, settings or files
 EXIT_INTERRUPTED = 130  # Ctrl-C
@@ -60,3 +62,18 @@ def run_main(command: Callable[[], int]) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def progress_printer(label: str) -> Callable[[int, int], None]:
+    """A one-line progress bar with an estimate of the time left, on standard error."""
+    started = time.monotonic()
+
+    def show(done: int, total: int) -> None:
+        frac = done / total if total else 1.0
+        bar = "#" * int(30 * frac)
+        spent = time.monotonic() - started
+        eta = f", {spent * (1 - frac) / frac:4.0f} s left" if 0 < frac < 1 else ""
+        end = "\n" if frac >= 1 else ""
+        print(f"\r{label} [{bar:<30}] {100 * frac:5.1f} %{eta}   ", end=end, file=sys.stderr, flush=True)
+
+    return show

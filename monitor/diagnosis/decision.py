@@ -2,10 +2,15 @@
 
 ``unknown`` when the window cannot be judged: not full yet, the screen is
 starting, running down or stopped (frequency off nominal, amplitude changing,
-phase not advancing linearly, no force), or the model cannot describe the
-motion at all. ``healthy`` when no single-group loss is distinguishable from
-noise (the fault hypothesis improves χ² by less than ``fault_evidence``).
-Otherwise ``faulty`` at the fitted group.
+phase not advancing as a steady or slowly wandering speed would, no force), or
+no hypothesis explains the motion (more than ``max_misfit`` of it left over).
+``healthy`` when no single-group loss is distinguishable from what the model
+cannot explain anyway (the fault hypothesis improves χ², divided by the fit's
+Birge ratio max(1, χ²/dof), by less than ``fault_evidence``; health 1.0), or when
+the loss is shallower than ``min_fault_depth`` (health as fitted). Otherwise
+``faulty`` at the group. Against the nominal model an as-built screen's own
+asymmetry is a misfit of about 1 %, so only gross faults stand out before
+commissioning; after it, the misfit is the noise's and faults stand out early.
 
 >>> s = DecisionSettings()
 >>> s.fault_evidence
@@ -18,7 +23,8 @@ from dataclasses import dataclass
 
 from ..constants import GROUPS, SIDE, Side, State
 from ..dsp.window import WindowAmplitudes
-from .estimator import DOF, Estimate
+from ..errors import ConfigError
+from .estimator import Estimate
 
 __all__ = ["DecisionSettings", "Decision", "decide", "steady_reason", "unknown"]
 
@@ -30,7 +36,17 @@ class DecisionSettings:
     max_amplitude_spread: float = 0.15  # (max − min)/mean of segment amplitudes in a window
     max_phase_rms: float = 0.3  # rad
     min_force_scale: float = 0.3  # relative to nominal: below, the exciter is off
-    max_chi2_per_dof: float = 1e4  # the motion is not a steady harmonic response at all
+    max_misfit: float = 0.1  # fraction of the motion no hypothesis explains: not a steady response
+    min_fault_depth: float = 0.08  # a fault is called only at health ≤ 1 − this
+
+    def __post_init__(self) -> None:
+        ranges = {"fault_evidence": (0.0, 1e9), "frequency_tolerance": (1e-4, 0.5),
+                  "max_amplitude_spread": (1e-4, 10.0), "max_phase_rms": (1e-4, 10.0),
+                  "min_force_scale": (0.0, 1.0), "max_misfit": (1e-6, 1.0), "min_fault_depth": (0.0, 0.5)}
+        for name, (lo, hi) in ranges.items():
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and lo <= v <= hi):  # NaN fails too
+                raise ConfigError(f"[decision] {name} must be in {lo:g}..{hi:g}, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -67,8 +83,12 @@ def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Deci
     fit = est.groups[GROUPS.index(group)]
     if est.force_scale < s.min_force_scale:
         return unknown("exciter force too low: stopped or starting")
-    if est.chi2_fault / DOF > s.max_chi2_per_dof:
-        return unknown("motion does not fit the model (transient?)")
-    if est.chi2_healthy - fit.chi2 < s.fault_evidence or fit.health >= 1.0:
-        return Decision(State.HEALTHY, None, None, est.health, "")
+    if est.misfit > s.max_misfit:
+        return unknown(f"motion does not fit the model ({est.misfit:.0%} unexplained)")
+    # the evidence counts against what the model cannot explain anyway (Birge ratio, ≥ 1), and a
+    # fault must be deep enough to matter: as-built asymmetry is not a fault
+    if (est.chi2_healthy - fit.chi2) / est.scale < s.fault_evidence:
+        return Decision(State.HEALTHY, None, None, 1.0, "")  # no loss distinguishable from noise
+    if fit.health > 1.0 - s.min_fault_depth:
+        return Decision(State.HEALTHY, None, None, fit.health, "")  # a loss, too shallow to matter
     return Decision(State.FAULTY, group, SIDE[group], fit.health, "")

@@ -11,6 +11,9 @@ only weakly and through the model, so μ is fitted too.
 hypothesis minimises χ² over (h, μ, c), the healthy one over (μ, c) at h = 1, all five
 at once by batched Gauss-Newton with step halving (a grid gives the first start; later
 windows start from the previous fit). σ_h comes from the curvature of χ² (Δχ² = 1).
+With a :class:`~monitor.diagnosis.calibration.Calibration` (a commissioned screen)
+the responses are the screen's own learned healthy motion, faults carried through
+the model (:class:`~monitor.diagnosis.calibration.Transferred`).
 
 >>> import numpy as np
 >>> from monitor.physics.model import ScreenModel
@@ -30,7 +33,8 @@ import numpy as np
 
 from ..constants import GROUPS
 from ..physics.model import ScreenModel, dynamic_stiffness, group_stiffness
-from .gauss_newton import H_MIN, MU_RANGE, GaussNewton, Linearised, chi2_best_scale
+from .calibration import Calibration, Transferred
+from .gauss_newton import H_MIN, MU_RANGE, GaussNewton, Linearised, Response, chi2_best_scale
 
 __all__ = ["ModelEstimator", "Estimate", "GroupFit", "DOF", "H_MIN", "MU_RANGE"]
 
@@ -61,6 +65,17 @@ class Estimate:
     groups: list[GroupFit]  # per group A..D
     chi2_healthy: float
     mass_factor_healthy: float  # μ of the healthy hypothesis' fit
+    chi2_signal: float = float("inf")  # χ² of no motion at all: 2·Σ|Z|²/v
+
+    @property
+    def scale(self) -> float:
+        """Birge ratio max(1, χ²/dof) of the best fit: how far the misfit exceeds the noise."""
+        return max(1.0, self.chi2_fault / DOF)
+
+    @property
+    def misfit(self) -> float:
+        """Fraction of the (noise-weighted) motion the best hypothesis leaves unexplained."""
+        return float(np.sqrt(self.chi2_fault / self.chi2_signal)) if self.chi2_signal > 0 else 1.0
 
     @property
     def best(self) -> GroupFit:
@@ -111,9 +126,14 @@ class ModelEstimator:
         self._rhs = -1j * model.force_vector()
         self._a, self._b = p.rayleigh_a, p.rayleigh_b
 
-    def responses(self, group: int, h: np.ndarray, mu: np.ndarray, omega: float) -> np.ndarray:
+    def responses(self, group: int, h: np.ndarray | float, mu: np.ndarray | float, omega: float,
+                  cal: Calibration | None = None) -> np.ndarray:
         """G for arrays of health and mass factor (same shape S): (S..., 6) complex."""
         h, mu = np.broadcast_arrays(np.asarray(h, float), np.asarray(mu, float))
+        if cal is not None:
+            flat_h, flat_mu = h.ravel(), mu.ravel()
+            resp = self.response(np.full(flat_h.size, group), omega, cal)
+            return resp.evaluate(flat_h, flat_mu)[1].reshape(h.shape + (6,))
         k = self._k_all + (h[..., None, None] - 1.0) * self._k_groups[group]
         m = self._m0 + mu[..., None, None] * self._m_material
         d = dynamic_stiffness(k, m, omega, self._a, self._b)
@@ -122,15 +142,16 @@ class ModelEstimator:
     chi2 = staticmethod(chi2_best_scale)
 
     def _refine(self, z: np.ndarray, w: np.ndarray, groups: Sequence[int], h: Sequence[float],
-                mu: Sequence[float], free_h: Sequence[bool], omega: float, iterations: int) -> Refined:
+                mu: Sequence[float], free_h: Sequence[bool], omega: float, iterations: int,
+                cal: Calibration | None = None) -> Refined:
         """Gauss-Newton on (h, μ, Re c, Im c) for several hypotheses at once (batched solves).
 
         ``groups``, ``h``, ``mu``, ``free_h``: one entry per hypothesis; a hypothesis with
         ``free_h`` False keeps h fixed (the healthy screen, h = 1). Returns arrays of χ², h,
         μ, c and the parameter covariances (n, 4, 4).
         """
-        lin = self._linearise(np.asarray(groups), omega)
-        gn = GaussNewton(lin, z, w, np.array(h, float), np.array(mu, float), np.asarray(free_h, bool))
+        gn = GaussNewton(self.response(np.asarray(groups), omega, cal), z, w, np.array(h, float),
+                         np.array(mu, float), np.asarray(free_h, bool), MU_RANGE if cal is None else cal.mu_range)
         for _ in range(iterations):
             step = gn.step()
             if step is None:
@@ -142,38 +163,49 @@ class ModelEstimator:
             cov = np.full_like(gn.jtj, np.inf)
         return gn.chi, gn.h, gn.mu, gn.c, cov
 
-    def _linearise(self, groups: np.ndarray, omega: float) -> Linearised:
+    def response(self, groups: np.ndarray, omega: float, cal: Calibration | None = None) -> Response:
+        """The model's response for hypotheses ``groups`` (a fault's group; 0 for the healthy one)."""
+        if cal is None:
+            return self._linearise(groups, omega)
+        m_material = self._m_material if cal.m_material is None else cal.m_material
+        return Transferred(self._linearise(groups, omega, m_material), cal, omega)
+
+    def _linearise(self, groups: np.ndarray, omega: float, m_material: np.ndarray | None = None) -> Linearised:
         """D(h, μ) = d0 + h·dd_h + μ·dd_mu: the dynamic stiffness, linear in both."""
+        m_mat = self._m_material if m_material is None else m_material
         dd_h = (1 + 1j * omega * self._b) * self._k_groups[groups]
-        dd_mu = (-(omega**2) + 1j * omega * self._a) * self._m_material
+        dd_mu = (-(omega**2) + 1j * omega * self._a) * m_mat
         k0 = self._k_all - self._k_groups[groups]
         d0 = dynamic_stiffness(k0, self._m0, omega, self._a, self._b)
         rhs = np.broadcast_to(self._rhs, (len(groups), 6))[..., None]
         return Linearised(d0, dd_h, dd_mu, rhs)
 
-    def fit(self, z: np.ndarray, var: np.ndarray, omega: float, prior: Estimate | None = None) -> Estimate:
+    def fit(self, z: np.ndarray, var: np.ndarray, omega: float, prior: Estimate | None = None,
+            cal: Calibration | None = None) -> Estimate:
         """Fit one window: Z (6 complex), var (6, E|noise|²), ω (rad/s).
 
         Every group is fitted (its χ² is kept in ``Estimate.groups``): A and D, or B and
         C, differ mainly in θz, which load also moves, so a pair can be close in one
         window and is told apart by accumulating windows. ``prior``, the previous
-        window's estimate, only sets the starting points.
+        window's estimate, only sets the starting points. ``cal``: the screen's
+        commissioning (None: the nominal model).
         """
         w = 1.0 / np.maximum(var, 1e-300)
-        starts, mu_start_h, iterations = self._starts(z, w, omega, prior)
+        starts, mu_start_h, iterations = self._starts(z, w, omega, prior, cal)
         hyp = [0, 0, 1, 2, 3]  # the healthy screen, then a fault in each group
         chi, h, mu, c, cov = self._refine(
             z, w, hyp, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],
-            [False, True, True, True, True], omega, iterations)
-        return _estimate(chi, h, mu, c, cov)
+            [False, True, True, True, True], omega, iterations, cal)
+        return _estimate(chi, h, mu, c, cov, float(2.0 * np.sum(np.abs(z) ** 2 * w)))
 
-    def _starts(self, z: np.ndarray, w: np.ndarray, omega: float,
-                prior: Estimate | None) -> tuple[list[tuple[float, float]], float, int]:
+    def _starts(self, z: np.ndarray, w: np.ndarray, omega: float, prior: Estimate | None,
+                cal: Calibration | None) -> tuple[list[tuple[float, float]], float, int]:
         """Starting (h, μ) per group, the healthy hypothesis' μ and the iteration budget."""
         if prior is None:  # coarse start: healthy μ, then every group over health in one batched solve
-            _, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [1.0], [False], omega, 20)
+            mu0 = 1.0 if cal is None else cal.mu_ref
+            _, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [mu0], [False], omega, 20, cal)
             hs = np.linspace(H_MIN, 1.0, 20)
-            starts = [(float(hs[int(np.argmin(self.chi2(z, w, self.responses(g, hs, mu_h[0], omega))[0]))]),
+            starts = [(float(hs[int(np.argmin(self.chi2(z, w, self.responses(g, hs, mu_h[0], omega, cal))[0]))]),
                       float(mu_h[0])) for g in range(4)]
             return starts, float(mu_h[0]), 20
         # the previous, overlapping window's fit: a few steps suffice to track it
@@ -184,11 +216,12 @@ def _sd(v: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(v) & (v > 0), np.sqrt(np.abs(v)), np.inf)
 
 
-def _estimate(chi: np.ndarray, h: np.ndarray, mu: np.ndarray, c: np.ndarray, cov: np.ndarray) -> Estimate:
+def _estimate(chi: np.ndarray, h: np.ndarray, mu: np.ndarray, c: np.ndarray, cov: np.ndarray,
+              chi2_signal: float) -> Estimate:
     """The five hypotheses' fits (healthy first) as an :class:`Estimate`, σ from the covariances."""
     u = np.stack([c.real, c.imag], axis=1) / np.abs(c)[:, None]  # d|c| / d(Re c, Im c)
     var_c = np.einsum("ni,nij,nj->n", u, cov[:, 2:, 2:], u)
     sig_h, sig_mu, sig_c = _sd(cov[:, 0, 0]), _sd(cov[:, 1, 1]), _sd(var_c)
     fits = [GroupFit(float(chi[i]), float(h[i]), float(mu[i]), float(sig_h[i]), float(abs(c[i])),
                      float(sig_mu[i]), float(sig_c[i])) for i in range(1, 5)]
-    return Estimate(fits, float(chi[0]), float(mu[0]))
+    return Estimate(fits, float(chi[0]), float(mu[0]), chi2_signal)

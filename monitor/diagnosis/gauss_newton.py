@@ -4,16 +4,21 @@ Each hypothesis (the healthy screen, or a fault in one group) has parameters
 (h, μ, Re c, Im c): health 0 < h ≤ 1, material-mass factor μ and the complex
 force scale c. All hypotheses are iterated at once with batched solves; a step
 that does not lower χ² is halved (at most six times), h and μ are clipped to
-their bounds.
+their bounds. The model's response is a :class:`Response`: the nominal screen's
+(:class:`Linearised`), or a commissioned screen's
+(:class:`monitor.diagnosis.calibration.Transferred`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-__all__ = ["H_MIN", "MU_RANGE", "Linearised", "GaussNewton", "chi2_best_scale"]
+__all__ = ["H_MIN", "MU_RANGE", "Linearised", "Response", "GaussNewton", "chi2_best_scale"]
+
+Solved = tuple[np.ndarray, ...]  # what a response keeps of one evaluation (arrays, leading axis n)
 
 H_MIN = 0.05  # lowest health fitted
 MU_RANGE = (0.5, 1.6)  # material-mass factors fitted
@@ -36,23 +41,34 @@ class Linearised:
     dd_mu: np.ndarray  # (6, 6)
     rhs: np.ndarray  # (n, 6, 1)
 
-    def evaluate(self, h: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """D and the responses G = D⁻¹(−i·Q̂) at health ``h`` and mass factor ``mu`` (n,)."""
+    def evaluate(self, h: np.ndarray, mu: np.ndarray) -> tuple[Solved, np.ndarray]:
+        """(D,) and the responses G = D⁻¹(−i·Q̂) at health ``h`` and mass factor ``mu`` (n,)."""
         d = self.d0 + h[:, None, None] * self.dd_h + mu[:, None, None] * self.dd_mu
-        return d, np.linalg.solve(d, self.rhs)[..., 0]
+        return (d,), np.linalg.solve(d, self.rhs)[..., 0]
+
+    def jacobian(self, solved: Solved, g: np.ndarray) -> np.ndarray:
+        """(n, 6, 2): dG/dh, dG/dμ = −D⁻¹ (∂D) G."""
+        return np.linalg.solve(solved[0], -np.stack([(self.dd_h @ g[..., None])[..., 0], g @ self.dd_mu.T], axis=-1))
+
+
+class Response(Protocol):
+    """What the Gauss-Newton iterate needs of a model: responses and their derivatives in (h, μ)."""
+
+    def evaluate(self, h: np.ndarray, mu: np.ndarray) -> tuple[Solved, np.ndarray]: ...
+
+    def jacobian(self, solved: Solved, g: np.ndarray) -> np.ndarray: ...
 
 
 class GaussNewton:
     """The iterate of :meth:`~monitor.diagnosis.estimator.ModelEstimator._refine`: bounded Gauss-Newton with step halving."""
 
-    LO, HI = np.array([H_MIN, MU_RANGE[0]]), np.array([1.0, MU_RANGE[1]])
-
-    def __init__(self, lin: Linearised, z: np.ndarray, w: np.ndarray, h: np.ndarray, mu: np.ndarray,
-                 free: np.ndarray):
+    def __init__(self, lin: Response, z: np.ndarray, w: np.ndarray, h: np.ndarray, mu: np.ndarray,
+                 free: np.ndarray, mu_range: tuple[float, float] = MU_RANGE):
         self.lin, self.z, self.free = lin, z, free
+        self.LO, self.HI = np.array([H_MIN, mu_range[0]]), np.array([1.0, mu_range[1]])
         self.sw = np.sqrt(2.0 * w)
-        self.h, self.mu = h, mu
-        self.d, self.g = lin.evaluate(h, mu)
+        self.h, self.mu = h, np.clip(mu, *mu_range)
+        self.d, self.g = lin.evaluate(self.h, self.mu)
         _, self.c = chi2_best_scale(z, w, self.g)
         self.chi = self._chi(self.c, self.g)
         n = len(h)
@@ -66,8 +82,7 @@ class GaussNewton:
         """The Gauss-Newton step (n, 4), or None once every hypothesis has converged."""
         lin, c, g, sw = self.lin, self.c, self.g, self.sw
         cols = np.empty((len(g), 6, 4), complex)
-        cols[..., :2] = c[:, None, None] * np.linalg.solve(  # dG/dh, dG/dμ = −D⁻¹ (∂D) G
-            self.d, -np.stack([(lin.dd_h @ g[..., None])[..., 0], g @ lin.dd_mu.T], axis=-1))
+        cols[..., :2] = c[:, None, None] * lin.jacobian(self.d, g)
         cols[..., 2], cols[..., 3] = g, 1j * g
         cols[~self.free, :, 0] = 0.0
         jc = cols * -sw[None, :, None]
@@ -103,7 +118,8 @@ class GaussNewton:
                 break
             self.h, self.mu = np.where(ok, x1[:, 0], self.h), np.where(ok, x1[:, 1], self.mu)
             self.c, self.chi = np.where(ok, c1, self.c), np.where(ok, chi1, self.chi)
-            self.d, self.g = np.where(ok[:, None, None], d1, self.d), np.where(ok[:, None], g1, self.g)
+            self.d = tuple(np.where(ok.reshape((-1,) + (1,) * (a.ndim - 1)), a, b) for a, b in zip(d1, self.d))
+            self.g = np.where(ok[:, None], g1, self.g)
             x = np.stack([self.h, self.mu], axis=1)
             step[ok] = 0.0
             step = step / 2

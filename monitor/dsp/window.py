@@ -83,7 +83,7 @@ class WindowAmplitudes:
     var: np.ndarray  # (6,) noise variance E|δZ|²
     frequency_hz: float
     amplitude_spread: float  # (max − min)/mean of the main channel's segment amplitudes
-    phase_rms: float  # rad: residual of the linear phase fit (frequency not steady when large)
+    phase_rms: float  # rad: residual of the phase after a slow chirp (frequency not steady when large)
     samples: int
 
 
@@ -98,11 +98,14 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
         tm, pm = np.average(t, weights=wts), np.average(phase, weights=wts)
         slope = float(np.sum(wts * (t - tm) * (phase - pm)) / max(np.sum(wts * (t - tm) ** 2), 1e-30))  # rad/s
         fit = pm + slope * (t - tm)
-        phase_rms = float(np.sqrt(np.average((phase - fit) ** 2, weights=wts)))
+        # a wandering speed bends the phase: what a slow chirp does not explain is not steady running
+        chirp = np.polyval(np.polyfit(t - tm, phase - fit, 2, w=np.sqrt(wts)), t - tm) if len(t) > 2 else 0.0
+        phase_rms = float(np.sqrt(np.average((phase - fit - chirp) ** 2, weights=wts)))
+        # every segment referred to the window's end through the main channel's own phase, so a
+        # wandering speed smears no amplitude and no phase between channels
+        derot = np.exp(-1j * (phase - fit + slope * (t - t[-1])))
     else:
-        slope, phase_rms = 0.0, 0.0
-    t_end = t[-1]
-    derot = np.exp(-1j * slope * (t - t_end))  # refer every segment to the window's end
+        slope, phase_rms, derot = 0.0, 0.0, np.ones(len(t))
     z = np.sum(ph * (n * derot)[:, None], axis=0) / n.sum()
     omega = 2 * math.pi * res.f0_hz + slope
     z = z / res.response(omega / res.fs)  # the filter's exact gain at the running frequency

@@ -17,6 +17,7 @@ from typing import Any
 
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
+from ..pipeline.stage import BaselineStore
 from ..pipeline.snapshot import ScreenSnapshot
 from ..records import Alert, CentroidBlock, Features, Output
 from .feed import feed
@@ -75,13 +76,15 @@ Progress = Callable[[int, int], None]
 
 
 def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_block: OnBlock | None = None,
-           on_outputs: OnOutputs | None = None, progress: Progress | None = None) -> ReplayResult:
+           on_outputs: OnOutputs | None = None, progress: Progress | None = None,
+           baselines: BaselineStore | None = None) -> ReplayResult:
     """Run recordings through a fresh pipeline; outputs are collected and passed to ``on_outputs``.
 
     ``on_block(topic, block, payload)`` sees every accepted block; ``progress(bytes read,
-    file size)`` is called every 200 messages of a file.
+    file size)`` is called every 200 messages of a file; ``baselines``: commissioned
+    screens' learned baselines (with ``baseline = "learn"``).
     """
-    result = ReplayResult(Pipeline(config))
+    result = ReplayResult(Pipeline(config, baselines=baselines))
     for path in paths:
         result.files.append(_replay_file(result, Path(path), on_block, on_outputs, progress))
     return result

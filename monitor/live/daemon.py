@@ -30,7 +30,7 @@ from ..pipeline.core import Pipeline
 from ..pipeline.text import format_alert, format_summary
 from ..records import Alert, Features, Output
 
-__all__ = ["Monitor", "DaemonOptions", "Counters", "serve"]
+__all__ = ["Monitor", "DaemonOptions", "Counters"]
 
 log = logging.getLogger("monitor.daemon")
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -64,6 +64,7 @@ class Monitor:
                  options: DaemonOptions | None = None, on_alert: Callable[[Alert], None] | None = None):
         self.session, self.opts = session, options or DaemonOptions()
         store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
+        self.store = store
         self.pipeline = Pipeline(config, baselines=store)
         self.cfg = self.pipeline.cfg
         self.counters = Counters()
@@ -81,6 +82,7 @@ class Monitor:
         p = self.opts.prefix
         self._sub = session.declare_subscriber(f"{p}/*/centroid", self._on_sample)
         self._queryable = session.declare_queryable(f"{p}/*/status", self._on_query)
+        self._commission = session.declare_queryable(f"{p}/*/commission", self._on_commission)
         self._worker = threading.Thread(target=self._run, name="monitor-worker", daemon=True)
         self._worker.start()
         log.info("monitoring %s/*/centroid%s", p, f", recording to {self.opts.record_dir}" if self.recorder else "")
@@ -111,6 +113,26 @@ class Monitor:
         except Exception:  # noqa: BLE001
             self.counters.callback_errors += 1
             log.exception("status query failed")
+
+    def _on_commission(self, query: zenoh.Query) -> None:
+        """``<prefix>/<id>/commission``: restart that screen's commissioning (an operator's act)."""
+        try:
+            sid = screen_of_key(self.opts.prefix, str(query.key_expr), "commission")
+            if sid is None:
+                query.reply_err(json.dumps({"error": f"{query.key_expr} names no single valid screen"}))
+                return
+            with self._lock:
+                archived = self.store.archive(sid) if self.store is not None else None
+                seen = self.pipeline.recommission(sid)
+            body = {"screen_id": sid, "commissioning": "restarted" if seen else "starts with its first block",
+                    "needed_s": self.cfg.pipeline.commissioning_s, "replaced_baseline": str(archived or "") or None,
+                    "saved": self.store is not None}
+            log.info("%s: commissioning restarted on request%s", sid, f"; old baseline kept as {archived}"
+                     if archived else "")
+            query.reply(key(self.opts.prefix, sid, "commission"), json.dumps(body), encoding=JSON)
+        except Exception:  # noqa: BLE001
+            self.counters.callback_errors += 1
+            log.exception("commission query failed")
 
     # --- worker -------------------------------------------------------------
     def _run(self) -> None:
@@ -208,6 +230,7 @@ class Monitor:
             return
         self._sub.undeclare()
         self._queryable.undeclare()
+        self._commission.undeclare()
         self._stop.set()
         self._worker.join(timeout=30)
         for pub in self._publishers.values():
@@ -219,17 +242,3 @@ class Monitor:
                  self.counters.received, self.counters.accepted, sum(r.values()), dict(r),
                  self.counters.dropped_queue_full)
 
-
-def serve(conf: zenoh.Config, config: MonitorConfig, options: DaemonOptions, stop: threading.Event,
-          duration_s: float | None = None) -> Monitor:
-    """Run a monitor on a session of ``conf`` until ``stop`` is set or ``duration_s`` has passed.
-
-    Returns the stopped monitor (its recording finished, its session closed).
-    """
-    with zenoh.open(conf) as session:
-        mon = Monitor(session, config, options)
-        deadline = time.monotonic() + duration_s if duration_s else None
-        while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
-            stop.wait(0.2)
-        mon.stop()
-    return mon

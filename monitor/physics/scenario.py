@@ -12,6 +12,7 @@ A :class:`Scenario` is pure description (the ground truth of a recording). Its
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass
 from functools import cached_property
@@ -48,6 +49,8 @@ class Scenario:
     from_rest: bool = False  # start at rest (implied by a ramp) instead of in the steady state
     noise_um: float = DEFAULT_NOISE_UM
     t0: float = 1765000000.0  # UNIX time of the first sample
+    as_built: int | None = None  # seed of an as-built screen's tolerances (physics.asbuilt); None: the drawing
+    speed_wander: float = 0.0  # slow random exciter-speed variation, fraction of the drive speed
 
     def __post_init__(self) -> None:
         if self.fault_group is not None and self.fault_group not in GROUPS:
@@ -60,6 +63,10 @@ class Scenario:
             raise ScenarioError(f"degrade needs 0 <= start < end, got {self.degrade}")
         if self.mass * (1 - self.load_drift) < 0 or self.force <= 0 or self.noise_um < 0 or self.ramp_s < 0:
             raise ScenarioError("mass, force, noise and ramp must be non-negative (force > 0)")
+        if not 0 <= self.speed_wander < 0.05:
+            raise ScenarioError(f"speed wander must be in [0, 0.05), got {self.speed_wander}")
+        if self.as_built is not None and not 0 <= self.as_built < 2**32:
+            raise ScenarioError(f"as-built seed must be in 0..2^32-1, got {self.as_built}")
 
     def health_at(self, t: float) -> np.ndarray:
         """Health of groups A..D at ``t`` seconds since the start."""
@@ -84,6 +91,18 @@ class Scenario:
         wave = float(np.sin(2 * math.pi * t / periods + phases).sum()) / len(periods)
         return self.mass * (1.0 + self.load_drift * wave)
 
+    def speed_at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(ω(t)/ω0, ∫(ω/ω0 − 1)dt in s) of the speed wander at times ``t`` (s); (1, 0) without one."""
+        t = np.asarray(t, float)
+        if self.speed_wander == 0:
+            return np.ones_like(t), np.zeros_like(t)
+        rng = np.random.default_rng([self.seed, 104729])
+        periods, phases = rng.uniform(8.0, 60.0, 3), rng.uniform(0, 2 * math.pi, 3)
+        arg = 2 * math.pi * t[..., None] / periods + phases
+        ratio = 1.0 + self.speed_wander * np.sin(arg).mean(axis=-1)
+        integral = self.speed_wander * (-(periods / (2 * math.pi)) * (np.cos(arg) - np.cos(phases))).mean(axis=-1)
+        return ratio, integral
+
     @cached_property
     def _drift_waves(self) -> tuple[np.ndarray, np.ndarray]:
         """Periods (20-120 s) and phases of the four sines of the load drift, from the seed."""
@@ -96,6 +115,10 @@ class Scenario:
         out = {k: ("" if v is None else str(v)) for k, v in d.items() if k != "degrade"}
         out["health"] = str(self.fault_health)
         out["fault_group"] = self.fault_group or ""
+        if self.as_built is not None:  # what this as-built screen differs by from its drawing
+            from .asbuilt import draw
+
+            out["as_built_truth"] = json.dumps(draw(self.as_built).to_dict())
         if self.degrade is not None:
             out["degrade_start_s"], out["degrade_end_s"] = (str(v) for v in self.degrade)
             out["onset_s"] = str(self.degrade[0])

@@ -20,6 +20,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..records import CentroidBlock
+from .asbuilt import AsBuiltModel, SensorErrors, draw
 from .model import ScreenModel
 from .newmark import State, Stepper
 from .scenario import Scenario
@@ -35,12 +36,23 @@ def drive(sc: Scenario, omega0: float, amp: float, t: np.ndarray) -> np.ndarray:
         r = np.minimum(t / sc.ramp_s, 1.0)
         phase = omega0 * np.where(t < sc.ramp_s, t * t / (2 * sc.ramp_s), t - sc.ramp_s / 2)
         return amp * r * r * np.sin(phase)
+    if sc.speed_wander:
+        ratio, drift = sc.speed_at(t)
+        return amp * ratio**2 * np.sin(omega0 * (t + drift))
     return amp * np.sin(omega0 * t)
 
 
 def simulate(model: ScreenModel, sc: Scenario, substeps: int = SUBSTEPS,
              segment_s: float = 0.1) -> Iterator[CentroidBlock]:
-    """Yield the scenario's CentroidBlocks in order (clean model plus white noise)."""
+    """Yield the scenario's CentroidBlocks in order (clean model plus white noise).
+
+    With ``sc.as_built`` the screen is that seed's as-built screen
+    (:mod:`monitor.physics.asbuilt`), seen through sensors with gain errors and drift.
+    """
+    sensors = None
+    if sc.as_built is not None:
+        ab = draw(sc.as_built)
+        model, sensors = AsBuiltModel(model.params, tolerances=ab), SensorErrors(ab, sc.seed)
     omega0 = 2 * math.pi * sc.drive_hz if sc.drive_hz else model.params.omega_rad_s
     amp = sc.force * (omega0 / model.params.omega_rad_s) ** 2  # eccentric force grows as ω²
     dt = 1.0 / (sc.fs * substeps)
@@ -60,14 +72,7 @@ def simulate(model: ScreenModel, sc: Scenario, substeps: int = SUBSTEPS,
         if n > 0:
             t_start = j / sc.fs
             health, mass = sc.health_at(t_start), sc.mass_at(t_start)
-            cache_key = (tuple(np.round(health, 9)), round(mass, 9))
-            stepper = steppers.get(cache_key)
-            if stepper is None:
-                if len(steppers) > 64:
-                    steppers.clear()
-                m = model.mass_matrix(mass)
-                k = model.stiffness_matrix(health)
-                stepper = steppers[cache_key] = Stepper(m, model.damping_matrix(m, k), k, qhat, dt)
+            stepper = _stepper(steppers, model, health, mass, qhat, dt)
             u = drive(sc, omega0, amp, t_start + dt * np.arange(n * substeps + 1))
             q, state = stepper.run(state, u)
             samples.extend(q[substeps - 1 :: substeps])
@@ -75,11 +80,27 @@ def simulate(model: ScreenModel, sc: Scenario, substeps: int = SUBSTEPS,
         while len(samples) >= sc.block or (samples and j + 1 >= total):
             chunk = np.array(samples[: sc.block]).T
             del samples[: sc.block]
+            if sensors is not None:
+                chunk = sensors.apply(chunk, (emitted + np.arange(chunk.shape[1])) / sc.fs)
             if sigma > 0:
                 chunk = chunk + rng.normal(0.0, sigma, chunk.shape)
             yield CentroidBlock(sc.screen_id, seq, sc.t0 + emitted / sc.fs, sc.fs, chunk)
             seq += 1
             emitted += chunk.shape[1]
+
+
+def _stepper(cache: dict[tuple[tuple[float, ...], float], Stepper], model: ScreenModel, health: np.ndarray,
+             mass: float, qhat: np.ndarray, dt: float) -> Stepper:
+    """The Newmark step of these parameters, from ``cache`` when they were seen (at most 65 kept)."""
+    key = (tuple(np.round(health, 9)), round(mass, 9))
+    stepper = cache.get(key)
+    if stepper is None:
+        if len(cache) > 64:
+            cache.clear()
+        m = model.mass_matrix(mass)
+        k = model.stiffness_matrix(health)
+        stepper = cache[key] = Stepper(m, model.damping_matrix(m, k), k, qhat, dt)
+    return stepper
 
 
 def simulate_fleet(model: ScreenModel, scenarios: list[Scenario]) -> Iterator[CentroidBlock]:

@@ -30,6 +30,7 @@ True
 
 from __future__ import annotations
 
+import logging
 import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -40,6 +41,7 @@ from ..diagnosis.decision import DecisionSettings
 from ..errors import ConfigError
 from ..physics.params import ScreenParams
 
+log = logging.getLogger("monitor.config")
 __all__ = ["MonitorConfig", "PipelineSettings", "DecisionSettings", "AlertSettings", "ScreenParams"]
 
 
@@ -111,7 +113,14 @@ class MonitorConfig:
         return "\n".join(out) + "\n"
 
 
+RETIRED = {("decision", "max_chi2_per_dof"): "max_misfit"}  # keys older files may hold: accepted, ignored
+
+
 def _merge(obj: Any, values: dict[str, Any], section: str) -> Any:
+    for (sec, key), instead in RETIRED.items():
+        if sec == section and key in values:
+            values = {k: v for k, v in values.items() if k != key}
+            log.warning("[%s] %s is no longer used (see %s); ignored", section, key, instead)
     known = {f.name for f in fields(obj)}
     unknown = sorted(set(values) - known)
     if unknown:

@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import logging
 from collections import Counter
-from dataclasses import asdict
 from typing import Any
 
 from ..constants import BaselineSource
-from ..diagnosis.baseline import Baseline, BaselineLearner
+from ..diagnosis.baseline import Baseline
+from ..diagnosis.commissioning import Commissioning
 from ..diagnosis.estimator import ModelEstimator
 from ..errors import InvalidBlock
 from ..physics.model import ScreenModel
@@ -63,6 +63,7 @@ class Pipeline:
         self.store = baselines
         self.model_baseline = Baseline(BaselineSource.MODEL, 2 * abs(self.model.harmonic()[5]))
         self._screens: dict[str, ScreenPipeline] = {}
+        self._commission_on_sight: set[str] = set()  # recommissioned before they were seen
         self.rejected: Counter[str] = Counter()  # refused blocks by reason, all screens
 
     @property
@@ -100,15 +101,33 @@ class Pipeline:
 
     def _new_screen(self, screen_id: str, fs: float) -> ScreenPipeline:
         baseline, learner = self.model_baseline, None
-        if self.cfg.pipeline.baseline == "learn":
+        if screen_id in self._commission_on_sight:
+            self._commission_on_sight.discard(screen_id)
+            learner = Commissioning(self.cfg.pipeline.commissioning_s, self.cfg.pipeline.hop_s)
+        elif self.cfg.pipeline.baseline == "learn":
             stored = self.store.load(screen_id) if self.store else None
             if stored is not None:
                 baseline = stored
                 log.info("%s: learned baseline loaded (theta_z_pp %.4e rad)", screen_id, stored.theta_z_pp)
             else:
-                learner = BaselineLearner(self.cfg.pipeline.commissioning_s, self.cfg.pipeline.hop_s)
+                learner = Commissioning(self.cfg.pipeline.commissioning_s, self.cfg.pipeline.hop_s)
         save = self.store.save if self.store is not None else None
-        return ScreenPipeline(screen_id, fs, self.cfg, self.estimator, baseline, learner, save)
+        return ScreenPipeline(screen_id, fs, self.cfg, self.estimator, baseline, learner, save, self.model_baseline)
+
+    def recommission(self, screen_id: str) -> bool:
+        """Commission ``screen_id`` afresh (after a spring replacement); False if it was not seen yet
+        (it then commissions from its first block).
+
+        Until commissioning ends the screen is diagnosed against the model; what the
+        store holds is the caller's to keep or archive.
+        """
+        st = self._screens.get(screen_id)
+        if st is None:
+            self._commission_on_sight.add(screen_id)
+            return False
+        st.recommission()
+        log.info("%s: commissioning restarted", screen_id)
+        return True
 
     # --- reading ------------------------------------------------------------
     def snapshot(self, screen_id: str) -> ScreenSnapshot:
@@ -127,5 +146,5 @@ class Pipeline:
                 "latest": s.latest.to_dict() if s.latest else None,
                 "active_alerts": [a.to_dict() for a in s.active_alerts],
                 "blocks": s.blocks, "samples": s.samples, "gaps": s.gaps, "rejected": dict(s.rejected),
-                "stale": s.stale, "baseline": asdict(s.baseline), "learning_baseline": s.learning_baseline}
+                "stale": s.stale, "baseline": s.baseline.to_dict(), "learning_baseline": s.learning_baseline}
 

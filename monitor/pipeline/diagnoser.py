@@ -2,8 +2,8 @@
 
 A window that is not steady running is ``unknown`` and not fitted. Otherwise the
 five hypotheses are fitted (warm-started from the previous window's fit), each
-group's χ² joins a trail of recent windows, and the group with the least summed
-χ² is the location: A and D (or B and C) differ mainly in θz, which load moves
+group's χ² (÷ the window's Birge ratio) joins a trail of recent windows, and the
+group with the least summed χ² is the location: A and D (or B and C) differ mainly in θz, which load moves
 too, so one noisy window can leave them close.
 """
 
@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..constants import GROUPS
+from ..diagnosis.calibration import Calibration
 from ..diagnosis.decision import Decision, DecisionSettings, decide, steady_reason, unknown
 from ..diagnosis.estimator import Estimate, GroupFit, ModelEstimator
 from ..dsp.window import WindowAmplitudes
@@ -48,12 +49,13 @@ class Diagnoser:
     def get(self) -> Estimate | None:
         return self.estimate
 
-    def update(self, amp: WindowAmplitudes) -> Diagnosis:
+    def update(self, amp: WindowAmplitudes, cal: Calibration | None = None) -> Diagnosis:
+        """Judge one window; ``cal``: the screen's commissioning (None: the nominal model)."""
         why = steady_reason(amp, self.drive_hz, self.settings)
         if why:
             return Diagnosis(unknown(why))
-        est = self.estimate = self.estimator.fit(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate)
-        self.trail.append([f.chi2 for f in est.groups])
+        est = self.estimate = self.estimator.fit(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal)
+        self.trail.append([f.chi2 / est.scale for f in est.groups])
         summed = np.sum(self.trail, axis=0)
         order = np.argsort(summed)
         margin = float(summed[order[1]] - summed[order[0]])

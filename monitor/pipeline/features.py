@@ -28,9 +28,19 @@ def finite_or_none(v: float | None) -> float | None:
 
 
 def build_features(screen_id: str, time: float, amp: WindowAmplitudes, diag: Diagnosis,
-                   baseline: Baseline) -> Features:
-    """The feature object of one hop ending at ``time`` (UNIX s)."""
+                   baseline: Baseline, commissioning: str = "") -> Features:
+    """The feature object of one hop ending at ``time`` (UNIX s).
+
+    σ_h and the evidence are scaled by the fit's Birge ratio, so a fit that the model
+    explains only to its own limits (an uncommissioned as-built screen) claims no more
+    than it knows.
+    """
     z, dec, est, best, opt = amp.z, diag.decision, diag.estimate, diag.best, finite_or_none
+    scale = est.scale if est else 1.0
+    if baseline.calibration is not None:
+        deviation = baseline.deviation
+    else:  # the nominal model's own misfit is how far this screen is from it
+        deviation = est.misfit if est else None
     pp = 2 * np.abs(z)
     slope_x, slope_y = ellipse_slope(z[5], z[3]), ellipse_slope(z[5], z[4])
     d_tz = float(pp[5] - baseline.theta_z_pp)
@@ -44,12 +54,13 @@ def build_features(screen_id: str, time: float, amp: WindowAmplitudes, diag: Dia
         phasor={c: [float(v.real), float(v.imag)] for c, v in zip(CHANNELS, z)},
         delta_theta_z_pp=d_tz, slope_theta_x_theta_z=slope_x, slope_theta_y_theta_z=slope_y,
         location=dec.location, side=dec.side, health=opt(dec.health),
-        health_sigma=opt(best.sigma if best and dec.state == State.FAULTY else None),
+        health_sigma=opt(best.sigma * math.sqrt(scale) if best and dec.state == State.FAULTY else None),
         health_paper=opt(health_p), location_paper=loc_p,
         mass_factor=opt(best.mass_factor if best else None),
         mass_factor_sigma=opt(best.mass_sigma if best else None),
         force_scale=opt(best.force_scale if best else None),
         force_scale_sigma=opt(best.force_sigma if best else None),
-        evidence=opt(est.evidence if est else None), location_margin=opt(diag.margin),
+        evidence=opt(est.evidence / scale if est else None), location_margin=opt(diag.margin),
         noise_rms={c: float(v) for c, v in zip(CHANNELS, np.sqrt(amp.var * amp.samples / 4))},
-        baseline=baseline.source)
+        baseline=baseline.source, as_built_deviation=opt(deviation), misfit=opt(est.misfit if est else None),
+        commissioning=commissioning)

@@ -6,23 +6,26 @@ raises), the :class:`~monitor.dsp.demod.Demodulator` turns it into segments;
 per segment the :class:`~monitor.pipeline.hop.HopClock` says whether a hop is
 due; per hop the :class:`~monitor.pipeline.diagnoser.Diagnoser` judges the
 window, :func:`~monitor.pipeline.features.build_features` describes it, the
-summary policy and the alert state machine take it, and a baseline learner (if
-any) may finish commissioning.
+summary policy and the alert state machine take it, and commissioning (if under
+way) keeps the window; when it has enough, the screen's learned baseline takes over.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 
 from ..diagnosis.alerts import SpringFaultTracker
-from ..diagnosis.baseline import Baseline, BaselineLearner
+from ..diagnosis.as_built import Window
+from ..diagnosis.baseline import Baseline
+from ..diagnosis.commissioning import Commissioning
 from ..diagnosis.estimator import ModelEstimator
 from ..dsp.demod import Demodulator
-from ..dsp.window import amplitudes
+from ..dsp.window import WindowAmplitudes, amplitudes
 from ..records import Alert, CentroidBlock, Features, Output
 from .config import MonitorConfig
-from .diagnoser import Diagnoser
+from .diagnoser import Diagnoser, Diagnosis
 from .features import build_features
 from .hop import HopClock
 from .sequencer import Sequencer
@@ -39,7 +42,8 @@ class ScreenPipeline:
     """The stages of one screen; :meth:`update` takes its valid blocks in order."""
 
     def __init__(self, screen_id: str, fs: float, cfg: MonitorConfig, estimator: ModelEstimator,
-                 baseline: Baseline, learner: BaselineLearner | None, on_baseline: OnBaseline | None = None):
+                 baseline: Baseline, learner: Commissioning | None, on_baseline: OnBaseline | None = None,
+                 model_baseline: Baseline | None = None):
         ps = cfg.pipeline
         self.screen_id, self.cfg, self.on_baseline = screen_id, cfg, on_baseline
         self.sequencer = Sequencer(screen_id, fs, cfg.alerts.stale_after_s)
@@ -50,6 +54,7 @@ class ScreenPipeline:
         self.tracker = SpringFaultTracker(screen_id, cfg.alerts)
         self.summary = SummaryPolicy(screen_id)
         self.baseline, self.learner = baseline, learner
+        self.estimator, self.model_baseline = estimator, model_baseline or baseline
         self.t_ref: float | None = None  # UNIX time of sample k = 0
         self.latest: Features | None = None
         self.active: dict[str, Alert] = {}
@@ -94,24 +99,45 @@ class ScreenPipeline:
 
     def _hop(self, time: float) -> list[Output]:
         amp = amplitudes(self.hops.rolling, self.demod.res)
-        diag = self.diagnoser.update(amp)
-        f = self.latest = build_features(self.screen_id, time, amp, diag, self.baseline)
+        diag = self.diagnoser.update(amp, self.baseline.calibration)
+        progress = self.learner.progress() if self.learner is not None else ""
+        f = self.latest = build_features(self.screen_id, time, amp, diag, self.baseline, progress)
         self.summary.update(f)
         dec = diag.decision
         alerts = self._track(self.tracker.update(time, dec.state, dec.location, dec.health))
-        self._learn(time, dec.state, f.pp["theta_z"])
+        self._learn(time, amp, diag)
         return [f, *alerts]
 
-    def _learn(self, time: float, state: str, theta_z_pp: float) -> None:
+    def _learn(self, time: float, amp: WindowAmplitudes, diag: Diagnosis) -> None:
         if self.learner is None:
             return
-        learned = self.learner.update(time, state, theta_z_pp)
-        if learned is not None:
-            self.baseline, self.learner = learned, None
-            log.info("%s: baseline learned from %.0f s (theta_z_pp %.4e rad)", self.screen_id,
-                     learned.learned_from_s, learned.theta_z_pp)
-            if self.on_baseline is not None:
-                self.on_baseline(self.screen_id, learned)
+        dec = diag.decision
+        est = diag.estimate
+        window = None if est is None else Window(
+            amp.z, amp.var, 2 * math.pi * amp.frequency_hz, est.group, est.health,
+            1.0 - est.chi2_fault / est.chi2_healthy if est.chi2_healthy > 0 else 0.0)
+        note = f"group {dec.location} at {dec.health:.0%}" if dec.location and dec.health is not None else ""
+        was_refused = bool(self.learner.refused)
+        if not self.learner.update(dec.state, window, note):
+            if self.learner.refused and not was_refused:
+                log.warning("%s: commissioning refused: %s", self.screen_id, self.learner.refused)
+            return
+        learned = self.learner.finish(self.estimator, time)
+        if learned is None:
+            log.warning("%s: commissioning refused: %s", self.screen_id, self.learner.refused)
+            return
+        self.baseline, self.learner = learned, None
+        self.diagnoser.reset()  # the next window is judged against the screen's own motion
+        log.info("%s: commissioned from %.0f s of steady running; %.1f %% from the drawing", self.screen_id,
+                 learned.learned_from_s, 100 * (learned.deviation or 0.0))
+        if self.on_baseline is not None:
+            self.on_baseline(self.screen_id, learned)
+
+    def recommission(self) -> None:
+        """Forget the learned baseline and commission afresh (after a spring replacement)."""
+        ps = self.cfg.pipeline
+        self.baseline, self.learner = self.model_baseline, Commissioning(ps.commissioning_s, ps.hop_s)
+        self.diagnoser.reset()
 
     def snapshot(self) -> ScreenSnapshot:
         seq = self.sequencer
@@ -121,6 +147,6 @@ class ScreenPipeline:
             screen_id=self.screen_id, fs=seq.fs, blocks=seq.blocks, samples=seq.samples, gaps=seq.gaps,
             rejected=dict(seq.rejected), stale=seq.stale, t_first=seq.t_first, t_last=t_last,
             latest=self.latest, active_alerts=tuple(self.active.values()), baseline=self.baseline,
-            learning_baseline=learner is not None and not learner.aborted,
-            learning_aborted=learner.aborted if learner is not None else "",
+            learning_baseline=learner is not None and not learner.refused,
+            learning_aborted=learner.refused if learner is not None else "",
             alerts_raised=self.tracker.raised + seq.stale_raised)

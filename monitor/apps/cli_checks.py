@@ -1,0 +1,76 @@
+"""``python -m monitor evaluate`` and ``bench``: the commands that check the monitor, not run it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from ..physics.scenario import DEFAULT_NOISE_UM
+from .cli_common import progress_printer
+
+__all__ = ["add_checks"]
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from ..pipeline.config import MonitorConfig
+    from .evaluate import evaluate, format_text
+
+    if args.as_built:
+        return _evaluate_as_built(args)
+    result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config))
+    print(json.dumps(result, indent=2) if args.json else format_text(result))
+    return 0
+
+
+def _evaluate_as_built(args: argparse.Namespace) -> int:
+    from .evaluate_asbuilt import evaluate_as_built, format_as_built, score_as_built
+
+    started = time.monotonic()
+    kw = dict(seeds=2, loads=(1.1,), healths=(0.5, 0.85), groups=("B", "D"), commissioning_s=120.0,
+              fault_s=30.0, healthy_s=60.0) if args.quick else dict(seeds=args.seeds)
+    shown = progress_printer("evaluate --as-built: screens") if sys.stderr.isatty() else None
+    outcomes = evaluate_as_built(jobs=args.jobs, noise_um=args.noise, progress=shown, **kw)
+    result = score_as_built(outcomes)
+    result["grid"] = {"seeds": kw["seeds"], "quick": args.quick, "noise_um": args.noise,
+                      "wall_s": round(time.monotonic() - started, 1)}
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    print(f"{len(outcomes)} runs on {kw['seeds']} as-built screens: commissioning with load drifting +-12 % and "
+          f"speed wandering +-0.6 %, then a step fault ({result['grid']['wall_s']:.0f} s)\n")
+    print(format_as_built(result))
+    for m in result["misses"][:10]:
+        print(f"  over 3 pp or mislocated: {m}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import bench, format_bench
+
+    print(format_bench(bench(args.seconds, args.screens, args.recordings)))
+    return 0
+
+
+def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("evaluate", help="both estimators on a scenario grid, through the real pipeline")
+    p.add_argument("--quick", action="store_true", help="a small corner of the grid (seconds, for tests)")
+    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_UM, help="um / urad RMS (default 10)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=float, default=24.0, help="s simulated per case (default 24)")
+    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per core)")
+    p.add_argument("--config", help="monitor settings TOML")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--as-built", action="store_true",
+                   help="as-built screens: commissioning, then faults (see README); with --quick a corner of it")
+    p.add_argument("--seeds", type=int, default=20, help="with --as-built: as-built screens drawn (default 20)")
+    p.set_defaults(func=cmd_evaluate)
+
+
+    p = sub.add_parser("bench", help="print CPU cost figures")
+    p.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per case (default 60)")
+    p.add_argument("--screens", type=int, default=10, help="screens for the daemon figure (default 10)")
+    p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
+    p.set_defaults(func=cmd_bench)
+

@@ -1,0 +1,28 @@
+"""Running the monitor daemon until it is told to stop (``python -m monitor run``)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import zenoh
+
+from ..pipeline.config import MonitorConfig
+from .daemon import DaemonOptions, Monitor
+
+__all__ = ["serve"]
+
+
+def serve(conf: zenoh.Config, config: MonitorConfig, options: DaemonOptions, stop: threading.Event,
+          duration_s: float | None = None) -> Monitor:
+    """Run a monitor on a session of ``conf`` until ``stop`` is set or ``duration_s`` has passed.
+
+    Returns the stopped monitor (its recording finished, its session closed).
+    """
+    with zenoh.open(conf) as session:
+        mon = Monitor(session, config, options)
+        deadline = time.monotonic() + duration_s if duration_s else None
+        while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
+            stop.wait(0.2)
+        mon.stop()
+    return mon
