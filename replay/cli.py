@@ -9,43 +9,48 @@ import sys
 import time
 from pathlib import Path
 
+from monitor.apps.argtypes import Parser, check_inputs, check_output, integer, number, write_atomic
 from monitor.apps.cli_common import add_zenoh_options, run_main, session_from_args
 from monitor.pipeline.config import MonitorConfig
 
-__all__ = ["main", "replay_parser", "tune_parser", "commission_parser"]
+__all__ = ["main", "replay_parser", "tune_parser", "commission_parser", "EXIT_NOTHING"]
+
+EXIT_NOTHING = 1  # nothing usable in the recordings, or they cannot support a choice
 
 
 def replay_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m replay", description="Replay MCAP recordings through the "
+    p = Parser(prog="python -m replay", description="Replay MCAP recordings through the "
                                 "monitor's pipeline. See also: python -m replay tune --help")
     p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
     p.add_argument("--json", action="store_true", help="JSON Lines of the contract: alerts, then summaries")
     p.add_argument("--out", help="write the features and alerts to this MCAP file")
+    p.add_argument("--force", action="store_true", help="replace an existing --out file (never an input)")
     p.add_argument("--plot", metavar="DIR", help="write PNG plots per screen into DIR")
     p.add_argument("--config", help="monitor settings TOML (as the daemon's)")
     p.add_argument("--state-dir", help="commissioned screens' baselines (read, never written; with "
                                        "baseline = \"learn\")")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--publish", action="store_true", help="re-publish the blocks over Zenoh instead")
-    p.add_argument("--speed", type=float, default=1.0, help="with --publish: x real time (0: at once)")
+    p.add_argument("--speed", type=number(lo=0), default=1.0, help="with --publish: x real time (0: at once)")
     add_zenoh_options(p)
     return p
 
 
 def tune_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m replay tune", description="Sweep alert settings on "
+    p = Parser(prog="python -m replay tune", description="Sweep alert settings on "
                                 "recordings with scenario metadata (ground truth).")
     p.add_argument("recordings", nargs="+", help="MCAP files or folders of them")
     p.add_argument("--config", help="starting settings TOML (pipeline and decision are kept)")
     p.add_argument("--out", default="tuned-alerts.toml", help="the chosen settings (default tuned-alerts.toml)")
     p.add_argument("--png", default="tuned-tradeoff.png", help="trade-off plot (default tuned-tradeoff.png)")
-    p.add_argument("--top", type=int, default=12, help="rows of the trade-off table")
+    p.add_argument("--top", type=integer(lo=1), default=12, help="rows of the trade-off table")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--force", action="store_true", help="replace existing --out / --png files")
     return p
 
 
 def commission_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m replay commission", description="Commission screens from a "
+    p = Parser(prog="python -m replay commission", description="Commission screens from a "
                                 "recording of healthy running; save their learned baselines for the daemon.")
     p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
     p.add_argument("--state-dir", required=True, help="where the learned baselines go (the daemon's --state-dir)")
@@ -81,8 +86,10 @@ def run_publish(args: argparse.Namespace) -> int:
 
 def run_replay(args: argparse.Namespace) -> int:
     from .replay import progress_bar, replay
-    from .report import json_lines, text_report
+    from .report import json_lines, nothing_usable, text_report
 
+    check_inputs(args.files)
+    out = check_output(args.out, "--out", args.files, args.force) if args.out else None
     if args.publish:
         return run_publish(args)
     cfg = MonitorConfig.load(args.config)
@@ -100,13 +107,17 @@ def run_replay(args: argparse.Namespace) -> int:
 
         store = BaselineFiles(args.state_dir, read_only=True)
     result = replay(args.files, cfg, on_block, on_outputs, show, store)
-    if args.out:
-        from monitor.io.recorder import Recorder, record_outputs
-
-        with Recorder(args.out) as rec:
-            record_outputs(rec, result.prefix, sorted([*result.features, *result.alerts], key=lambda o: o.time))
     if show:
         print(file=sys.stderr)
+    empty = nothing_usable(result)
+    if empty is not None:
+        print(f"error: {empty}", file=sys.stderr)
+        return EXIT_NOTHING
+    if out is not None:
+        from monitor.io.recorder import Recorder, record_outputs
+
+        with Recorder(out, atomic=True) as rec:
+            record_outputs(rec, result.prefix, sorted([*result.features, *result.alerts], key=lambda o: o.time))
     if args.json:
         print("\n".join(json_lines(result)))
         for w in result.warnings():
@@ -122,21 +133,29 @@ def run_replay(args: argparse.Namespace) -> int:
 
 
 def run_tune(args: argparse.Namespace) -> int:
-    from .tune import format_tuning, load, plot_tradeoff, recording_paths, tune
+    from .tune import CannotTune, format_tuning, json_safe, load, plot_tradeoff, recording_paths, tune
 
     started = time.monotonic()
+    paths = check_inputs(recording_paths(args.recordings), "recordings")
+    out = check_output(args.out, "--out", [*args.recordings, *paths], args.force)
+    png = check_output(args.png, "--png", [*args.recordings, *paths, out], args.force)
     cfg = MonitorConfig.load(args.config)
-    screens, notes = load(recording_paths(args.recordings), cfg)
+    screens, notes = load(paths, cfg)
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
-    t = tune(screens, cfg)
-    Path(args.out).write_text(t.config.to_toml())
-    plot_tradeoff(t.rows, t.chosen, Path(args.png))
+    try:
+        t = tune(screens, cfg)
+    except CannotTune as exc:
+        print(f"error: cannot tune: {exc}", file=sys.stderr)
+        return EXIT_NOTHING
+    write_atomic(out, lambda tmp: tmp.write_text(t.config.to_toml()))
+    write_atomic(png, lambda tmp: plot_tradeoff(t.rows, t.chosen, tmp))
     if args.json:
-        print(json.dumps({"chosen": t.chosen, "rows": t.rows, "screens": len(t.screens)}, indent=2))
+        doc = {"chosen": t.chosen, "current": t.current, "rows": t.rows, "screens": len(t.screens)}
+        print(json.dumps(json_safe(doc), indent=2, allow_nan=False))
         return 0
     print(format_tuning(t, cfg.alerts, time.monotonic() - started, args.top))
-    print(f"wrote {args.out} (use: --config {args.out}) and {args.png}")
+    print(f"wrote {out} (use: --config {out}) and {png}")
     return 0
 
 

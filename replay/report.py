@@ -8,7 +8,7 @@ import time
 from monitor.io.replay import ReplayResult
 from monitor.pipeline.text import format_summary
 
-__all__ = ["json_lines", "text_report"]
+__all__ = ["json_lines", "text_report", "nothing_usable"]
 
 
 def json_lines(result: ReplayResult) -> list[str]:
@@ -41,3 +41,15 @@ def text_report(result: ReplayResult) -> str:
     if warnings:
         out += [""] + [f"warning: {w}" for w in warnings]
     return "\n".join(out)
+
+
+def nothing_usable(result: ReplayResult) -> str | None:
+    """Why the recordings gave nothing to analyse (no accepted block), or None."""
+    if sum(f.blocks for f in result.files) > 0:
+        return None
+    names = ", ".join(str(f.path) for f in result.files)
+    rej = result.pipeline.rejected
+    if rej:
+        reasons = ", ".join(f"{k} {v}" for k, v in sorted(rej.items()))
+        return f"nothing usable in {names}: every block was rejected ({reasons})"
+    return f"nothing usable in {names}: no CentroidBlock on a .../<id>/centroid channel"

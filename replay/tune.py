@@ -6,15 +6,19 @@ setting only re-runs the cheap alert state machine
 (:class:`~monitor.diagnosis.alerts.SpringFaultTracker`) over those decisions. Each
 setting is scored against the recordings' ``scenario`` metadata:
 
-- detection rate: faulty screens with a ``spring_fault`` alert raised after the
-  fault's onset at the right group;
-- false alerts per screen-hour: alerts raised on healthy screens, before the
-  onset, or at the wrong group;
-- mean detection delay: alert time minus onset (for a growing fault, minus the
-  start of the growth, so it includes the time to reach the threshold).
+- per faulty screen, the highest level its fault reaches (an alert after the
+  onset at the right group) and the detection delay (first such alert minus
+  the onset; for a growing fault, minus the start of the growth);
+- false alerts per hour of healthy data (healthy screens and the time before
+  an onset): alerts raised on healthy screens, before the onset, or at the wrong group.
 
-The best setting detects the most, then raises the fewest false alerts, then is
-the quickest. The critical threshold stays at the 20 % replacement limit.
+A setting under which any fault reaches a lower level than under the current
+settings is never chosen (the current settings always qualify). Of the others,
+the best detects the most, then raises the fewest false alerts per healthy
+hour, then is the quickest, then takes faults higher; remaining ties go to the
+setting closest to the current one. Without a faulty recording or without
+healthy data there is nothing to weigh, and :class:`CannotTune` is raised.
+The critical threshold stays as it is (the 20 % replacement limit by default).
 """
 
 from __future__ import annotations
@@ -27,13 +31,15 @@ from pathlib import Path
 from typing import Any
 
 from monitor.diagnosis.alerts import AlertSettings, SpringFaultTracker
-from monitor.errors import MonitorError
+from monitor.errors import ConfigError
 from monitor.io.replay import replay
 from monitor.pipeline.config import MonitorConfig
 from monitor.records import Alert
 
-__all__ = ["Truth", "Screen", "Tuning", "truth_of", "load", "alerts_for", "score", "sweep", "best", "tune",
-           "plot_tradeoff", "format_tuning", "recording_paths"]
+from .tune_score import SWEPT, CannotTune, Truth, admissible, best, choice_key, score, truth_of
+
+__all__ = ["Truth", "Screen", "Tuning", "CannotTune", "truth_of", "load", "alerts_for", "score", "sweep", "best",
+           "tune", "plot_tradeoff", "format_tuning", "recording_paths", "json_safe"]
 
 WARNING = (0.8, 0.85, 0.9, 0.95)
 ALARM = (0.6, 0.7, 0.75)
@@ -42,25 +48,9 @@ HYSTERESIS = (0.01, 0.03, 0.05)
 
 
 @dataclass
-class Truth:
-    screen_id: str
-    fault_group: str | None
-    onset: float | None  # UNIX time the fault starts
-    hours: float  # screen-hours of data
-
-
-@dataclass
 class Screen:
     truth: Truth
     decisions: list[tuple[float, str, str | None, float | None]]  # (time, state, location, health)
-
-
-def truth_of(meta: dict[str, str], t_first: float, t_last: float) -> Truth:
-    group = meta.get("fault_group") or None
-    if group is not None and float(meta.get("health", "1") or 1) >= 1.0:
-        group = None
-    onset = float(meta.get("t0", t_first)) + float(meta.get("onset_s", 0) or 0) if group else None
-    return Truth(meta["screen_id"], group, onset, (t_last - t_first) / 3600)
 
 
 def load(recordings: Sequence[Path], config: MonitorConfig) -> tuple[list[Screen], list[str]]:
@@ -88,49 +78,18 @@ def alerts_for(screen: Screen, settings: AlertSettings) -> list[Alert]:
     return out
 
 
-def score(pairs: list[tuple[Truth, list[Alert]]]) -> dict[str, Any]:
-    """Detection rate, false alerts per screen-hour and mean delay from alerts against the truth."""
-    faulty = detected = false = 0
-    delays = []
-    hours = sum(t.hours for t, _ in pairs)
-    for truth, alerts in pairs:
-        raised, active = [], False
-        for a in (a for a in alerts if a.kind == "spring_fault"):
-            if a.active and not active:
-                raised.append(a)
-            active = a.active
-        onset = truth.onset
-        good = [a for a in raised if truth.fault_group and onset is not None and a.time >= onset
-                and a.location == truth.fault_group]
-        false += len(raised) - len(good[:1]) if good else len(raised)
-        if truth.fault_group:
-            faulty += 1
-            if good:
-                detected += 1
-                delays.append(good[0].time - (onset or 0.0))
-    return {"detection_rate": detected / faulty if faulty else math.nan,
-            "false_per_screen_hour": false / hours if hours else math.nan,
-            "mean_delay_s": sum(delays) / len(delays) if delays else math.nan,
-            "detected": detected, "faulty_screens": faulty, "false_alerts": false,
-            "screen_hours": hours}
+def _row(screens: list[Screen], s: AlertSettings) -> dict[str, Any]:
+    return {k: getattr(s, k) for k in SWEPT} | score([(sc.truth, alerts_for(sc, s)) for sc in screens])
 
 
 def sweep(screens: list[Screen], base: AlertSettings) -> list[dict[str, Any]]:
+    """Every setting of the grid valid with ``base``'s critical threshold, scored."""
     rows = []
     for w, a, d, h in itertools.product(WARNING, ALARM, ON_DELAY, HYSTERESIS):
-        if a >= w:
+        if not base.critical < a < w:
             continue
-        s = replace(base, warning=w, alarm=a, on_delay_s=d, hysteresis=h)
-        rows.append({"warning": w, "alarm": a, "on_delay_s": d, "hysteresis": h,
-                     **score([(sc.truth, alerts_for(sc, s)) for sc in screens])})
+        rows.append(_row(screens, replace(base, warning=w, alarm=a, on_delay_s=d, hysteresis=h)))
     return rows
-
-
-def best(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    def key(r: dict[str, Any]) -> tuple[float, ...]:
-        delay = r["mean_delay_s"] if not math.isnan(r["mean_delay_s"]) else math.inf
-        return (-r["detection_rate"], r["false_per_screen_hour"], delay, -r["on_delay_s"], -r["hysteresis"])
-    return min(rows, key=key)
 
 
 def plot_tradeoff(rows: list[dict[str, Any]], chosen: dict[str, Any], path: Path) -> None:
@@ -154,9 +113,14 @@ def plot_tradeoff(rows: list[dict[str, Any]], chosen: dict[str, Any], path: Path
     plt.close(fig)
 
 
+def _levels(r: dict[str, Any]) -> str:
+    return " ".join((lv or "-")[0].upper() for lv in r["levels"])
+
+
 def format_row(r: dict[str, Any]) -> str:
+    delay = f"{r['mean_delay_s']:9.1f}" if math.isfinite(r["mean_delay_s"]) else f"{'-':>9}"
     return (f"{r['warning']:7.2f} {r['alarm']:6.2f} {r['on_delay_s']:8.1f} {r['hysteresis']:6.2f} | "
-            f"{r['detection_rate']:8.1%} {r['false_per_screen_hour']:10.2f} {r['mean_delay_s']:9.1f}")
+            f"{r['detection_rate']:8.1%} {r['false_per_healthy_hour']:10.2f} {delay}  {_levels(r)}")
 
 
 def recording_paths(args: Sequence[str]) -> list[Path]:
@@ -170,35 +134,64 @@ class Tuning:
     rows: list[dict[str, Any]]  # every setting's scores
     chosen: dict[str, Any]  # the best row
     config: MonitorConfig  # the starting settings with the chosen alert settings
+    current: dict[str, Any]  # the current settings' row (never worse on levels than the chosen)
 
 
 def tune(screens: list[Screen], config: MonitorConfig) -> Tuning:
-    """Sweep the alert settings on labelled screens and choose the best."""
+    """Sweep the alert settings on labelled screens and choose the best that lowers no fault's level."""
     if not screens:
-        raise MonitorError("no recording with scenario metadata to tune on")
+        raise CannotTune("no recording with scenario metadata to tune on")
+    if not any(s.truth.fault_group for s in screens):
+        raise CannotTune("no faulty recording (scenario with a fault): detection cannot be measured, "
+                         "so no setting can be chosen")
+    if not sum(s.truth.healthy for s in screens) > 0:
+        raise CannotTune("no healthy data (a healthy screen, or time before an onset): false alerts cannot "
+                         "be measured, so no setting can be chosen")
+    current = _row(screens, config.alerts)
     rows = sweep(screens, config.alerts)
-    chosen = best(rows)
-    tuned = replace(config, alerts=replace(config.alerts, warning=chosen["warning"], alarm=chosen["alarm"],
-                                           on_delay_s=chosen["on_delay_s"], hysteresis=chosen["hysteresis"]))
-    return Tuning(screens, rows, chosen, tuned)
+    chosen = best(rows, current)
+    chosen = next((r for r in rows if all(r[k] == chosen[k] for k in SWEPT)), chosen)
+    tuned = replace(config, alerts=replace(config.alerts, **{k: chosen[k] for k in SWEPT}))
+    text = tuned.to_toml()
+    try:
+        if MonitorConfig.from_toml(text) != tuned:
+            raise ConfigError("the settings do not survive a TOML round trip")
+    except ConfigError as exc:
+        raise CannotTune(f"refusing to write the tuned settings: {exc}") from None
+    return Tuning(screens, rows, chosen, tuned, current)
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every NaN or infinity replaced by None (JSON has neither)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
 
 
 def format_tuning(t: Tuning, current: AlertSettings, seconds: float, top: int) -> str:
-    """The trade-off table (``top`` rows), the current settings' row and the choice."""
-    screens, rows, chosen = t.screens, t.rows, t.chosen
-    faulty = sum(s.truth.fault_group is not None for s in screens)
+    """The trade-off table (``top`` admissible rows, best first), the current settings' row and the choice."""
+    screens, rows, chosen, now = t.screens, t.rows, t.chosen, t.current
+    faulty_ids = [s.truth.screen_id for s in screens if s.truth.fault_group is not None]
+    faulty = len(faulty_ids)
+    ok = [r for r in rows if admissible(r, now)]
     lines = [f"{len(screens)} labelled screens ({faulty} faulty, {len(screens) - faulty} healthy), "
-             f"{sum(s.truth.hours for s in screens) * 60:.1f} screen-minutes; {len(rows)} settings "
-             f"({seconds:.1f} s)\n",
-             f"{'warning':>7} {'alarm':>6} {'on-delay':>8} {'hyst':>6} | {'detected':>8} {'false/h':>10} {'delay s':>9}"]
-    ranked = sorted(rows, key=lambda r: (-r["detection_rate"], r["false_per_screen_hour"],
-                                         r["mean_delay_s"] if not math.isnan(r["mean_delay_s"]) else math.inf))
+             f"{sum(s.truth.hours for s in screens) * 60:.1f} screen-minutes "
+             f"({now['healthy_hours'] * 60:.1f} of healthy data); {len(rows)} settings, {len(ok)} lower no "
+             f"fault's level ({seconds:.1f} s)\n",
+             f"{'warning':>7} {'alarm':>6} {'on-delay':>8} {'hyst':>6} | {'detected':>8} {'false/h':>10} "
+             f"{'delay s':>9}  level per faulty screen (W/A/C, - none)"]
+    ranked = sorted(ok, key=lambda r: choice_key(r, now))
     lines += [format_row(r) + ("   <- chosen" if r is chosen else "") for r in ranked[:top]]
-    now = next((r for r in rows if (r["warning"], r["alarm"], r["on_delay_s"], r["hysteresis"]) ==
-                (current.warning, current.alarm, current.on_delay_s, current.hysteresis)), None)
-    if now is not None and now is not chosen:
+    if any(now[k] != chosen[k] for k in SWEPT):
         lines.append(format_row(now) + "   <- current settings")
-    lines.append(f"\nchosen: warning {chosen['warning']}, alarm {chosen['alarm']}, on-delay {chosen['on_delay_s']} s, "
-                 f"hysteresis {chosen['hysteresis']}: detects {chosen['detected']}/{chosen['faulty_screens']}, "
-                 f"{chosen['false_alerts']} false alerts, mean delay {chosen['mean_delay_s']:.1f} s")
+    delay = f"{chosen['mean_delay_s']:.1f} s" if math.isfinite(chosen["mean_delay_s"]) else "-"
+    lines += [f"\nchosen: warning {chosen['warning']}, alarm {chosen['alarm']}, on-delay {chosen['on_delay_s']} s, "
+              f"hysteresis {chosen['hysteresis']}: detects {chosen['detected']}/{chosen['faulty_screens']}, "
+              f"{chosen['false_alerts']} false alerts, mean delay {delay}",
+              "levels reached (chosen / current): " + ", ".join(
+                  f"{sid} {a or 'none'}/{b or 'none'}" for sid, a, b in zip(faulty_ids, chosen["levels"], now["levels"]))]
     return "\n".join(lines)

@@ -12,12 +12,15 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import cast
 
 from ..io.contract import DEFAULT_PREFIX
 from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
+from ..errors import MonitorError
+from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number
 from .cli_checks import add_checks
 from .cli_common import add_zenoh_options, run_main, session_from_args, setup_logging
 
@@ -40,7 +43,11 @@ def cmd_paper(args: argparse.Namespace) -> int:
 def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
     """The simulated screens: a fleet file, or one scenario per ``--screen``."""
     if args.fleet:
-        return parse_fleet(Path(args.fleet).read_text())
+        try:
+            text = Path(args.fleet).read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise MonitorError(f"--fleet {args.fleet}: not UTF-8 text") from None
+        return parse_fleet(text, args.fleet)
     base = {"duration_s": args.duration, "fs": args.fs, "block": args.block, "mass": args.mass,
             "load_drift": args.load_drift, "force": args.force, "ramp_s": args.ramp,
             "noise_um": args.noise, "onset_s": args.onset, "drive_hz": args.drive_hz}
@@ -48,6 +55,9 @@ def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
                 "speed_wander": args.speed_wander}
     base.update({k: v for k, v in optional.items() if v is not None and v != ""})
     ids = args.screen or ["s1"]
+    dup = sorted({sid for sid in ids if ids.count(sid) > 1})
+    if dup:
+        raise MonitorError(f"--screen {dup[0]} is given twice: each screen needs its own id")
     as_built = {} if args.as_built is None else {"as_built": args.as_built}
     return [scenario_from({**base, "screen_id": sid, "seed": args.seed + i,
                            **{k: v + i for k, v in as_built.items()}}) for i, sid in enumerate(ids)]
@@ -56,13 +66,15 @@ def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .simulate import publish_live, write_simulation
 
+    out = check_output(args.out, "--out", force=args.overwrite, force_flag="--overwrite") if args.out else None
     scenarios = scenarios_from_args(args)
     model = _model(args)
+    _check_drive(scenarios, model, "--drive-hz" if not args.fleet else f"drive_hz in {args.fleet}")
     if args.t0 is None:  # screens that do not set their own t0 start now
         now = round(time.time(), 3)
         scenarios = [replace(s, t0=now) if s.t0 == Scenario.t0 else s for s in scenarios]
-    if args.out:
-        n = write_simulation(model, scenarios, Path(args.out), args.prefix)
+    if out is not None:
+        n = write_simulation(model, scenarios, out, args.prefix)
         print(f"wrote {n} blocks of {len(scenarios)} screen(s) to {args.out}", file=sys.stderr)
         return 0
     ids = ", ".join(sc.screen_id for sc in scenarios)
@@ -70,6 +82,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     n = publish_live(session_from_args(args), model, scenarios, args.prefix, args.speed)
     print(f"published {n} blocks", file=sys.stderr)
     return 0
+
+
+def _check_drive(scenarios: list[Scenario], model: ScreenModel, option: str) -> None:
+    """An exciter speed within +-50 % of the screen's nominal (beyond it the model does not hold)."""
+    nominal = model.params.drive_hz
+    for sc in scenarios:
+        if sc.drive_hz is not None and not 0.5 * nominal <= sc.drive_hz <= 1.5 * nominal:
+            raise MonitorError(f"{option} {sc.drive_hz:g} is more than 50 % from the screen's nominal "
+                               f"{nominal:.3f} Hz")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -82,6 +103,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     setup_logging(args.log_level)
     cfg = MonitorConfig.load(args.config)
+    if args.state_dir:
+        check_folder(args.state_dir, "--state-dir")
+    elif cfg.pipeline.baseline == "learn":
+        print('warning: baseline = "learn" without --state-dir: learned baselines will not be kept '
+              "after the monitor stops", file=sys.stderr)
+    if not args.no_record:
+        check_folder(args.record_dir, "--record-dir")
     opts = DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
                          rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
                          state_dir=Path(args.state_dir) if args.state_dir else None,
@@ -128,57 +156,58 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--screen", action="append", help="screen id (repeatable); default s1")
     p.add_argument("--fleet", help="TOML fleet file: one scenario per screen (overrides the options below)")
     p.add_argument("--fault", help="GROUP:HEALTH, e.g. B:0.65")
-    p.add_argument("--onset", type=float, default=0.0, help="s: the step fault appears here (default 0)")
+    p.add_argument("--onset", type=number(lo=0), default=0.0, help="s: the step fault appears here (default 0)")
     p.add_argument("--degrade", help="START:END s: health falls linearly from 1 to the fault's value")
-    p.add_argument("--clear", type=float, help="s: the fault is repaired here")
-    p.add_argument("--mass", type=float, default=1.0, help="material-mass factor (x m2, default 1)")
-    p.add_argument("--load-drift", type=float, nargs="?", const=0.1, default=0.0,
+    p.add_argument("--clear", type=number(lo=0), help="s: the fault is repaired here")
+    p.add_argument("--mass", type=number(lo=0, hi=10), default=1.0, help="material-mass factor (x m2, default 1)")
+    p.add_argument("--load-drift", type=number(lo=0, hi=0.5), nargs="?", const=0.1, default=0.0,
                    help="slow random load variation, fraction of m2 (default off; bare flag: 0.1)")
-    p.add_argument("--force", type=float, default=1.0, help="exciting-force factor (default 1)")
-    p.add_argument("--drive-hz", type=float, help="exciter frequency, Hz (default: the screen's 16.167)")
-    p.add_argument("--ramp", type=float, default=0.0, help="start-up ramp duration, s (default 0: running)")
-    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_UM,
+    p.add_argument("--force", type=number(lo=0, hi=10, lo_open=True), default=1.0, help="exciting-force factor (default 1)")
+    p.add_argument("--drive-hz", type=number(lo=0, lo_open=True), help="exciter frequency, Hz (default: the screen's 16.167)")
+    p.add_argument("--ramp", type=number(lo=0, hi=86400), default=0.0, help="start-up ramp duration, s (default 0: running)")
+    p.add_argument("--noise", type=number(lo=0, hi=1e6), default=DEFAULT_NOISE_UM,
                    help=f"white noise, um RMS on x,y,z and urad RMS on angles (default {DEFAULT_NOISE_UM:g})")
-    p.add_argument("--duration", type=float, default=60.0, help="s (default 60)")
-    p.add_argument("--fs", type=float, default=1000.0, help="sampling rate, Hz (default 1000)")
-    p.add_argument("--block", type=int, default=100, help="samples per block (default 100)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--t0", type=float, help="UNIX time of the first sample (default: now)")
+    p.add_argument("--duration", type=number(lo=0, hi=86400, lo_open=True), default=60.0, help="s (default 60)")
+    p.add_argument("--fs", type=number(lo=50, hi=100_000), default=1000.0, help="sampling rate, Hz (default 1000)")
+    p.add_argument("--block", type=integer(1, 10_000), default=100, help="samples per block (default 100)")
+    p.add_argument("--seed", type=integer(lo=0), default=0)
+    p.add_argument("--t0", type=number(lo=946684800, hi=4102444800), help="UNIX time of the first sample (default: now)")
     p.add_argument("--screen-params", help="TOML file describing another screen (default: Table 1)")
-    p.add_argument("--as-built", type=int, metavar="SEED",
+    p.add_argument("--as-built", type=integer(0, 2**32 - 1), metavar="SEED",
                    help="an as-built screen drawn from SEED (tolerances of springs, inertia, exciter, sensors; "
                         "material on a deck); several --screen get SEED, SEED+1, ...")
-    p.add_argument("--speed-wander", type=float, help="slow random exciter-speed variation, fraction (e.g. 0.006)")
+    p.add_argument("--speed-wander", type=number(lo=0, hi=0.049), help="slow random exciter-speed variation, fraction (e.g. 0.006)")
 
 
 def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("run", help="the monitor daemon: subscribe, analyse, alert, publish, record")
     add_zenoh_options(p)
-    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
     p.add_argument("--config", help="monitor settings TOML (see README); default: built-in")
     p.add_argument("--record-dir", default="monitor-recordings", help="MCAP folder (default monitor-recordings)")
     p.add_argument("--no-record", action="store_true", help="do not record")
-    p.add_argument("--rotate-mb", type=float, default=256.0, help="start a new file past this size (default 256)")
-    p.add_argument("--rotate-min", type=float, default=60.0, help="start a new file after this long (default 60)")
+    p.add_argument("--rotate-mb", type=number(lo=1), default=256.0, help="start a new file past this size (default 256)")
+    p.add_argument("--rotate-min", type=number(lo=0, lo_open=True), default=60.0, help="start a new file after this long (default 60)")
     p.add_argument("--state-dir", help="folder for learned baselines (with baseline = \"learn\")")
-    p.add_argument("--summary-every", type=float, default=30.0, help="s between health summary lines")
-    p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until signalled)")
-    p.add_argument("--log-level", default="INFO")
+    p.add_argument("--summary-every", type=number(lo=0, lo_open=True), default=30.0, help="s between health summary lines")
+    p.add_argument("--duration", type=number(lo=0, lo_open=True), help="stop after this many seconds (default: run until signalled)")
+    p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
     p.set_defaults(func=cmd_run)
 
 
 def _add_commission(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("commission", help="restart a screen's commissioning in the running monitor")
     p.add_argument("screen", help="screen id")
-    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
-    p.add_argument("--timeout", type=float, default=5.0, help="s to wait for the monitor (default 5)")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
+    p.add_argument("--timeout", type=number(lo=0, lo_open=True), default=5.0, help="s to wait for the monitor (default 5)")
     add_zenoh_options(p)
     p.set_defaults(func=cmd_commission)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m monitor", description=__doc__.split("\n")[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = Parser(prog="python -m monitor", description=__doc__.split("\n")[0])
+    sub = cast("argparse._SubParsersAction[argparse.ArgumentParser]",
+               ap.add_subparsers(dest="command", required=True))
 
     p = sub.add_parser("paper", help="the model beside the paper's tables")
     p.add_argument("--json", action="store_true", help="one JSON object instead of tables")
@@ -188,15 +217,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="simulated sensor: to an MCAP file (--out) or over Zenoh")
     _add_sim_options(p)
     p.add_argument("--out", help="write an MCAP recording as fast as possible, no network")
-    p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
-    p.add_argument("--speed", type=float, default=1.0, help="live: x real time (default 1; 0: no pacing)")
+    p.add_argument("--overwrite", action="store_true", help="with --out: replace an existing file")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
+    p.add_argument("--speed", type=number(lo=0), default=1.0, help="live: x real time (default 1; 0: no pacing)")
     add_zenoh_options(p)
     p.set_defaults(func=cmd_simulate)
 
     _add_run(sub)
     p = sub.add_parser("demo", help="simulated screens -> live monitor over Zenoh, alerts, recording")
-    p.add_argument("--duration", type=float, default=150.0, help="s of screen time (default 150)")
-    p.add_argument("--speed", type=float, default=4.0, help="x real time (default 4: under 40 s)")
+    p.add_argument("--duration", type=number(lo=0, hi=86400, lo_open=True), default=150.0, help="s of screen time (default 150)")
+    p.add_argument("--speed", type=number(lo=0, lo_open=True), default=4.0, help="x real time (default 4: under 40 s)")
     p.add_argument("--record-dir", default="demo-recordings", help="where the recording goes")
     p.set_defaults(func=cmd_demo)
     add_checks(sub)

@@ -8,6 +8,7 @@ import sys
 import time
 
 from ..physics.scenario import DEFAULT_NOISE_UM
+from .argtypes import integer, number
 from .cli_common import progress_printer
 
 __all__ = ["add_checks"]
@@ -56,21 +57,21 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("evaluate", help="both estimators on a scenario grid, through the real pipeline")
     p.add_argument("--quick", action="store_true", help="a small corner of the grid (seconds, for tests)")
-    p.add_argument("--noise", type=float, default=DEFAULT_NOISE_UM, help="um / urad RMS (default 10)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--duration", type=float, default=24.0, help="s simulated per case (default 24)")
-    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per core)")
+    p.add_argument("--noise", type=number(lo=0, hi=1e6), default=DEFAULT_NOISE_UM, help="um / urad RMS (default 10)")
+    p.add_argument("--seed", type=integer(lo=0), default=0)
+    p.add_argument("--duration", type=number(lo=0, hi=86400, lo_open=True), default=24.0, help="s simulated per case (default 24)")
+    p.add_argument("--jobs", type=integer(lo=0, hi=1024), default=0, help="worker processes (default: one per core)")
     p.add_argument("--config", help="monitor settings TOML")
     p.add_argument("--json", action="store_true")
     p.add_argument("--as-built", action="store_true",
                    help="as-built screens: commissioning, then faults (see README); with --quick a corner of it")
-    p.add_argument("--seeds", type=int, default=20, help="with --as-built: as-built screens drawn (default 20)")
+    p.add_argument("--seeds", type=integer(lo=1), default=20, help="with --as-built: as-built screens drawn (default 20)")
     p.set_defaults(func=cmd_evaluate)
 
 
     p = sub.add_parser("bench", help="print CPU cost figures")
-    p.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per case (default 60)")
-    p.add_argument("--screens", type=int, default=10, help="screens for the daemon figure (default 10)")
+    p.add_argument("--seconds", type=number(lo=0, hi=86400, lo_open=True), default=60.0, help="simulated seconds per case (default 60)")
+    p.add_argument("--screens", type=integer(lo=1, hi=10_000), default=10, help="screens for the daemon figure (default 10)")
     p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
     p.set_defaults(func=cmd_bench)
 

@@ -19,9 +19,11 @@ agree.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..constants import LEVELS, SIDE, AlertKind, Level, State
+from ..errors import ConfigError
 from ..records import Alert
 
 __all__ = ["AlertSettings", "SpringFaultTracker"]
@@ -36,6 +38,22 @@ class AlertSettings:
     clear_delay_s: float = 10.0
     hysteresis: float = 0.03
     stale_after_s: float = 5.0  # no data for this long: sensor_stale
+
+    def __post_init__(self) -> None:
+        for name in ("warning", "alarm", "critical", "on_delay_s", "clear_delay_s", "hysteresis", "stale_after_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"[alerts] {name} must be a finite number, got {v!r}")
+        if not 0 < self.critical < self.alarm < self.warning < 1:
+            raise ConfigError(f"[alerts] need 0 < critical < alarm < warning < 1, got critical {self.critical!r}, "
+                              f"alarm {self.alarm!r}, warning {self.warning!r}")
+        for name in ("on_delay_s", "clear_delay_s"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"[alerts] {name} must be >= 0, got {getattr(self, name)!r}")
+        if not 0 <= self.hysteresis <= 0.2:
+            raise ConfigError(f"[alerts] hysteresis must be in 0..0.2, got {self.hysteresis!r}")
+        if self.stale_after_s <= 0:
+            raise ConfigError(f"[alerts] stale_after_s must be > 0, got {self.stale_after_s!r}")
 
     def threshold(self, level: str) -> float:
         """The health threshold of ``level`` (0..1)."""

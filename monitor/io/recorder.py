@@ -10,6 +10,7 @@ open chunk on a timer so that a crash loses at most ``flush_s`` of data.
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -33,12 +34,18 @@ def ns(t: float) -> int:
 
 
 class Recorder:
-    """Writes one MCAP file. Use as a context manager or call :meth:`close`."""
+    """Writes one MCAP file. Use as a context manager or call :meth:`close`.
 
-    def __init__(self, path: str | Path, chunk_size: int = 1 << 20):
+    With ``atomic``, the file is written under a temporary name in the same
+    folder and renamed to ``path`` only when closed after success: a crash or an
+    error never leaves a half file under the final name (:meth:`abort` drops it).
+    """
+
+    def __init__(self, path: str | Path, chunk_size: int = 1 << 20, atomic: bool = False):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._stream: BinaryIO = open(self.path, "wb")
+        self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.part") if atomic else None
+        self._stream: BinaryIO = open(self._tmp or self.path, "wb")
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(library=LIBRARY)
         self._schemas: dict[str, int] = {}
@@ -47,8 +54,11 @@ class Recorder:
     def __enter__(self) -> "Recorder":
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        if exc_type is not None and self._tmp is not None:
+            self.abort()
+        else:
+            self.close()
 
     @property
     def size(self) -> int:
@@ -94,7 +104,19 @@ class Recorder:
     def close(self) -> None:
         if not self._stream.closed:
             self._writer.finish()
+            if self._tmp is not None:
+                self._stream.flush()
+                os.fsync(self._stream.fileno())
             self._stream.close()
+            if self._tmp is not None:
+                os.replace(self._tmp, self.path)
+
+    def abort(self) -> None:
+        """Atomic recorder: drop the temporary file, leave ``path`` as it was."""
+        if not self._stream.closed:
+            self._stream.close()
+        if self._tmp is not None:
+            self._tmp.unlink(missing_ok=True)
 
 
 def record_outputs(rec: Recorder | RotatingRecorder, prefix: str, outputs: Iterable[Output]) -> None:

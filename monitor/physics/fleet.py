@@ -37,6 +37,8 @@ _FIELDS = {f.name for f in fields(Scenario)} - {"fault_group", "fault_health", "
 
 def parse_fault(text: str) -> tuple[str, float]:
     """``"B:0.65"`` → ("B", 0.65)."""
+    if not isinstance(text, str):
+        raise ScenarioError(f"fault must be text like \"B:0.65\", got {text!r}")
     group, sep, health = text.partition(":")
     try:
         return group.strip().upper(), float(health)
@@ -60,6 +62,8 @@ def scenario_from(values: Mapping[str, Any]) -> Scenario:
     if (fault := values.pop("fault", None)) is not None:
         kw["fault_group"], kw["fault_health"] = parse_fault(fault)
     if (span := values.pop("degrade", None)) is not None:
+        if not isinstance(span, (str, list)) or (isinstance(span, list) and len(span) != 2):
+            raise ScenarioError(f"degrade must look like \"10:50\", got {span!r}")
         kw["degrade"] = parse_span(span) if isinstance(span, str) else tuple(span)
     unknown = sorted(set(values) - _FIELDS)
     if unknown:
@@ -71,21 +75,36 @@ def scenario_from(values: Mapping[str, Any]) -> Scenario:
     return Scenario(**kw)
 
 
-def parse_fleet(text: str) -> list[Scenario]:
-    """Scenarios of a fleet TOML document; each screen gets its own seed unless it sets one."""
+def parse_fleet(text: str, source: str = "fleet file") -> list[Scenario]:
+    """Scenarios of a fleet TOML document; each screen gets its own seed unless it sets one.
+
+    Errors name ``source`` (the file) and the table or key at fault.
+    """
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"bad fleet file: {exc}") from None
+        raise ScenarioError(f"{source}: bad TOML: {exc}") from None
+    unknown = sorted(set(doc) - {"defaults", "screen"})
+    if unknown:
+        raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)} (expected [defaults] and [[screen]])")
     defaults = doc.get("defaults", {})
     screens = doc.get("screen", [])
+    if not isinstance(defaults, dict):
+        raise ScenarioError(f"{source}: defaults must be a table [defaults]")
+    if not isinstance(screens, list) or not all(isinstance(s, dict) for s in screens):
+        raise ScenarioError(f"{source}: screen must be an array of tables [[screen]]")
     if not screens:
-        raise ScenarioError("a fleet file needs at least one [[screen]] table")
+        raise ScenarioError(f"{source}: a fleet file needs at least one [[screen]] table")
     out = []
     for i, s in enumerate(screens):
         merged = {**defaults, **s}
-        merged.setdefault("seed", int(defaults.get("seed", 0)) + i)
-        out.append(scenario_from(merged))
+        try:
+            if "seed" not in s:  # each screen its own seed
+                base = defaults.get("seed", 0)
+                merged["seed"] = base + i if isinstance(base, int) and not isinstance(base, bool) else base
+            out.append(scenario_from(merged))
+        except (ScenarioError, TypeError, ValueError) as exc:
+            raise ScenarioError(f"{source}: [[screen]] {i + 1}: {exc}") from None
     if len({s.screen_id for s in out}) != len(out):
-        raise ScenarioError("screen ids in a fleet must be unique")
+        raise ScenarioError(f"{source}: screen ids in a fleet must be unique")
     return out

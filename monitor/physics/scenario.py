@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from functools import cached_property
 
 import numpy as np
@@ -24,6 +24,11 @@ from ..errors import ScenarioError
 
 __all__ = ["Scenario", "DEFAULT_NOISE_UM"]
 
+FS_RANGE = (50.0, 100_000.0)  # Hz: the contract's accepted rates (monitor.io.contract.FS_RANGE)
+T0_RANGE = (946684800.0, 4102444800.0)  # the contract's t0: 2000-01-01 .. 2100-01-01
+MAX_DURATION_S = 86400.0  # one day
+_INTS = {"block": int, "seed": int, "as_built": int}
+_OPTIONAL = {"clear_s", "drive_hz", "as_built"}
 DEFAULT_NOISE_UM = 10.0  # µm RMS on x, y, z and µrad RMS on θx, θy, θz, per sample
 
 
@@ -53,6 +58,20 @@ class Scenario:
     speed_wander: float = 0.0  # slow random exciter-speed variation, fraction of the drive speed
 
     def __post_init__(self) -> None:
+        self._check_types()
+        if not (0 < self.duration_s <= MAX_DURATION_S and FS_RANGE[0] <= self.fs <= FS_RANGE[1]):
+            raise ScenarioError(f"duration_s must be in (0, {MAX_DURATION_S:g}] and fs in "
+                                f"{FS_RANGE[0]:g}..{FS_RANGE[1]:g} Hz, got {self.duration_s!r}, {self.fs!r}")
+        if not T0_RANGE[0] <= self.t0 <= T0_RANGE[1] - self.duration_s:
+            raise ScenarioError(f"t0 must be UNIX time in {T0_RANGE[0]:.0f}..{T0_RANGE[1]:.0f} (2000..2100), "
+                                f"got {self.t0!r}")
+        if self.seed < 0:
+            raise ScenarioError(f"seed must be >= 0, got {self.seed}")
+        if self.drive_hz is not None and self.drive_hz <= 0:
+            raise ScenarioError(f"drive_hz must be > 0, got {self.drive_hz!r}")
+        if not (self.mass <= 10 and self.force <= 10 and 0 <= self.load_drift < 1):
+            raise ScenarioError(f"need mass <= 10, force <= 10 and load_drift in [0, 1), got mass {self.mass!r}, "
+                                f"force {self.force!r}, load_drift {self.load_drift!r}")
         if self.fault_group is not None and self.fault_group not in GROUPS:
             raise ScenarioError(f"fault group must be one of A, B, C, D, got {self.fault_group!r}")
         if not 0.0 < self.fault_health <= 1.0:
@@ -67,6 +86,28 @@ class Scenario:
             raise ScenarioError(f"speed wander must be in [0, 0.05), got {self.speed_wander}")
         if self.as_built is not None and not 0 <= self.as_built < 2**32:
             raise ScenarioError(f"as-built seed must be in 0..2^32-1, got {self.as_built}")
+
+    def _check_types(self) -> None:
+        """Every number finite and of the right type (fleet files can hold anything)."""
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name in ("fault_group", "degrade") or (v is None and f.name in _OPTIONAL):
+                continue
+            want = _INTS.get(f.name)
+            if want is not None:
+                if isinstance(v, bool) or not isinstance(v, int):
+                    raise ScenarioError(f"{f.name} must be an integer, got {v!r}")
+            elif f.name == "screen_id":
+                if not isinstance(v, str):
+                    raise ScenarioError(f"screen_id must be a string, got {v!r}")
+            elif f.name == "from_rest":
+                if not isinstance(v, bool):
+                    raise ScenarioError(f"from_rest must be true or false, got {v!r}")
+            elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ScenarioError(f"{f.name} must be a finite number, got {v!r}")
+        if self.degrade is not None and not all(isinstance(x, (int, float)) and math.isfinite(x)
+                                                for x in self.degrade):
+            raise ScenarioError(f"degrade must be two finite times, got {self.degrade!r}")
 
     def health_at(self, t: float) -> np.ndarray:
         """Health of groups A..D at ``t`` seconds since the start."""

@@ -31,6 +31,7 @@ True
 from __future__ import annotations
 
 import logging
+import math
 import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -55,12 +56,18 @@ class PipelineSettings:
     commissioning_s: float = 300.0
 
     def __post_init__(self) -> None:
+        for name in ("window_s", "hop_s", "kalman_bandwidth_hz", "segment_s", "commissioning_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"[pipeline] {name} must be a finite number, got {v!r}")
+        if self.commissioning_s <= 0:
+            raise ConfigError(f"[pipeline] commissioning_s must be > 0, got {self.commissioning_s!r}")
         if not (self.window_s >= 1.0 and 0 < self.hop_s <= self.window_s and self.kalman_bandwidth_hz > 0
                 and 0 < self.segment_s <= self.window_s / 4):
-            raise ConfigError("need window_s >= 1, 0 < hop_s <= window_s, bandwidth > 0, "
+            raise ConfigError("[pipeline] need window_s >= 1, 0 < hop_s <= window_s, bandwidth > 0, "
                               "0 < segment_s <= window_s / 4")
         if self.baseline not in ("model", "learn"):
-            raise ConfigError(f"baseline must be 'model' or 'learn', got {self.baseline!r}")
+            raise ConfigError(f"[pipeline] baseline must be 'model' or 'learn', got {self.baseline!r}")
 
 
 @dataclass(frozen=True)
@@ -93,9 +100,15 @@ class MonitorConfig:
         if path is None:
             return cls()
         try:
-            return cls.from_toml(Path(path).read_text())
+            text = Path(path).read_text(encoding="utf-8")
         except OSError as exc:
             raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
+        except UnicodeDecodeError:
+            raise ConfigError(f"{path}: not UTF-8 text") from None
+        try:
+            return cls.from_toml(text)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
 
     def to_toml(self) -> str:
         """The settings as TOML (the screen table lists only what differs from Table 1)."""

@@ -1,0 +1,144 @@
+"""Validated command-line argument types and output-path checks.
+
+Each helper is an argparse ``type=``: a bad value becomes argparse's one-line
+usage error naming the option, exit code 2.
+
+>>> number(lo=0, lo_open=True)("2.5")
+2.5
+>>> number(lo=0, lo_open=True)("nan")
+Traceback (most recent call last):
+...
+argparse.ArgumentTypeError: must be a finite number > 0, got 'nan'
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import NoReturn
+
+from ..errors import MonitorError
+
+__all__ = ["Parser", "number", "integer", "key_segment", "check_output", "check_inputs", "check_folder", "write_atomic",
+           "LOG_LEVELS"]
+
+LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line ``error: ... (see PROG --help)``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
+def _bounds(lo: float | None, hi: float | None, lo_open: bool) -> str:
+    parts = []
+    if lo is not None:
+        parts.append(f"{'>' if lo_open else '>='} {lo:.10g}")
+    if hi is not None:
+        parts.append(f"<= {hi:.10g}")
+    return " and ".join(parts)
+
+
+def number(lo: float | None = None, hi: float | None = None, lo_open: bool = False) -> Callable[[str], float]:
+    """A finite float in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+    want = "a finite number" + (" " + _bounds(lo, hi, lo_open) if lo is not None or hi is not None else "")
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        ok = math.isfinite(v) and (lo is None or (v > lo if lo_open else v >= lo)) and (hi is None or v <= hi)
+        if not ok:
+            raise argparse.ArgumentTypeError(f"must be {want}, got {text!r}")
+        return v
+
+    parse.__name__ = "number"
+    return parse
+
+
+def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int]:
+    """An integer in [lo, hi]."""
+    want = "an integer" + (" " + _bounds(lo, hi, False) if lo is not None or hi is not None else "")
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {want}, got {text!r}") from None
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise argparse.ArgumentTypeError(f"must be {want}, got {text!r}")
+        return v
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def key_segment(text: str) -> str:
+    """A Zenoh key prefix: non-empty, no wildcard or special characters, no leading/trailing ``/``."""
+    bad = [c for c in "*$?#" if c in text]
+    if not text or bad or text.startswith("/") or text.endswith("/") or "//" in text:
+        raise argparse.ArgumentTypeError(
+            f"must be a key like 'screens' or 'site/screens' (non-empty, no * $ ? #, no leading, trailing "
+            f"or double /), got {text!r}")
+    return text
+
+
+def check_inputs(paths: Iterable[str | Path], option: str = "files") -> list[Path]:
+    """Refuse a file given twice (compared by resolved path)."""
+    seen: dict[Path, str] = {}
+    for p in paths:
+        r = Path(p).resolve()
+        if r in seen:
+            raise MonitorError(f"{option}: {p} is given twice (same file as {seen[r]})")
+        seen[r] = str(p)
+    return [Path(p) for p in paths]
+
+
+def check_output(path: str | Path, option: str, inputs: Iterable[str | Path] = (), force: bool = False,
+                 force_flag: str = "--force") -> Path:
+    """Refuse an output that is one of the inputs (always) or an existing file (unless ``force``)."""
+    out = Path(path)
+    resolved = out.resolve()
+    for p in inputs:
+        if Path(p).resolve() == resolved or (Path(p).is_dir() and resolved.parent == Path(p).resolve()
+                                             and out.suffix == ".mcap"):
+            raise MonitorError(f"{option} {path} is one of the inputs; choose another path")
+    if out.is_dir():
+        raise MonitorError(f"{option} {path} is a folder")
+    if out.exists() and not force:
+        raise MonitorError(f"{option} {path} exists; use {force_flag} to overwrite it")
+    return out
+
+
+def check_folder(path: str | Path, option: str) -> Path:
+    """A folder the command will write into: created if missing, refused if a file or not writable."""
+    d = Path(path)
+    if d.exists() and not d.is_dir():
+        raise MonitorError(f"{option} {path} is a file, not a folder")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise MonitorError(f"{option} {path}: cannot create the folder ({exc.strerror})") from None
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise MonitorError(f"{option} {path}: the folder is not writable")
+    return d
+
+
+def write_atomic(path: str | Path, write: Callable[[Path], object]) -> None:
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``.
+
+    A crash or an error leaves ``path`` as it was (the temporary file is removed).
+    """
+    final = Path(path)
+    tmp = final.with_name(f".{final.stem}.{os.getpid()}.part{final.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, final)
+    finally:
+        tmp.unlink(missing_ok=True)
