@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 import time
 from pathlib import Path
@@ -161,6 +162,8 @@ def run_tune(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    # rejected blocks are counted in the report; one log line each would bury it
+    logging.getLogger("monitor.pipeline").setLevel(logging.ERROR)
     if argv and argv[0] == "tune":
         args = tune_parser().parse_args(argv[1:])
         return run_main(lambda: run_tune(args))

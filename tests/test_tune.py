@@ -5,9 +5,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+from monitor.diagnosis.alerts import AlertSettings
 from monitor.pipeline.config import MonitorConfig
 from replay.replay import replay
-from replay.tune import Truth, score, truth_of
+from replay.tune import CannotTune, Screen, Truth, json_safe, score, truth_of, tune
 
 RECORDINGS = Path(__file__).parent.parent / "recordings"
 
@@ -48,3 +51,75 @@ def test_score_counts_false_and_late_alerts():
     assert r["detected"] == 1 and r["faulty_screens"] == 1
     assert r["false_alerts"] == 2  # the healthy screen's, and the one before the onset
     assert r["mean_delay_s"] == 30.0 and r["false_per_screen_hour"] == 2.0
+
+
+# tune that cannot make monitoring worse ---------------------------------------------------------------------
+
+
+
+def _screen(sid, group, onset, health, t_end=200.0, hop=2.0):
+    """Decisions of one screen: healthy, then (from ``onset``) ``group`` at ``health``."""
+    decisions = [(t, "faulty", group, health) if group and t >= onset else (t, "healthy", None, 1.0)
+                 for t in (hop * k for k in range(int(t_end / hop)))]
+    return Screen(Truth(sid, group, onset if group else None, t_end / 3600,
+                        (onset if group else t_end) / 3600), decisions)
+
+
+def test_tune_never_lowers_the_level_a_fault_reaches():
+    screens = [_screen("f65", "B", 50.0, 0.65), _screen("f70", "D", 50.0, 0.695), _screen("ok", None, 0.0, 1.0)]
+    t = tune(screens, MonitorConfig())
+    assert t.current["levels"] == ["alarm", "alarm"]
+    assert t.chosen["levels"] == ["alarm", "alarm"] and t.chosen["alarm"] >= 0.7
+    traps = [r for r in t.rows if r["levels"] != ["alarm", "alarm"]]
+    assert traps and all(r["alarm"] == 0.6 for r in traps)
+    old = min(t.rows, key=lambda r: (-r["detection_rate"], r["false_per_screen_hour"], r["mean_delay_s"]))
+    assert old in traps  # ranking by detection, false alerts and delay alone falls into it
+    assert t.chosen["detected"] == 2 and t.chosen["false_alerts"] == 0
+
+
+def test_tune_breaks_ties_toward_the_current_settings():
+    screens = [_screen("f", "B", 50.0, 0.5), _screen("ok", None, 0.0, 1.0)]
+    current = AlertSettings(warning=0.85, alarm=0.75, on_delay_s=5.0, hysteresis=0.05)
+    t = tune(screens, MonitorConfig(alerts=current))
+    # health 0.5 is below every threshold: only the on-delay matters; the rest stays as it was
+    assert (t.chosen["warning"], t.chosen["alarm"], t.chosen["hysteresis"]) == (0.85, 0.75, 0.05)
+    assert t.chosen["on_delay_s"] == 0.0 and t.config.alerts.on_delay_s == 0.0
+
+
+def test_tune_refuses_without_faults_or_without_healthy_data():
+    with pytest.raises(CannotTune, match="no faulty recording"):
+        tune([_screen("ok", None, 0.0, 1.0)], MonitorConfig())
+    with pytest.raises(CannotTune, match="no healthy data"):
+        tune([_screen("f", "B", 0.0, 0.5)], MonitorConfig())
+
+
+def test_tune_json_has_null_not_nan_for_an_undetected_fault():
+    t = tune([_screen("f", "B", 50.0, 0.5), _screen("never", "C", 50.0, 1.0), _screen("ok", None, 0.0, 1.0)],
+             MonitorConfig())
+    doc = json.dumps(json_safe({"chosen": t.chosen, "rows": t.rows}), allow_nan=False)
+    assert json.loads(doc)["chosen"]["delays_s"][1] is None and "NaN" not in doc
+    assert "nan" not in t.config.to_toml().lower()
+
+
+def test_tune_with_only_healthy_recordings_exits_1_and_writes_nothing(tmp_path):
+    out, png = tmp_path / "t.toml", tmp_path / "t.png"
+    healthy = [str(p) for p in sorted(RECORDINGS.glob("healthy-*.mcap"))]
+    proc = subprocess.run([sys.executable, "-m", "replay", "tune", *healthy, "--out", str(out), "--png", str(png),
+                           "--json"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and proc.stdout == ""
+    assert proc.stderr.strip().splitlines() == [proc.stderr.strip()] and "no faulty recording" in proc.stderr
+    assert not out.exists() and not png.exists()
+
+
+def test_tune_on_the_shipped_recordings_keeps_the_65_and_70_percent_faults_at_alarm(tmp_path):
+    out, png = tmp_path / "tuned.toml", tmp_path / "tradeoff.png"
+    proc = subprocess.run([sys.executable, "-m", "replay", "tune", str(RECORDINGS), "--out", str(out), "--png",
+                           str(png)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    cfg = MonitorConfig.load(out)
+    assert cfg.alerts.alarm != 0.6
+    for name, sid in (("paper-kb65.mcap", "kb65"), ("startup-d70.mcap", "start")):
+        result = replay([RECORDINGS / name], cfg)
+        levels = {a.level for a in result.alerts if a.screen_id == sid and a.active and a.kind == "spring_fault"}
+        assert "alarm" in levels, (name, levels)
+    assert "levels reached (chosen / current): " in proc.stdout and "kb65 alarm/alarm" in proc.stdout

@@ -22,7 +22,7 @@ def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Pat
                      prefix: str = DEFAULT_PREFIX) -> int:
     """Simulate as fast as possible into one MCAP file; returns the number of blocks."""
     n = 0
-    with Recorder(out) as rec:
+    with Recorder(out, atomic=True) as rec:  # a crash never leaves a half file under the name
         for sc in scenarios:
             rec.metadata("scenario", sc.metadata())
         for b in simulate_fleet(model, list(scenarios)):

@@ -1,0 +1,251 @@
+"""Hardening of the commands' inputs and outputs, through the real command lines.
+
+Every bad value is one line on standard error naming the option (or TOML key and file), exit 2;
+no output overwrites an input or an existing file without ``--force``; recordings with nothing
+usable exit 1.
+"""
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from monitor.io.contract import key
+from monitor.io.reader import RecordingReader
+from monitor.io.recorder import Recorder
+from monitor.live.transport import free_port, loopback
+
+RECORDINGS = Path(__file__).parent.parent / "recordings"
+KB65 = RECORDINGS / "paper-kb65.mcap"
+
+
+def cli(*argv: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", *argv], capture_output=True, text=True, timeout=timeout)
+
+
+def one_line_error(proc: subprocess.CompletedProcess, *names: str, code: int = 2) -> str:
+    """The command failed with ``code`` and one line naming each of ``names``."""
+    err = proc.stderr.strip()
+    assert proc.returncode == code, proc.stderr
+    assert len(err.splitlines()) == 1 and err.startswith("error: "), err
+    for name in names:
+        assert name in err, (name, err)
+    return err
+
+
+def digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.fixture()
+def small(tmp_path) -> Path:
+    """A short recording of one healthy screen (a copy: tests may try to overwrite it)."""
+    out = tmp_path / "small.mcap"
+    proc = cli("monitor", "simulate", "--out", str(out), "--duration", "14", "--t0", "1765000000")
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+# 1. never overwrite data ------------------------------------------------------------------------------------
+
+def test_replay_refuses_its_own_input_as_output_even_with_force(small):
+    before = digest(small)
+    for extra in ([], ["--force"]):
+        one_line_error(cli("replay", str(small), "--out", str(small), *extra), "--out", str(small))
+    relative = cli("replay", str(small), "--out", os.path.relpath(small), "--force")
+    one_line_error(relative, "--out")
+    assert digest(small) == before
+
+
+def test_replay_out_refuses_an_existing_file_unless_force(small, tmp_path):
+    out = tmp_path / "features.mcap"
+    out.write_bytes(b"keep me")
+    one_line_error(cli("replay", str(small), "--out", str(out)), "--out", str(out), "--force")
+    assert out.read_bytes() == b"keep me"
+    done = cli("replay", str(small), "--out", str(out), "--force")
+    assert done.returncode == 0, done.stderr
+    topics = {m.topic for m in RecordingReader(out)}
+    assert topics == {"screens/s1/features"}
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
+
+
+def test_simulate_out_refuses_an_existing_file_unless_overwrite(tmp_path):
+    out = tmp_path / "sim.mcap"
+    out.write_bytes(b"keep me")
+    one_line_error(cli("monitor", "simulate", "--out", str(out), "--duration", "1"), "--out", "--overwrite")
+    assert out.read_bytes() == b"keep me"
+    done = cli("monitor", "simulate", "--out", str(out), "--duration", "1", "--overwrite")
+    assert done.returncode == 0, done.stderr
+    assert sum(1 for _ in RecordingReader(out)) == 10
+
+
+def test_tune_refuses_existing_outputs_and_its_inputs(tmp_path):
+    toml, png = tmp_path / "t.toml", tmp_path / "t.png"
+    toml.write_text("# mine\n")
+    one_line_error(cli("replay", "tune", str(KB65), "--out", str(toml), "--png", str(png)), "--out", str(toml))
+    assert toml.read_text() == "# mine\n" and not png.exists()
+    png.write_bytes(b"mine")
+    one_line_error(cli("replay", "tune", str(KB65), "--out", str(tmp_path / "new.toml"), "--png", str(png)),
+                   "--png")
+    assert png.read_bytes() == b"mine" and not (tmp_path / "new.toml").exists()
+    copy = tmp_path / "kb65.mcap"
+    copy.write_bytes(KB65.read_bytes())
+    one_line_error(cli("replay", "tune", str(copy), "--out", str(copy), "--png", str(png), "--force"), "--out")
+    assert digest(copy) == digest(KB65)
+
+
+def test_an_atomic_recorder_never_leaves_a_half_file(tmp_path):
+    out = tmp_path / "out.mcap"
+    out.write_bytes(b"old")
+    with pytest.raises(RuntimeError):
+        with Recorder(out, atomic=True) as rec:
+            rec.write(key("screens", "s1", "features"), 1765000000.0, b"{}")
+            assert out.read_bytes() == b"old"  # the new file is elsewhere until closed
+            raise RuntimeError("crash")
+    assert out.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == ["out.mcap"]
+    with Recorder(out, atomic=True) as rec:
+        rec.write(key("screens", "s1", "features"), 1765000000.0, b"{}")
+    assert [m.topic for m in RecordingReader(out)] == ["screens/s1/features"]
+
+
+def test_a_killed_simulate_leaves_no_file_under_the_final_name(tmp_path):
+    out = tmp_path / "long.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "monitor", "simulate", "--out", str(out), "--duration", "3600"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while not any(p.name.endswith(".part") for p in tmp_path.iterdir()) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)
+        assert proc.poll() is None, "simulate finished an hour in under a second?"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    assert not out.exists()
+    assert [p for p in tmp_path.iterdir() if p.name.endswith(".part")]  # the partial file, under its own name
+
+
+# 2. every setting range-checked -----------------------------------------------------------------------------
+
+BAD_ALERTS = ["warning = -0.5", "warning = 0.5\nalarm = 0.9", "stale_after_s = nan", "on_delay_s = -100",
+              "clear_delay_s = inf", "hysteresis = 0.5", "critical = 0.0", "alarm = nan"]
+
+
+@pytest.mark.parametrize("body,named", [(f"[alerts]\n{b}", b.split()[0] if "\n" not in b else "critical < alarm")
+                                         for b in BAD_ALERTS] +
+                         [("[pipeline]\nwindow_s = inf", "window_s"), ("[pipeline]\nhop_s = nan", "hop_s"),
+                          ("[decision]\nfault_evidence = -1", "fault_evidence"),
+                          ("[decision]\nfrequency_tolerance = -1", "frequency_tolerance")])
+def test_bad_settings_are_one_line_naming_the_key_and_file(tmp_path, body, named):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(body + "\n")
+    one_line_error(cli("replay", str(KB65), "--config", str(cfg)), named, str(cfg))
+
+
+def test_a_non_utf8_settings_file_is_one_line(tmp_path):
+    cfg = tmp_path / "latin1.toml"
+    cfg.write_bytes("[alerts]\n# caf\xe9\n".encode("latin-1"))
+    one_line_error(cli("replay", str(KB65), "--config", str(cfg)), str(cfg), "UTF-8")
+
+
+SIMULATE_BAD = [("--drive-hz", "0"), ("--drive-hz", "nan"), ("--drive-hz", "40"), ("--fs", "20"),
+                ("--fs", "200000"), ("--fs", "1e9"), ("--block", "0"), ("--block", "10001"), ("--duration", "nan"),
+                ("--duration", "-1"), ("--duration", "100000"), ("--speed", "-1"), ("--seed", "-1"), ("--t0", "-1"),
+                ("--t0", "5e9"), ("--noise", "-1"), ("--noise", "inf"), ("--mass", "-1"), ("--force", "0"),
+                ("--load-drift", "2"), ("--onset", "nan")]
+
+
+@pytest.mark.parametrize("option,value", SIMULATE_BAD)
+def test_simulate_refuses_out_of_range_values(tmp_path, option, value):
+    out = tmp_path / "x.mcap"
+    one_line_error(cli("monitor", "simulate", "--out", str(out), option, value), option)
+    assert not out.exists()
+
+
+def test_simulate_refuses_a_screen_id_twice_and_fleet_typos(tmp_path):
+    out = tmp_path / "x.mcap"
+    one_line_error(cli("monitor", "simulate", "--out", str(out), "--screen", "a", "--screen", "a"), "--screen", "a")
+    fleet = tmp_path / "fleet.toml"
+    fleet.write_text('[default]\nduration_s = 5\n[[screen]]\nscreen_id = "a"\n')
+    one_line_error(cli("monitor", "simulate", "--out", str(out), "--fleet", str(fleet)), "default", str(fleet))
+    fleet.write_text('[[screen]]\nscreen_id = "a"\nduration_s = "long"\n')
+    one_line_error(cli("monitor", "simulate", "--out", str(out), "--fleet", str(fleet)), "duration_s", str(fleet))
+    fleet.write_text('[[screen]]\nscreen_id = "a"\n[[screen]]\nscreen_id = "b"\nseed = 1.5\n')
+    one_line_error(cli("monitor", "simulate", "--out", str(out), "--fleet", str(fleet)), "seed", str(fleet))
+    assert not out.exists()
+
+
+RUN_BAD = [("--rotate-mb", "0"), ("--rotate-min", "0"), ("--summary-every", "0"), ("--duration", "-1"),
+           ("--log-level", "bogus"), ("--prefix", ""), ("--prefix", "a/*"), ("--prefix", "/screens"),
+           ("--prefix", "screens/"), ("--prefix", "a$b")]
+
+
+@pytest.mark.parametrize("option,value", RUN_BAD)
+def test_run_refuses_bad_options(tmp_path, option, value):
+    proc = cli("monitor", "run", "--no-record", "--listen", loopback(free_port()), "--duration", "1", option, value)
+    one_line_error(proc, option)
+
+
+def test_run_checks_the_state_dir_before_the_first_block(tmp_path):
+    state = tmp_path / "state"
+    state.write_text("not a folder")
+    started = time.monotonic()
+    proc = cli("monitor", "run", "--no-record", "--listen", loopback(free_port()), "--duration", "5",
+               "--state-dir", str(state))
+    one_line_error(proc, "--state-dir", str(state))
+    assert time.monotonic() - started < 5  # refused at once, not after running
+
+
+def test_learn_without_state_dir_warns_once(tmp_path):
+    cfg = tmp_path / "learn.toml"
+    cfg.write_text('[pipeline]\nbaseline = "learn"\n')
+    proc = cli("monitor", "run", "--no-record", "--listen", loopback(free_port()), "--duration", "0.5",
+               "--config", str(cfg), "--log-level", "warning")
+    assert proc.returncode == 0, proc.stderr
+    warnings = [line for line in proc.stderr.splitlines() if "will not be kept" in line]
+    assert len(warnings) == 1 and warnings[0].startswith("warning: ") and "--state-dir" in warnings[0]
+
+
+def test_demo_and_evaluate_refuse_bad_speeds_and_counts():
+    one_line_error(cli("monitor", "demo", "--speed", "0"), "--speed")
+    one_line_error(cli("monitor", "evaluate", "--duration", "nan"), "--duration")
+    one_line_error(cli("replay", "x.mcap", "--publish", "--speed", "-2"), "--speed")
+
+
+# 3. exit codes: nothing usable, the same file twice ----------------------------------------------------------
+
+def test_replay_of_a_header_only_file_exits_1(tmp_path):
+    empty = tmp_path / "empty.mcap"
+    Recorder(empty).close()
+    err = one_line_error(cli("replay", str(empty)), "nothing usable", str(empty), code=1)
+    assert "centroid" in err
+
+
+def test_replay_of_a_file_without_centroid_channels_exits_1(small, tmp_path):
+    feats = tmp_path / "features.mcap"
+    assert cli("replay", str(small), "--out", str(feats)).returncode == 0
+    one_line_error(cli("replay", str(feats), "--json"), "nothing usable", code=1)
+
+
+def test_replay_of_a_file_whose_every_block_is_rejected_exits_1(tmp_path):
+    bad = tmp_path / "bad.mcap"
+    with Recorder(bad) as rec:
+        for seq in range(5):
+            block = {"screen_id": "s1", "seq": seq, "t0": 1765000000.0 + seq / 10, "fs": 10.0,
+                     **{c: [0.0] * 100 for c in ("x", "y", "z", "theta_x", "theta_y", "theta_z")}}
+            rec.write(key("screens", "s1", "centroid"), block["t0"], json.dumps(block).encode(), sequence=seq)
+    err = one_line_error(cli("replay", str(bad)), "nothing usable", "rejected", code=1)
+    assert "bad_fs 5" in err
+
+
+def test_replay_refuses_the_same_file_twice(small, tmp_path):
+    link = tmp_path / "link.mcap"
+    link.symlink_to(small)
+    for second in (str(small), str(tmp_path / "." / small.name), str(link)):
+        one_line_error(cli("replay", str(small), second), "twice")
