@@ -249,3 +249,16 @@ def test_replay_refuses_the_same_file_twice(small, tmp_path):
     link.symlink_to(small)
     for second in (str(small), str(tmp_path / "." / small.name), str(link)):
         one_line_error(cli("replay", str(small), second), "twice")
+
+
+def test_ctrl_c_in_replay_is_one_line_and_130_and_leaves_no_output(tmp_path):
+    rec, out = tmp_path / "long.mcap", tmp_path / "features.mcap"
+    assert cli("monitor", "simulate", "--out", str(rec), "--duration", "600").returncode == 0
+    for delay in (0.4, 1.5):  # while importing, and while replaying
+        proc = subprocess.Popen([sys.executable, "-m", "replay", str(rec), "--out", str(out)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130 and err == "interrupted\n", err
+        assert not out.exists()
