@@ -1,9 +1,5 @@
-"""Hardening of the commands' inputs and outputs, through the real command lines.
-
-Every bad value is one line on standard error naming the option (or TOML key and file), exit 2;
-no output overwrites an input or an existing file without ``--force``; recordings with nothing
-usable exit 1.
-"""
+"""The commands' inputs and outputs through the real command lines: every bad value one line naming the
+option (or TOML key and file), exit 2; no output overwrites data; nothing usable exits 1."""
 
 import hashlib
 import json
@@ -58,8 +54,7 @@ def test_replay_refuses_its_own_input_as_output_even_with_force(small):
     before = digest(small)
     for extra in ([], ["--force"]):
         one_line_error(cli("replay", str(small), "--out", str(small), *extra), "--out", str(small))
-    relative = cli("replay", str(small), "--out", os.path.relpath(small), "--force")
-    one_line_error(relative, "--out")
+    one_line_error(cli("replay", str(small), "--out", os.path.relpath(small), "--force"), "--out")
     assert digest(small) == before
 
 
@@ -169,12 +164,11 @@ def test_simulate_refuses_a_screen_id_twice_and_fleet_typos(tmp_path):
     out = tmp_path / "x.mcap"
     one_line_error(cli("monitor", "simulate", "--out", str(out), "--screen", "a", "--screen", "a"), "--screen", "a")
     fleet = tmp_path / "fleet.toml"
-    fleet.write_text('[default]\nduration_s = 5\n[[screen]]\nscreen_id = "a"\n')
-    one_line_error(cli("monitor", "simulate", "--out", str(out), "--fleet", str(fleet)), "default", str(fleet))
-    fleet.write_text('[[screen]]\nscreen_id = "a"\nduration_s = "long"\n')
-    one_line_error(cli("monitor", "simulate", "--out", str(out), "--fleet", str(fleet)), "duration_s", str(fleet))
-    fleet.write_text('[[screen]]\nscreen_id = "a"\n[[screen]]\nscreen_id = "b"\nseed = 1.5\n')
-    one_line_error(cli("monitor", "simulate", "--out", str(out), "--fleet", str(fleet)), "seed", str(fleet))
+    for text, named in (('[default]\nduration_s = 5\n[[screen]]\nscreen_id = "a"', "default"),
+                        ('[[screen]]\nscreen_id = "a"\nduration_s = "long"', "duration_s"),
+                        ('[[screen]]\nscreen_id = "a"\n[[screen]]\nscreen_id = "b"\nseed = 1.5', "seed")):
+        fleet.write_text(text + "\n")
+        one_line_error(cli("monitor", "simulate", "--out", str(out), "--fleet", str(fleet)), named, str(fleet))
     assert not out.exists()
 
 
@@ -216,15 +210,10 @@ def test_demo_and_evaluate_refuse_bad_speeds_and_counts():
 
 # 3. exit codes: nothing usable, the same file twice ----------------------------------------------------------
 
-def test_replay_of_a_header_only_file_exits_1(tmp_path):
-    empty = tmp_path / "empty.mcap"
+def test_replay_of_a_header_only_file_or_one_without_centroid_channels_exits_1(small, tmp_path):
+    empty, feats = tmp_path / "empty.mcap", tmp_path / "features.mcap"
     Recorder(empty).close()
-    err = one_line_error(cli("replay", str(empty)), "nothing usable", str(empty), code=1)
-    assert "centroid" in err
-
-
-def test_replay_of_a_file_without_centroid_channels_exits_1(small, tmp_path):
-    feats = tmp_path / "features.mcap"
+    assert "centroid" in one_line_error(cli("replay", str(empty)), "nothing usable", str(empty), code=1)
     assert cli("replay", str(small), "--out", str(feats)).returncode == 0
     one_line_error(cli("replay", str(feats), "--json"), "nothing usable", code=1)
 
