@@ -10,7 +10,8 @@ import sys
 import time
 from pathlib import Path
 
-from monitor.apps.argtypes import Parser, check_inputs, check_output, integer, number, write_atomic
+from monitor.apps.argtypes import (Parser, check_folder, check_inputs, check_output, integer, number, screen_id,
+                                   write_atomic)
 from monitor.apps.cli_common import add_zenoh_options, run_main, session_from_args
 from monitor.pipeline.config import MonitorConfig
 
@@ -55,7 +56,8 @@ def commission_parser() -> argparse.ArgumentParser:
                                 "recording of healthy running; save their learned baselines for the daemon.")
     p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
     p.add_argument("--state-dir", required=True, help="where the learned baselines go (the daemon's --state-dir)")
-    p.add_argument("--screen", action="append", help="only this screen (repeatable; default: every screen)")
+    p.add_argument("--screen", action="append", type=screen_id,
+                   help="only this screen (repeatable; default: every screen)")
     p.add_argument("--config", help="monitor settings TOML (commissioning_s and the rest)")
     return p
 
@@ -65,6 +67,8 @@ def run_commission(args: argparse.Namespace) -> int:
 
     from .commission import commission
 
+    check_inputs(args.files)
+    check_folder(args.state_dir, "--state-dir")
     show = progress_printer("commission") if sys.stderr.isatty() else None
     results = commission(args.files, args.state_dir, MonitorConfig.load(args.config), args.screen, show)
     for r in results:

@@ -150,7 +150,7 @@ def test_a_non_utf8_settings_file_is_one_line(tmp_path):
 
 SIMULATE_BAD = [("--drive-hz", "0"), ("--drive-hz", "nan"), ("--drive-hz", "40"), ("--fs", "20"), ("--fs", "1e9"),
                 ("--block", "0"), ("--duration", "nan"), ("--duration", "100000"), ("--speed", "-1"), ("--seed", "-1"),
-                ("--t0", "-1"), ("--noise", "inf"), ("--mass", "-1"), ("--force", "0")]
+                ("--t0", "-1"), ("--noise", "inf"), ("--mass", "-1"), ("--force", "0"), ("--screen", "a*b")]
 
 
 @pytest.mark.parametrize("option,value", SIMULATE_BAD)

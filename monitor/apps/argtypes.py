@@ -20,9 +20,10 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import NoReturn
 
+from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "check_output", "check_inputs", "check_folder", "write_atomic",
+__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "check_output", "check_inputs", "check_folder", "write_atomic",
            "LOG_LEVELS"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
@@ -86,6 +87,13 @@ def key_segment(text: str) -> str:
         raise argparse.ArgumentTypeError(
             f"must be a key like 'screens' or 'site/screens' (non-empty, no * $ ? #, no leading, trailing "
             f"or double /), got {text!r}")
+    return text
+
+
+def screen_id(text: str) -> str:
+    """A screen id as the contract allows it: 1-64 of A-Z a-z 0-9 _ -."""
+    if not valid_screen_id(text):
+        raise argparse.ArgumentTypeError(f"a screen id is 1-64 of A-Z a-z 0-9 _ -, got {text!r}")
     return text
 
 

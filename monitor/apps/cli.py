@@ -20,7 +20,7 @@ from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from ..errors import MonitorError
-from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number
+from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
 from .cli_checks import add_checks
 from .cli_common import add_zenoh_options, run_main, session_from_args, setup_logging
 
@@ -153,7 +153,7 @@ def cmd_commission(args: argparse.Namespace) -> int:
 
 
 def _add_sim_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--screen", action="append", help="screen id (repeatable); default s1")
+    p.add_argument("--screen", action="append", type=screen_id, help="screen id (repeatable); default s1")
     p.add_argument("--fleet", help="TOML fleet file: one scenario per screen (overrides the options below)")
     p.add_argument("--fault", help="GROUP:HEALTH, e.g. B:0.65")
     p.add_argument("--onset", type=number(lo=0), default=0.0, help="s: the step fault appears here (default 0)")
@@ -197,7 +197,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def _add_commission(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("commission", help="restart a screen's commissioning in the running monitor")
-    p.add_argument("screen", help="screen id")
+    p.add_argument("screen", type=screen_id, help="screen id")
     p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
     p.add_argument("--timeout", type=number(lo=0, lo_open=True), default=5.0, help="s to wait for the monitor (default 5)")
     add_zenoh_options(p)
