@@ -99,12 +99,12 @@ def plot_tradeoff(rows: list[dict[str, Any]], chosen: dict[str, Any], path: Path
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8, 5))
-    sc = ax.scatter([r["false_per_screen_hour"] for r in rows], [r["mean_delay_s"] for r in rows],
+    sc = ax.scatter([r["false_per_healthy_hour"] for r in rows], [r["mean_delay_s"] for r in rows],
                     c=[100 * r["detection_rate"] for r in rows], cmap="viridis", s=18)
-    ax.scatter([chosen["false_per_screen_hour"]], [chosen["mean_delay_s"]], s=160, facecolors="none",
+    ax.scatter([chosen["false_per_healthy_hour"]], [chosen["mean_delay_s"]], s=160, facecolors="none",
                edgecolors="red", label="chosen")
     fig.colorbar(sc, label="detection rate (%)")
-    ax.set(xlabel="false alerts per screen-hour", ylabel="mean detection delay (s)",
+    ax.set(xlabel="false alerts per hour of healthy data", ylabel="mean detection delay (s)",
            title=f"alert settings on {chosen['faulty_screens']} faulty screens, "
                  f"{chosen['screen_hours'] * 60:.0f} screen-minutes")
     ax.legend()
