@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from monitor.apps.cli_common import add_zenoh_options, run_main, session_from_args
+from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
 from monitor.pipeline.config import MonitorConfig
 
 __all__ = ["main", "replay_parser", "tune_parser", "commission_parser"]
@@ -69,11 +69,9 @@ def run_commission(args: argparse.Namespace) -> int:
 
 
 def run_publish(args: argparse.Namespace) -> int:
-    import zenoh
-
     from .publish import republish
 
-    with zenoh.open(session_from_args(args)) as session:
+    with open_session(args) as session:
         n = republish(session, args.files, args.speed)
     print(f"published {n} blocks", file=sys.stderr)
     return 0

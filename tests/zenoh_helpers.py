@@ -59,11 +59,11 @@ class Collector:
 
 
 @contextmanager
-def daemon(record_dir, *extra: str):
+def daemon(record_dir, *extra: str, protocol: str = "tcp"):
     """``python -m monitor run`` as a subprocess listening on a free loopback port."""
     port = free_port()
-    cmd = [sys.executable, "-m", "monitor", "run", "--listen", loopback(port), "--record-dir", str(record_dir),
-           "--summary-every", "2", *extra]
+    cmd = [sys.executable, "-m", "monitor", "run", "--listen", loopback(port, protocol), "--record-dir",
+           str(record_dir), "--summary-every", "2", *extra]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     lines: list[str] = []

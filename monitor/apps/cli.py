@@ -19,7 +19,7 @@ from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from .cli_checks import add_checks
-from .cli_common import add_zenoh_options, run_main, session_from_args, setup_logging
+from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 
 __all__ = ["main", "build_parser", "scenarios_from_args"]
 
@@ -107,11 +107,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_commission(args: argparse.Namespace) -> int:
     """Ask the running monitor to commission one screen afresh (after a spring replacement)."""
-    import zenoh
-
     from ..io.contract import key
 
-    with zenoh.open(session_from_args(args)) as session:
+    with open_session(args) as session:
         replies = list(session.get(key(args.prefix, args.screen, "commission"), timeout=args.timeout))
     for r in replies:
         if r.ok is not None:
@@ -153,7 +151,7 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
 
 def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("run", help="the monitor daemon: subscribe, analyse, alert, publish, record")
-    add_zenoh_options(p)
+    add_zenoh_options(p, serve=True)
     p.add_argument("--prefix", default=DEFAULT_PREFIX, help="key prefix (default screens)")
     p.add_argument("--config", help="monitor settings TOML (see README); default: built-in")
     p.add_argument("--record-dir", default="monitor-recordings", help="MCAP folder (default monitor-recordings)")

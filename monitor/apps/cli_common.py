@@ -12,6 +12,7 @@ import logging
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import MonitorError
@@ -19,32 +20,84 @@ from ..errors import MonitorError
 if TYPE_CHECKING:
     import zenoh
 
-__all__ = ["add_zenoh_options", "session_from_args", "setup_logging", "run_main", "progress_printer", "EXIT_USAGE",
-           "EXIT_INTERRUPTED"]
+    from ..live.security import Security
+
+__all__ = ["add_zenoh_options", "session_from_args", "security_from_args", "open_session", "setup_logging",
+           "run_main", "progress_printer", "EXIT_USAGE", "EXIT_INTERRUPTED"]
 
 EXIT_USAGE = 2  # bad input, settings or files
 EXIT_INTERRUPTED = 130  # Ctrl-C
 
 
-def add_zenoh_options(p: argparse.ArgumentParser) -> None:
+def add_zenoh_options(p: argparse.ArgumentParser, serve: bool = False) -> None:
     p.add_argument("--listen", action="append", metavar="ENDPOINT",
                    help="Zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)")
     p.add_argument("--connect", action="append", metavar="ENDPOINT",
                    help="Zenoh endpoint to connect to (repeatable). With neither: the monitor listens "
-                        "on tcp/127.0.0.1:7447, simulators and replay connect there")
+                        "on tcp/127.0.0.1:7447, simulators and replay connect there (tls/ with --tls-cert)")
     p.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config (routers, TLS, auth)")
-    p.add_argument("--mode", choices=("peer", "client", "router"), help="Zenoh session mode (default peer)")
+    p.add_argument("--mode", choices=("peer", "client", "router"),
+                   help="Zenoh session mode (default peer; router with --acl)")
+    g = p.add_argument_group("security (see README, Security)")
+    g.add_argument("--tls-cert", metavar="FILE", help="this node's TLS certificate (PEM), for mutual TLS")
+    g.add_argument("--tls-key", metavar="FILE", help="this node's TLS private key (PEM)")
+    g.add_argument("--tls-ca", metavar="FILE", help="the CA certificate (PEM) that signed the other nodes'")
+    g.add_argument("--user", help="Zenoh user name to authenticate with (monitor or sensor under --acl)")
+    g.add_argument("--password-file", metavar="FILE", help="file whose first line is --user's password")
+    if serve:
+        g.add_argument("--users-file", metavar="FILE",
+                       help="accepted users, one user:password a line; others are refused")
+        g.add_argument("--acl", action="store_true",
+                       help="access control: only this monitor publishes features/alerts and answers "
+                            "status/commission; user sensor may only publish centroid/accel")
+
+
+def _path(value: str | None) -> Path | None:
+    return Path(value) if value else None
+
+
+def security_from_args(args: argparse.Namespace) -> Security:
+    """The credentials given on the command line."""
+    from ..live.security import Security
+
+    acl = getattr(args, "acl", False)
+    return Security(tls_cert=_path(args.tls_cert), tls_key=_path(args.tls_key), tls_ca=_path(args.tls_ca),
+                    user=args.user, password_file=_path(args.password_file),
+                    users_file=_path(getattr(args, "users_file", None)),
+                    acl_prefix=getattr(args, "prefix", "screens") if acl else None)
 
 
 def session_from_args(args: argparse.Namespace, serve: bool = False) -> zenoh.Config:
-    """The Zenoh config of a command; with no endpoint and no file, the monitor (``serve``)
-    listens on tcp/127.0.0.1:7447 and the other commands connect there."""
+    """The Zenoh config of a command; with no endpoint (given or in the file), the monitor
+    (``serve``) listens on 127.0.0.1:7447 and the other commands connect there."""
     from ..live.transport import DEFAULT_ENDPOINT, zenoh_config
 
+    sec = security_from_args(args)
     listen, connect = args.listen, args.connect
-    if not (listen or connect or args.zenoh_config):
-        listen, connect = ([DEFAULT_ENDPOINT], None) if serve else (None, [DEFAULT_ENDPOINT])
-    return zenoh_config(listen, connect, args.zenoh_config, args.mode)
+    default = DEFAULT_ENDPOINT.replace("tcp/", "tls/") if sec.tls else DEFAULT_ENDPOINT
+    tree = _file_endpoints(args.zenoh_config)
+    if serve and not listen and "listen" not in tree:
+        listen = [default]
+    elif not serve and not (listen or connect) and not tree:
+        connect = [default]
+    mode = args.mode or ("router" if sec.acl_prefix is not None else None)
+    return zenoh_config(listen, connect, args.zenoh_config, mode, sec)
+
+
+def _file_endpoints(config_file: str | None) -> set[str]:
+    """Which of listen / connect endpoints a Zenoh config file sets."""
+    if not config_file:
+        return set()
+    from ..live.transport import file_sets
+
+    return {k for k in ("listen", "connect") if file_sets(Path(config_file), k, "endpoints")}
+
+
+def open_session(args: argparse.Namespace, serve: bool = False) -> zenoh.Session:
+    """The command's Zenoh session; a refusal is one line naming the option (exit 2)."""
+    from ..live.transport import open_session as open_conf
+
+    return open_conf(session_from_args(args, serve))
 
 
 def setup_logging(level: str = "INFO") -> None:

@@ -34,9 +34,8 @@ def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Pat
 def publish_live(conf: zenoh.Config, model: ScreenModel, scenarios: Sequence[Scenario],
                  prefix: str = DEFAULT_PREFIX, speed: float = 1.0) -> int:
     """Stream the scenarios over a Zenoh session of ``conf``, paced; returns the blocks published."""
-    import zenoh
-
     from ..live.publisher import stream
+    from ..live.transport import open_session
 
-    with zenoh.open(conf) as session:
+    with open_session(conf) as session:
         return stream(session, model, scenarios, prefix, speed)

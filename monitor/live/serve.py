@@ -9,6 +9,7 @@ import zenoh
 
 from ..pipeline.config import MonitorConfig
 from .daemon import DaemonOptions, Monitor
+from .transport import open_session
 
 __all__ = ["serve"]
 
@@ -19,7 +20,7 @@ def serve(conf: zenoh.Config, config: MonitorConfig, options: DaemonOptions, sto
 
     Returns the stopped monitor (its recording finished, its session closed).
     """
-    with zenoh.open(conf) as session:
+    with open_session(conf) as session:
         mon = Monitor(session, config, options)
         deadline = time.monotonic() + duration_s if duration_s else None
         while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
