@@ -19,6 +19,7 @@ from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from .cli_checks import add_checks
+from .security_config import add_security_config
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 
 __all__ = ["main", "build_parser", "scenarios_from_args"]
@@ -199,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
     add_checks(sub)
     _add_commission(sub)
+    add_security_config(sub)
     return ap
 
 
