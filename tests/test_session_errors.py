@@ -99,3 +99,22 @@ def test_a_config_file_keeps_loopback_only_defaults_unless_it_sets_them(tmp_path
     assert json.loads(conf.get_json("listen/endpoints")) == ["tcp/127.0.0.1:0"]
     conf = zenoh_config(listen=["tcp/127.0.0.1:9"], config_file=own)  # the command line wins
     assert json.loads(conf.get_json("listen/endpoints")) == ["tcp/127.0.0.1:9"]
+
+
+def test_commands_fill_in_only_the_endpoints_a_config_file_leaves_out(pki, tmp_path):
+    from monitor.apps.cli import build_parser
+    from monitor.apps.cli_common import session_from_args
+
+    def endpoints(*argv: str, serve: bool = False) -> tuple[list[str], list[str], str]:
+        conf = session_from_args(build_parser().parse_args(list(argv)), serve)
+        return tuple(json.loads(conf.get_json(k)) for k in ("listen/endpoints", "connect/endpoints", "mode"))
+
+    bare, router = tmp_path / "bare.json5", tmp_path / "router.json5"
+    bare.write_text('{queries_default_timeout: 5000}')
+    router.write_text('{mode: "client", connect: {endpoints: ["tcp/127.0.0.1:7000"]}}')
+    assert endpoints("simulate", "--zenoh-config", str(bare))[:2] == ([], ["tcp/127.0.0.1:7447"])
+    assert endpoints("simulate", "--zenoh-config", str(router)) == ([], ["tcp/127.0.0.1:7000"], "client")
+    assert endpoints("run", "--zenoh-config", str(bare), serve=True)[0] == ["tcp/127.0.0.1:7447"]
+    tls = ["--tls-cert", f"{pki}/monitor.pem", "--tls-key", f"{pki}/monitor.key", "--tls-ca", f"{pki}/ca.pem"]
+    acl = ["--users-file", f"{pki}/users.txt", "--acl"]
+    assert endpoints("run", *tls, *acl, serve=True) == (["tls/127.0.0.1:7447"], [], "router")

@@ -60,11 +60,12 @@ def security_from_args(args: argparse.Namespace) -> Security:
     """The credentials given on the command line."""
     from ..live.security import Security
 
-    acl = getattr(args, "acl", False)
-    return Security(tls_cert=_path(args.tls_cert), tls_key=_path(args.tls_key), tls_ca=_path(args.tls_ca),
-                    user=args.user, password_file=_path(args.password_file),
-                    users_file=_path(getattr(args, "users_file", None)),
-                    acl_prefix=getattr(args, "prefix", "screens") if acl else None)
+    def get(name: str) -> Path | None:
+        return _path(getattr(args, name, None))
+
+    return Security(tls_cert=get("tls_cert"), tls_key=get("tls_key"), tls_ca=get("tls_ca"),
+                    user=getattr(args, "user", None), password_file=get("password_file"), users_file=get("users_file"),
+                    acl_prefix=getattr(args, "prefix", "screens") if getattr(args, "acl", False) else None)
 
 
 def session_from_args(args: argparse.Namespace, serve: bool = False) -> zenoh.Config:
@@ -85,12 +86,14 @@ def session_from_args(args: argparse.Namespace, serve: bool = False) -> zenoh.Co
 
 
 def _file_endpoints(config_file: str | None) -> set[str]:
-    """Which of listen / connect endpoints a Zenoh config file sets."""
+    """Which of listen and connect endpoints and multicast scouting a Zenoh config file sets."""
     if not config_file:
         return set()
     from ..live.transport import file_sets
 
-    return {k for k in ("listen", "connect") if file_sets(Path(config_file), k, "endpoints")}
+    keys = {"listen": ("listen", "endpoints"), "connect": ("connect", "endpoints"),
+            "scouting": ("scouting", "multicast", "enabled")}
+    return {k for k, path in keys.items() if file_sets(Path(config_file), *path)}
 
 
 def open_session(args: argparse.Namespace, serve: bool = False) -> zenoh.Session:
