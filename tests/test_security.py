@@ -22,10 +22,10 @@ def client_conf(ep: str, sec: Security):
 
 
 @contextmanager
-def router(d: Path, acl: bool = True):
+def router(d: Path, acl: bool = True, users: str = "users.txt"):
     """An in-process stand-in for the monitor's session: TLS, users file, ACL, router mode."""
     ep = loopback(free_port(), "tls")
-    sec = creds(d, "monitor", users_file=d / "users.txt", acl_prefix="screens" if acl else None)
+    sec = creds(d, "monitor", users_file=d / users, acl_prefix="screens" if acl else None)
     with open_session(zenoh_config(listen=[ep], mode="router", security=sec)) as s:
         yield ep, s
 
@@ -112,6 +112,24 @@ def test_without_the_acl_the_same_sensor_could_spoof(pki):
     assert "monitor" in sensor_replies
 
 
+def test_a_sensor_user_named_for_its_screen_publishes_only_that_screen(pki):
+    (pki / "per-screen.txt").write_text((pki / "users.txt").read_text() + "sensor-s1:only-s1\n")
+    (pki / "sensor-s1.pw").write_text("only-s1\n")
+    with router(pki, users="per-screen.txt") as (ep, mon):
+        got: list[str] = []
+        mon.declare_subscriber("screens/*/centroid", lambda s: got.append(str(s.key_expr)))
+        with open_session(client_conf(ep, creds(pki, "sensor", "sensor-s1"))) as s1, \
+                open_session(client_conf(ep, creds(pki, "sensor", "sensor"))) as anyone:
+            time.sleep(0.5)
+            for i in range(10):
+                s1.put("screens/s1/centroid", b"{}")
+                s1.put("screens/s2/centroid", b"{}")
+                anyone.put("screens/s3/centroid", b"{}")
+            assert wait_until(lambda: len(got) >= 20, 5)
+            time.sleep(0.5)
+    assert sorted(set(got)) == ["screens/s1/centroid", "screens/s3/centroid"] and len(got) == 20
+
+
 def generated(tmp_path: Path) -> tuple[Path, list[list[str]]]:
     """``monitor security-config`` output and the commands it prints, as argument lists."""
     out = tmp_path / "security"
@@ -159,3 +177,17 @@ def test_security_config_never_overwrites(tmp_path):
     before = (out / "ca.key").read_bytes()
     assert_one_line(cli("monitor", "security-config", "--out", str(out)), "--out", "already there")
     assert (out / "ca.key").read_bytes() == before
+    assert_one_line(cli("monitor", "security-config", "--out", str(tmp_path / "x"), "--port", "0"), "--port 0")
+    assert_one_line(cli("monitor", "security-config", "--out", str(tmp_path / "x"), "--screen", "a/b"), "--screen")
+    assert not (tmp_path / "x").exists()
+
+
+def test_security_config_gives_each_screen_its_own_sensor_user(tmp_path):
+    proc = cli("monitor", "security-config", "--out", str(tmp_path / "s"), "--screen", "s1", "--screen", "s1",
+               "--screen", "feeder-2")
+    assert proc.returncode == 0, proc.stderr
+    users = [line.split(":")[0] for line in (tmp_path / "s" / "users.txt").read_text().splitlines()]
+    assert users == ["monitor", "sensor", "sensor-s1", "sensor-feeder-2"]
+    per_screen = proc.stdout.splitlines()[3:]
+    assert len(per_screen) == 2 and "--screen s1 " in per_screen[0] and "--user sensor-s1 " in per_screen[0]
+    assert (tmp_path / "s" / "sensor-feeder-2.pw").read_text().strip()

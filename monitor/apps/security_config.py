@@ -2,7 +2,8 @@
 user/password authentication and the monitor's ACL, and the exact commands that use it.
 
 It writes a private CA, certificates it signed for the monitor, the sensors and the dashboards,
-random passwords for the users ``monitor`` and ``sensor``, the monitor's users file, and a Zenoh
+random passwords for the users ``monitor``, ``sensor`` (and ``sensor-<id>``, confined to one
+screen, for each ``--screen``), the monitor's users file, and a Zenoh
 JSON5 config for sensors that are not this program. Existing files are never overwritten.
 """
 
@@ -15,9 +16,11 @@ import json
 import os
 import secrets
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..constants import valid_screen_id
 from ..errors import MonitorError
 from ..live.security import MONITOR_USER, SENSOR_USER
 
@@ -76,13 +79,19 @@ def _pem(key: Any) -> bytes:
                                    serialization.NoEncryption()))
 
 
-def write_security_config(out: Path, hosts: list[str], port: int = 7447, days: int = 1825) -> list[str]:
-    """Write the files into ``out`` (new, or empty of them); returns the commands that use them."""
+def write_security_config(out: Path, hosts: list[str], port: int = 7447, days: int = 1825,
+                          screens: Sequence[str] = ()) -> list[str]:
+    """Write the files into ``out`` (new, or empty of them); returns the commands that use them.
+    Each of ``screens`` gets its own user ``sensor-<id>``, allowed to publish for that screen only."""
     from cryptography.hazmat.primitives import serialization
     from cryptography.hazmat.primitives.asymmetric import ec
 
+    bad = [sid for sid in screens if not valid_screen_id(sid)]
+    if bad:
+        raise MonitorError(f"--screen {bad[0]!r}: a screen id is 1 to 64 characters of A-Z a-z 0-9 _ -")
+    users = [MONITOR_USER, SENSOR_USER, *dict.fromkeys(f"{SENSOR_USER}-{sid}" for sid in screens)]
     names = ["ca.pem", "ca.key", "users.txt", "sensor.json5"] + [f"{r}.{e}" for r in ROLES for e in ("pem", "key")] \
-        + [f"{u}.pw" for u in (MONITOR_USER, SENSOR_USER)]
+        + [f"{u}.pw" for u in users]
     taken = [n for n in names if (out / n).exists()]
     if taken:
         raise MonitorError(f"--out {out}: {', '.join(taken)} already there (never overwritten; choose a new folder)")
@@ -96,13 +105,15 @@ def write_security_config(out: Path, hosts: list[str], port: int = 7447, days: i
         _write(out / f"{role}.pem", _cert(role, key, ("vibscreen monitor CA", ca_key), hosts, days)
                .public_bytes(serialization.Encoding.PEM))
         _write(out / f"{role}.key", _pem(key), secret=True)
-    passwords = {u: secrets.token_urlsafe(18) for u in (MONITOR_USER, SENSOR_USER)}
+    passwords = {u: secrets.token_urlsafe(18) for u in users}
     _write(out / "users.txt", "".join(f"{u}:{p}\n" for u, p in passwords.items()).encode(), secret=True)
     for user, pw in passwords.items():
         _write(out / f"{user}.pw", (pw + "\n").encode(), secret=True)
     endpoint = f"tls/{hosts[0]}:{port}"
     _write(out / "sensor.json5", _sensor_json5(out.resolve(), endpoint, passwords[SENSOR_USER]).encode(), secret=True)
-    return _commands(out, endpoint)
+    return _commands(out, endpoint) + [
+        f"python -m monitor simulate --screen {sid} --connect {endpoint} {_creds(out, 'sensor', f'sensor-{sid}')}"
+        for sid in dict.fromkeys(screens)]
 
 
 def _sensor_json5(out: Path, endpoint: str, password: str) -> str:
@@ -115,20 +126,25 @@ def _sensor_json5(out: Path, endpoint: str, password: str) -> str:
     return "// a sensor's Zenoh config (python -m monitor security-config)\n" + json.dumps(conf, indent=2) + "\n"
 
 
-def _commands(out: Path, endpoint: str) -> list[str]:
-    def creds(role: str, user: str) -> str:
-        return (f"--tls-cert {out}/{role}.pem --tls-key {out}/{role}.key --tls-ca {out}/ca.pem "
-                f"--user {user} --password-file {out}/{user}.pw")
+def _creds(out: Path, role: str, user: str) -> str:
+    return (f"--tls-cert {out}/{role}.pem --tls-key {out}/{role}.key --tls-ca {out}/ca.pem "
+            f"--user {user} --password-file {out}/{user}.pw")
 
+
+def _commands(out: Path, endpoint: str) -> list[str]:
     return [f"python -m monitor run --listen {endpoint} --tls-cert {out}/monitor.pem --tls-key {out}/monitor.key "
             f"--tls-ca {out}/ca.pem --users-file {out}/users.txt --acl",
-            f"python -m monitor simulate --connect {endpoint} {creds('sensor', SENSOR_USER)}",
-            f"python -m monitor commission SCREEN --connect {endpoint} {creds('dashboard', MONITOR_USER)}"]
+            f"python -m monitor simulate --connect {endpoint} {_creds(out, 'sensor', SENSOR_USER)}",
+            f"python -m monitor commission SCREEN --connect {endpoint} {_creds(out, 'dashboard', MONITOR_USER)}"]
 
 
 def cmd_security_config(args: argparse.Namespace) -> int:
     hosts = args.host or ["127.0.0.1", "localhost"]
-    commands = write_security_config(Path(args.out), hosts, args.port, args.days)
+    if not 1 <= args.port <= 65535:
+        raise MonitorError(f"--port {args.port}: expected 1 to 65535")
+    if args.days < 1:
+        raise MonitorError(f"--days {args.days}: expected at least 1")
+    commands = write_security_config(Path(args.out), hosts, args.port, args.days, args.screen or ())
     print(f"wrote the CA, certificates for {', '.join(ROLES)}, passwords and users to {args.out} "
           f"(keep ca.key and the .key/.pw files private)", file=sys.stderr)
     for line in commands:
@@ -143,4 +159,6 @@ def add_security_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]
                    help="name or IP sensors use to reach the monitor (repeatable; default 127.0.0.1 and localhost)")
     p.add_argument("--port", type=int, default=7447, help="the monitor's TLS port (default 7447)")
     p.add_argument("--days", type=int, default=1825, help="certificate validity, days (default 1825)")
+    p.add_argument("--screen", action="append", metavar="ID",
+                   help="also a user sensor-ID that may publish for screen ID only (repeatable)")
     p.set_defaults(func=cmd_security_config)

@@ -8,12 +8,14 @@ before the session opens, so a missing or unreadable one is one line naming its 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import zenoh
 
+from ..constants import valid_screen_id
 from ..errors import MonitorError
 
 __all__ = ["Security", "SessionError", "apply_security", "acl_config", "MONITOR_USER", "SENSOR_USER"]
@@ -67,10 +69,14 @@ def _password(sec: Security) -> str:
     return lines[0].strip()
 
 
-def _check_users(path: Path) -> None:
+def _users(path: Path) -> list[str]:
+    names = []
     for n, line in enumerate(_check_file(path, "--users-file").splitlines(), 1):
         if line.strip() and ":" not in line:
             raise SessionError(f"--users-file {path}:{n}: expected user:password")
+        if line.strip():
+            names.append(line.split(":", 1)[0].strip())
+    return names
 
 
 def apply_security(conf: zenoh.Config, sec: Security) -> None:
@@ -92,20 +98,21 @@ def apply_security(conf: zenoh.Config, sec: Security) -> None:
         put("transport/auth/usrpwd/password", json.dumps(_password(sec)))
     elif sec.password_file:
         raise SessionError("--password-file needs --user")
+    users = _users(sec.users_file) if sec.users_file else []
     if sec.users_file:
-        _check_users(sec.users_file)
         put("transport/auth/usrpwd/dictionary_file", json.dumps(str(sec.users_file)))
     if sec.acl_prefix is not None:
         if not sec.users_file:
             raise SessionError("--acl needs --users-file (the users it grants rights to)")
-        put("access_control", json.dumps(acl_config(sec.acl_prefix)))
+        screens = [u[len(SENSOR_USER) + 1:] for u in users if u.startswith(SENSOR_USER + "-")]
+        put("access_control", json.dumps(acl_config(sec.acl_prefix, [s for s in screens if valid_screen_id(s)])))
 
 
 def _rule(rule_id: str, flows: list[str], messages: list[str], keys: list[str]) -> dict[str, Any]:
     return {"id": rule_id, "permission": "allow", "flows": flows, "messages": messages, "key_exprs": keys}
 
 
-def acl_config(prefix: str) -> dict[str, Any]:
+def acl_config(prefix: str, screen_sensors: Sequence[str] = ()) -> dict[str, Any]:
     """The monitor's ``access_control``: everything is denied but what each role needs.
 
     The monitor itself is the router every other node connects to; its own session is not a
@@ -113,6 +120,8 @@ def acl_config(prefix: str) -> dict[str, Any]:
     ``sensor`` may only put ``<prefix>/*/centroid`` and ``<prefix>/*/accel``; the user ``monitor``
     (dashboards, ``monitor commission``) may subscribe to the monitor's outputs and query
     ``status`` and ``commission``. Nobody else may publish features or alerts, or answer queries.
+    A user ``sensor-<id>`` (one of ``screen_sensors``) may only put ``<prefix>/<id>/centroid``
+    and ``accel``: a sensor confined to its own screen.
     """
     data = [f"{prefix}/*/centroid", f"{prefix}/*/accel"]
     outputs = [f"{prefix}/*/features", f"{prefix}/*/alerts"]
@@ -129,5 +138,9 @@ def acl_config(prefix: str) -> dict[str, Any]:
     policies = [{"rules": ["sensor-put", "sensor-matching"], "subjects": ["sensors"]},
                 {"rules": ["monitor-subscribe", "monitor-receive", "monitor-query", "monitor-reply"],
                  "subjects": ["monitors"]}]
+    for sid in screen_sensors:
+        rules.append(_rule(f"put-{sid}", ["ingress"], ["put"], [f"{prefix}/{sid}/centroid", f"{prefix}/{sid}/accel"]))
+        subjects.append({"id": f"sensor-{sid}", "usernames": [f"{SENSOR_USER}-{sid}"]})
+        policies.append({"rules": [f"put-{sid}", "sensor-matching"], "subjects": [f"sensor-{sid}"]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
             "policies": policies}
