@@ -12,7 +12,7 @@ from pathlib import Path
 
 from monitor.apps.argtypes import (Parser, check_folder, check_inputs, check_output, integer, number, screen_id,
                                    write_atomic)
-from monitor.apps.cli_common import add_zenoh_options, run_main, session_from_args
+from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
 from monitor.pipeline.config import MonitorConfig
 
 __all__ = ["main", "replay_parser", "tune_parser", "commission_parser", "EXIT_NOTHING"]
@@ -79,11 +79,9 @@ def run_commission(args: argparse.Namespace) -> int:
 
 
 def run_publish(args: argparse.Namespace) -> int:
-    import zenoh
-
     from .publish import republish
 
-    with zenoh.open(session_from_args(args)) as session:
+    with open_session(args) as session:
         n = republish(session, args.files, args.speed)
     print(f"published {n} blocks", file=sys.stderr)
     return 0

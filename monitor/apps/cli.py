@@ -22,7 +22,8 @@ from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from ..errors import MonitorError
 from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
 from .cli_checks import add_checks
-from .cli_common import add_zenoh_options, run_main, session_from_args, setup_logging
+from .security_config import add_security_config
+from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 
 __all__ = ["main", "build_parser", "scenarios_from_args"]
 
@@ -135,11 +136,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_commission(args: argparse.Namespace) -> int:
     """Ask the running monitor to commission one screen afresh (after a spring replacement)."""
-    import zenoh
-
     from ..io.contract import key
 
-    with zenoh.open(session_from_args(args)) as session:
+    with open_session(args) as session:
         replies = list(session.get(key(args.prefix, args.screen, "commission"), timeout=args.timeout))
     for r in replies:
         if r.ok is not None:
@@ -181,7 +180,7 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
 
 def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("run", help="the monitor daemon: subscribe, analyse, alert, publish, record")
-    add_zenoh_options(p)
+    add_zenoh_options(p, serve=True)
     p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
     p.add_argument("--config", help="monitor settings TOML (see README); default: built-in")
     p.add_argument("--record-dir", default="monitor-recordings", help="MCAP folder (default monitor-recordings)")
@@ -231,6 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
     add_checks(sub)
     _add_commission(sub)
+    add_security_config(sub)
     return ap
 
 
