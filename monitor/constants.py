@@ -53,6 +53,7 @@ class AlertKind(_Name):
     SPRING_FAULT = "spring_fault"
     SENSOR_STALE = "sensor_stale"
     SENSOR_FAULT = "sensor_fault"
+    RECORDER_FAILED = "recorder_failed"  # on <prefix>/_monitor/alerts: the recording stopped
 
 
 class Side(_Name):

@@ -75,8 +75,8 @@ def run_publish(args: argparse.Namespace) -> int:
 
     with zenoh.open(session_from_args(args)) as session:
         n = republish(session, args.files, args.speed)
-    print(f"published {n} blocks", file=sys.stderr)
-    return 0
+    print(f"published {n.describe()}", file=sys.stderr)  # e.g. "20 blocks, no subscriber was listening"
+    return 1 if n.nobody else 0
 
 
 def run_replay(args: argparse.Namespace) -> int:

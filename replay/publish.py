@@ -8,16 +8,16 @@ from pathlib import Path
 import zenoh
 
 from monitor.io.reader import RecordingReader
-from monitor.live.publisher import PacedPublisher
+from monitor.live.publisher import Delivery, PacedPublisher
 
 __all__ = ["republish"]
 
 
-def republish(session: zenoh.Session, paths: Sequence[str | Path], speed: float = 1.0) -> int:
+def republish(session: zenoh.Session, paths: Sequence[str | Path], speed: float = 1.0) -> Delivery:
     """Put every recorded CentroidBlock on its recorded key; ``speed`` × real time (0: at once)."""
     with PacedPublisher(session, speed) as out:
         for path in paths:
             for msg in RecordingReader(path):
                 if msg.topic.endswith("/centroid"):
                     out.put(msg.topic, msg.log_time_ns / 1e9, msg.data)
-    return out.sent
+    return out.delivery

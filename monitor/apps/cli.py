@@ -68,8 +68,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     ids = ", ".join(sc.screen_id for sc in scenarios)
     print(f"publishing {ids} on {args.prefix}/<id>/centroid at {args.speed:g}x real time", file=sys.stderr)
     n = publish_live(session_from_args(args), model, scenarios, args.prefix, args.speed)
-    print(f"published {n} blocks", file=sys.stderr)
-    return 0
+    print(f"published {n.describe()}", file=sys.stderr)  # e.g. "20 blocks, no subscriber was listening"
+    return 1 if n.nobody else 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -15,6 +15,8 @@ from ..physics.simulator import simulate_fleet
 if TYPE_CHECKING:
     import zenoh
 
+    from ..live.publisher import Delivery
+
 __all__ = ["write_simulation", "publish_live"]
 
 
@@ -32,7 +34,7 @@ def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Pat
 
 
 def publish_live(conf: zenoh.Config, model: ScreenModel, scenarios: Sequence[Scenario],
-                 prefix: str = DEFAULT_PREFIX, speed: float = 1.0) -> int:
+                 prefix: str = DEFAULT_PREFIX, speed: float = 1.0) -> Delivery:
     """Stream the scenarios over a Zenoh session of ``conf``, paced; returns the blocks published."""
     import zenoh
 

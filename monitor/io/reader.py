@@ -2,14 +2,16 @@
 
 A recording whose writer was killed has no footer and may end inside a chunk.
 :class:`RecordingReader` yields every message of every complete chunk, then
-stops and says how much of the file it could not use (``lost_bytes``); it never
-raises for a truncated file. A file that is not MCAP raises
+stops and says what it could not use (``lost_bytes``, and :meth:`loss`: the
+time after which data is missing, which is true also when the lost data was never
+written); it never raises for a truncated file. A file that is not MCAP raises
 :class:`RecordingError` at once.
 """
 
 from __future__ import annotations
 
 import struct
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,10 +46,20 @@ class RecordingReader:
         self.complete = False  # the footer was reached
         self.error: str | None = None
         self.bytes_used = 0  # end of the last record read whole
+        self.last_time_ns: int | None = None  # latest log time of a message read
 
     @property
     def lost_bytes(self) -> int:
         return 0 if self.complete else max(self.file_size - self.bytes_used, 0)
+
+    def loss(self) -> str:
+        """What a file cut short lost, in words ("" when complete)."""
+        if self.complete:
+            return ""
+        after = "its start" if self.last_time_ns is None else time.strftime(
+            "%Y-%m-%dT%H:%M:%S", time.gmtime(self.last_time_ns // 10**9)) + f".{self.last_time_ns % 10**9 // 10**8}Z"
+        tail = f"; {self.lost_bytes} bytes at its end are an unfinished chunk" if self.lost_bytes else ""
+        return f"the data after {after} could not be read (never written, or not finished){tail}"
 
     def __iter__(self) -> Iterator[RecordedMessage]:
         channels: dict[int, tuple[str, int]] = {}
@@ -58,6 +70,7 @@ class RecordingReader:
                 for rec in records:
                     if isinstance(rec, Message):
                         topic, sid = channels.get(rec.channel_id, ("", 0))
+                        self.last_time_ns = max(rec.log_time, self.last_time_ns or 0)
                         yield RecordedMessage(topic, schemas.get(sid, ""), rec.log_time, rec.data)
                     elif isinstance(rec, Channel):
                         channels[rec.id] = (rec.topic, rec.schema_id)

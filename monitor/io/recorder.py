@@ -4,14 +4,16 @@ Every stream keeps its Zenoh key as topic, ``json`` messages and a
 ``jsonschema`` schema; zstd chunks. Alerts are also written as ``foxglove.Log``
 on the ``monitor/log`` channel so they show in Foxglove's log panel.
 :class:`RotatingRecorder` starts a new file by size or age and flushes the
-open chunk on a timer so that a crash loses at most ``flush_s`` of data.
+open chunk on a timer so that a crash loses at most ``flush_s`` (1 s) of data; it survives a failing disk.
 """
 
 from __future__ import annotations
 
 import json
+import logging
+import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import BinaryIO
 
@@ -22,6 +24,7 @@ from .schemas import BY_LEAF
 
 __all__ = ["Recorder", "RotatingRecorder", "record_outputs", "LOG_TOPIC", "ns"]
 
+log = logging.getLogger("monitor.recorder")
 LOG_TOPIC = "monitor/log"
 LIBRARY = "vibscreen-monitor"
 _LOG_LEVEL = {"warning": 3, "alarm": 4, "critical": 5}
@@ -88,13 +91,33 @@ class Recorder:
         self._writer.add_metadata(name, {k: str(v) for k, v in values.items()})
 
     def flush(self) -> None:
-        """Close the open chunk and push it to disk (bounds the loss on a crash)."""
+        """Close the open chunk and push it to the operating system (bounds the loss on a crash)."""
         self._writer.flush()
+        self._stream.flush()
 
     def close(self) -> None:
         if not self._stream.closed:
-            self._writer.finish()
+            try:
+                self._writer.finish()
+            finally:
+                self._stream.close()
+
+    def abandon(self) -> bool:
+        """Close the file without finishing it (after a write error); it stays readable up to its last chunk.
+
+        A file left too short to be recognised as MCAP is deleted (returns False).
+        """
+        try:
             self._stream.close()
+        except OSError:
+            pass
+        try:
+            if self.path.stat().st_size >= 8:
+                return True
+            self.path.unlink()
+        except OSError:
+            pass
+        return False
 
 
 def record_outputs(rec: Recorder | RotatingRecorder, prefix: str, outputs: Iterable[Output]) -> None:
@@ -107,21 +130,36 @@ def record_outputs(rec: Recorder | RotatingRecorder, prefix: str, outputs: Itera
 
 
 class RotatingRecorder:
-    """Recorder into ``directory`` that starts a new file past ``max_bytes`` or ``max_s``."""
+    """Recorder into ``directory`` that starts a new file past ``max_bytes`` or ``max_s``.
+
+    It never raises an ``OSError`` (a full disk, permissions): the broken file is abandoned,
+    what it lost is counted in ``dropped``, ``errors`` counts the failures, ``recording`` turns
+    false and a new file is tried after a backoff (1 s, doubling to 30 s). After :meth:`close`
+    nothing is written and no file is opened. Thread-safe.
+    """
+
+    BACKOFF_S = (1.0, 30.0)
 
     def __init__(self, directory: str | Path, max_bytes: int = 256 << 20, max_s: float = 3600.0,
-                 flush_s: float = 2.0, stem: str = "vibscreen"):
+                 flush_s: float = 1.0, stem: str = "vibscreen"):
         self.directory = Path(directory)
         self.max_bytes, self.max_s, self.flush_s, self.stem = max_bytes, max_s, flush_s, stem
         self.files: list[Path] = []
         self._rec: Recorder | None = None
         self._opened = self._flushed = 0.0
+        self._lock = threading.Lock()
+        self._closed = False
+        self.recording = True  # false from a failure until data reaches the disk again
+        self.errors = self.dropped = 0
+        self.last_error = ""
+        self._pending = 0  # messages not yet flushed to disk: lost if the file breaks
+        self._retry_at, self._backoff = 0.0, self.BACKOFF_S[0]
 
     def _current(self) -> Recorder:
         now = time.monotonic()
         if self._rec is not None and (self._rec.size >= self.max_bytes or now - self._opened >= self.max_s):
             self._rec.close()
-            self._rec = None
+            self._rec, self._pending = None, 0
         if self._rec is None:
             stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
             path = self.directory / f"{self.stem}-{stamp}-{len(self.files):04d}.mcap"
@@ -130,19 +168,62 @@ class RotatingRecorder:
             self._opened = self._flushed = now
         return self._rec
 
+    def _do(self, action: Callable[[Recorder], None], messages: int = 1) -> None:
+        with self._lock:
+            if self._closed or (not self.recording and time.monotonic() < self._retry_at):
+                self.dropped += messages
+                return
+            try:
+                action(self._current())
+                self._pending += messages
+            except OSError as exc:
+                self._failed(exc, messages)
+
+    def _failed(self, exc: OSError, messages: int) -> None:
+        self.errors += 1
+        self.dropped += messages + self._pending
+        self.last_error = f"{exc.strerror or exc} ({self.directory})"
+        if self.recording or self.errors % 100 == 0:
+            log.error("recording failed (%d failures, %d messages lost): %s; retrying in %.0f s", self.errors,
+                      self.dropped, self.last_error, self._backoff)
+        self.recording, self._pending = False, 0
+        self._retry_at = time.monotonic() + self._backoff
+        self._backoff = min(2 * self._backoff, self.BACKOFF_S[1])
+        rec, self._rec = self._rec, None
+        if rec is not None and not rec.abandon():
+            self.files.remove(rec.path)
+
     def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0) -> None:
-        self._current().write(topic, time_s, data, sequence)
+        self._do(lambda r: r.write(topic, time_s, data, sequence))
 
     def write_alert(self, topic: str, alert: Alert) -> None:
-        self._current().write_alert(topic, alert)
+        self._do(lambda r: r.write_alert(topic, alert), 2)
 
     def tick(self) -> None:
-        """Call periodically: flushes the open chunk every ``flush_s`` seconds."""
-        if self._rec is not None and time.monotonic() - self._flushed >= self.flush_s:
-            self._rec.flush()
-            self._flushed = time.monotonic()
+        """Call often: flushes the open chunk every ``flush_s`` seconds (a crash loses at most that)."""
+        with self._lock:
+            rec = self._rec
+            if rec is None or self._closed or time.monotonic() - self._flushed < self.flush_s:
+                return
+            try:
+                rec.flush()
+            except OSError as exc:
+                self._failed(exc, 0)
+                return
+            self._pending, self._flushed = 0, time.monotonic()
+            if not self.recording:  # only data on disk proves the disk works again
+                self.recording, self._backoff = True, self.BACKOFF_S[0]
+                log.warning("recording works again, into %s (%d messages were lost)", rec.path, self.dropped)
 
     def close(self) -> None:
-        if self._rec is not None:
-            self._rec.close()
-            self._rec = None
+        """Finish the open file; later writes are dropped and counted, never opening a file."""
+        with self._lock:
+            self._closed = True
+            rec, self._rec = self._rec, None
+            if rec is None:
+                return
+            try:
+                rec.close()
+            except OSError as exc:
+                self._rec = rec
+                self._failed(exc, 0)

@@ -34,6 +34,7 @@ class FileReport:
     blocks: int = 0
     complete: bool = True
     lost_bytes: int = 0
+    loss: str = ""  # what a file cut short lost, in words
     error: str | None = None
     scenarios: list[dict[str, str]] = field(default_factory=list)  # ground-truth metadata records
 
@@ -61,9 +62,8 @@ class ReplayResult:
         out = []
         for f in self.files:
             if not f.complete:
-                pct = 100 * f.lost_bytes / max(f.path.stat().st_size, 1)
                 out.append(f"{f.path} was cut short ({f.error}): replayed its {f.blocks} blocks up to the last "
-                           f"complete chunk; {f.lost_bytes} bytes ({pct:.1f} % of the file) could not be read")
+                           f"complete chunk; {f.loss}")
         rej = self.pipeline.rejected
         if rej:
             out.append("rejected blocks: " + ", ".join(f"{k} {v}" for k, v in sorted(rej.items())))
@@ -117,5 +117,6 @@ def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_
         if progress is not None and i % 200 == 0:
             progress(reader.bytes_used, reader.file_size)
     rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error
+    rep.loss = reader.loss()
     rep.scenarios = [values for name, values in reader.metadata if name == "scenario"]
     return rep

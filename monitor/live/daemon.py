@@ -3,8 +3,10 @@
 The Zenoh subscriber callback only copies the key and payload into a bounded
 queue (counted when full); one worker thread runs the pipeline, publishes
 features and alerts, records, answers status queries and watches for silent
-sensors. Stopping (``stop()``, SIGINT or SIGTERM) drains the queue, finishes
-the MCAP file and closes the session.
+sensors; a watchdog restarts it should it ever die. A failing recorder is an
+alert (``recorder_failed`` on ``<prefix>/_monitor/alerts``), never a stop.
+Stopping (``stop()``, SIGINT or SIGTERM) drains the queue for at most
+``STOP_DRAIN_S``, counts what is left, then finishes the MCAP file.
 """
 
 from __future__ import annotations
@@ -29,8 +31,12 @@ from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
 from ..pipeline.text import format_alert, format_summary
 from ..records import Alert, Features, Output
+from .commission import answer_commission
+from .supervise import MONITOR_ID, RecorderWatch, discard_backlog, health, watchdog
 
-__all__ = ["Monitor", "DaemonOptions", "Counters"]
+__all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
+
+STOP_DRAIN_S = 3.0  # a stop processes the backlog for at most this long
 
 log = logging.getLogger("monitor.daemon")
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -54,6 +60,9 @@ class Counters:
     dropped_queue_full: int = 0
     callback_errors: int = 0
     worker_errors: int = 0
+    worker_restarts: int = 0
+    worker_last_run: float = 0.0  # UNIX time the worker loop last went round
+    dropped_at_stop: int = 0  # still queued when the stop's drain time ran out
     published: Counter[str] = field(default_factory=Counter)  # messages published, by leaf
 
 
@@ -82,9 +91,12 @@ class Monitor:
         p = self.opts.prefix
         self._sub = session.declare_subscriber(f"{p}/*/centroid", self._on_sample)
         self._queryable = session.declare_queryable(f"{p}/*/status", self._on_query)
-        self._commission = session.declare_queryable(f"{p}/*/commission", self._on_commission)
-        self._worker = threading.Thread(target=self._run, name="monitor-worker", daemon=True)
-        self._worker.start()
+        self._commission = session.declare_queryable(f"{p}/*/commission", lambda q: answer_commission(self, q))
+        self._recorder_watch = RecorderWatch(self.recorder) if self.recorder else None
+        self._stop_by = float("inf")  # monotonic deadline of the stop's drain
+        self._start_worker(restart=False)
+        threading.Thread(target=watchdog, args=(self._stop, lambda: self._worker.is_alive(), self._start_worker),
+                         name="monitor-watchdog", daemon=True).start()
         log.info("monitoring %s/*/centroid%s", p, f", recording to {self.opts.record_dir}" if self.recorder else "")
 
     # --- zenoh threads: keep these tiny -----------------------------------
@@ -106,6 +118,7 @@ class Monitor:
                 daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
                           "callback_errors": c.callback_errors, "worker_errors": c.worker_errors,
                           "published": dict(c.published), "rejected": dict(self.pipeline.rejected)}
+                daemon.update(health(c.worker_last_run, c.worker_restarts, self.recorder))
                 replies = [(key(self.opts.prefix, i, "status"), json.dumps({**self.pipeline.status(i), "monitor": daemon}))
                            for i in ids]
             for k, body in replies:
@@ -114,48 +127,38 @@ class Monitor:
             self.counters.callback_errors += 1
             log.exception("status query failed")
 
-    def _on_commission(self, query: zenoh.Query) -> None:
-        """``<prefix>/<id>/commission``: restart that screen's commissioning (an operator's act)."""
-        try:
-            sid = screen_of_key(self.opts.prefix, str(query.key_expr), "commission")
-            if sid is None:
-                query.reply_err(json.dumps({"error": f"{query.key_expr} names no single valid screen"}))
-                return
-            with self._lock:
-                archived = self.store.archive(sid) if self.store is not None else None
-                seen = self.pipeline.recommission(sid)
-            body = {"screen_id": sid, "commissioning": "restarted" if seen else "starts with its first block",
-                    "needed_s": self.cfg.pipeline.commissioning_s, "replaced_baseline": str(archived or "") or None,
-                    "saved": self.store is not None}
-            log.info("%s: commissioning restarted on request%s", sid, f"; old baseline kept as {archived}"
-                     if archived else "")
-            query.reply(key(self.opts.prefix, sid, "commission"), json.dumps(body), encoding=JSON)
-        except Exception:  # noqa: BLE001
-            self.counters.callback_errors += 1
-            log.exception("commission query failed")
-
     # --- worker -------------------------------------------------------------
+    def _start_worker(self, restart: bool = True) -> None:
+        if restart:
+            self.counters.worker_restarts += 1
+            log.error("the worker thread died; restarting it (restart %d)", self.counters.worker_restarts)
+        self._worker = threading.Thread(target=self._run, name="monitor-worker", daemon=True)
+        self._worker.start()
+
     def _run(self) -> None:
         next_tick = time.monotonic() + 1.0
-        while True:
+        while not (self._stop.is_set() and (self._queue.empty() or time.monotonic() > self._stop_by)):
+            self.counters.worker_last_run = time.time()
             try:
                 item = self._queue.get(timeout=0.2)
             except queue.Empty:
                 item = None
-            if item is not None:
-                try:
+            try:
+                if item is not None:
                     self._handle(*item)
-                except Exception:  # noqa: BLE001 - e.g. a full disk: log it, keep serving
-                    self.counters.worker_errors += 1
-                    log.exception("failed to handle a block")
-                finally:
+                now = time.monotonic()
+                if now >= next_tick:
+                    next_tick = now + 1.0
+                    self._tick(now)
+                if self._recorder_watch is not None:
+                    self._emit(self._recorder_watch.check())
+            except Exception:  # noqa: BLE001 - whatever it is, log it, keep serving
+                self.counters.worker_errors += 1
+                if self.counters.worker_errors % 100 == 1:
+                    log.exception("worker error %d (logged every 100th)", self.counters.worker_errors)
+            finally:
+                if item is not None:
                     self._queue.task_done()
-            now = time.monotonic()
-            if now >= next_tick:
-                self._tick(now)
-                next_tick = now + 1.0
-            if self._stop.is_set() and self._queue.empty():
-                return
 
     def _handle(self, k: str, payload: bytes, arrival: float) -> None:
         self.counters.received += 1
@@ -174,19 +177,21 @@ class Monitor:
             return
         self.counters.accepted += 1
         self._last_arrival[sid] = arrival
-        if self.recorder:
-            self.recorder.write(k, block.t0, payload, sequence=block.seq)
-        self._emit(outputs)
+        try:
+            if self.recorder:
+                self.recorder.write(k, block.t0, payload, sequence=block.seq)
+        finally:  # outputs are published whatever the recorder does
+            self._emit(outputs)
 
     def _emit(self, outputs: Sequence[Output]) -> None:
-        if self.recorder:
-            record_outputs(self.recorder, self.opts.prefix, outputs)
         for o in outputs:
             leaf = "features" if isinstance(o, Features) else "alerts"
             self._publish(key(self.opts.prefix, o.screen_id, leaf), json.dumps(o.to_dict()).encode())
             if isinstance(o, Alert):
                 log.log(logging.WARNING if o.active else logging.INFO, "ALERT %s", format_alert(o))
                 self.on_alert(o)
+        if self.recorder:  # after publishing: what the recorder does cannot hold back an alert
+            record_outputs(self.recorder, self.opts.prefix, outputs)
 
     def _publish(self, topic: str, body: bytes) -> None:
         pub = self._publishers.get(topic)
@@ -202,8 +207,6 @@ class Monitor:
                 with self._lock:
                     alerts = self.pipeline.mark_stale(sid)
                 self._emit(alerts)
-        if self.recorder:
-            self.recorder.tick()
         if now - self._last_summary >= self.opts.summary_every_s:
             self._last_summary = now
             for line in self.summary_lines():
@@ -224,21 +227,23 @@ class Monitor:
             time.sleep(0.02)
         return True
 
-    def stop(self) -> None:
-        """Undeclare, drain what was received, finish the recording."""
+    def stop(self, drain_s: float = STOP_DRAIN_S) -> None:
+        """Undeclare, drain what was received (for at most ``drain_s``), then finish the recording."""
         if self._stop.is_set():
             return
         self._sub.undeclare()
         self._queryable.undeclare()
         self._commission.undeclare()
+        self._stop_by = time.monotonic() + drain_s
         self._stop.set()
-        self._worker.join(timeout=30)
-        for pub in self._publishers.values():
-            pub.undeclare()
-        if self.recorder:
+        self._worker.join(timeout=drain_s + 1.0)
+        self.counters.dropped_at_stop += discard_backlog(self._queue)  # counted, never silently lost
+        if self.recorder:  # even if the worker is stuck: after this nothing is written, no file opened
             self.recorder.close()
-        r = self.pipeline.rejected
-        log.info("stopped: %d blocks received, %d accepted, %d rejected %s, %d dropped (queue full)",
-                 self.counters.received, self.counters.accepted, sum(r.values()), dict(r),
-                 self.counters.dropped_queue_full)
+        for pub in list(self._publishers.values()):
+            pub.undeclare()
+        r, c = self.pipeline.rejected, self.counters
+        log.log(logging.WARNING if c.dropped_at_stop else logging.INFO, "stopped: %d blocks received, %d accepted, "
+                "%d rejected %s, %d dropped (queue full), %d not processed (still queued after %.0f s)", c.received,
+                c.accepted, sum(r.values()), dict(r), c.dropped_queue_full, c.dropped_at_stop, drain_s)
 

@@ -13,9 +13,40 @@ from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate_fleet
 
-__all__ = ["PacedPublisher", "stream", "LINGER_S"]
+__all__ = ["PacedPublisher", "Delivery", "stream", "LINGER_S"]
 
 LINGER_S = 0.5  # closing a session drops what is still queued: give the queue time to drain
+
+
+class Delivery(int):
+    """Blocks put (the number itself) and ``unmatched``: how many of them no subscriber was there to take.
+
+    Zenoh's matching status says whether any subscriber matches the key at the moment of the put;
+    a block put while none did was delivered to no one.
+    """
+
+    unmatched: int
+
+    def __new__(cls, sent: int, unmatched: int = 0) -> "Delivery":
+        obj = super().__new__(cls, sent)
+        obj.unmatched = unmatched
+        return obj
+
+    @property
+    def matched(self) -> int:
+        return int(self) - self.unmatched
+
+    @property
+    def nobody(self) -> bool:
+        """Blocks were put and no subscriber took any."""
+        return self > 0 and self.matched == 0
+
+    def describe(self) -> str:
+        """``20 blocks``, with what was put while no subscriber listened."""
+        if self.nobody:
+            return f"{int(self)} blocks, no subscriber was listening"
+        late = f", {self.unmatched} of them while no subscriber was listening" if self.unmatched else ""
+        return f"{int(self)} blocks{late}"
 
 
 class PacedPublisher:
@@ -29,6 +60,7 @@ class PacedPublisher:
         self._pubs: dict[str, zenoh.Publisher] = {}
         self._start: tuple[float, float] | None = None  # (wall, data time) of the first put
         self.sent = 0
+        self.unmatched = 0  # put while no subscriber matched the key
 
     def put(self, k: str, due: float, payload: bytes) -> None:
         """Publish ``payload`` on ``k`` once data time ``due`` (s) has come."""
@@ -42,8 +74,15 @@ class PacedPublisher:
         if pub is None:
             pub = self._pubs[k] = self.session.declare_publisher(
                 k, encoding=zenoh.Encoding.APPLICATION_JSON, congestion_control=zenoh.CongestionControl.BLOCK)
+        status = pub.matching_status  # a MatchingStatus (the stubs say bool)
+        if not getattr(status, "matching", status):
+            self.unmatched += 1
         pub.put(payload)
         self.sent += 1
+
+    @property
+    def delivery(self) -> Delivery:
+        return Delivery(self.sent, self.unmatched)
 
     def close(self) -> None:
         time.sleep(LINGER_S)
@@ -59,11 +98,11 @@ class PacedPublisher:
 
 
 def stream(session: zenoh.Session, model: ScreenModel, scenarios: Sequence[Scenario], prefix: str = DEFAULT_PREFIX,
-           speed: float = 1.0, stop: threading.Event | None = None) -> int:
+           speed: float = 1.0, stop: threading.Event | None = None) -> Delivery:
     """Publish every block when its last sample is due; returns the number of blocks published."""
     with PacedPublisher(session, speed) as out:
         for b in simulate_fleet(model, list(scenarios)):
             if stop is not None and stop.is_set():
                 break
             out.put(key(prefix, b.screen_id, "centroid"), b.t_end, encode_block(b))
-    return out.sent
+    return out.delivery

@@ -1,0 +1,63 @@
+"""Keeping the monitor's worker alive and its recorder's failures visible (used by :mod:`.daemon`)."""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+from ..constants import AlertKind, Level
+from ..io.recorder import RotatingRecorder
+from ..records import Alert
+
+__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "health"]
+
+log = logging.getLogger("monitor.daemon")
+MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
+
+
+class RecorderWatch:
+    """Flushes the recorder on time; an alert when recording stops, its clear when it works again."""
+
+    def __init__(self, recorder: RotatingRecorder):
+        self.recorder, self.ok = recorder, True
+
+    def check(self) -> list[Alert]:
+        rec = self.recorder
+        rec.tick()
+        if rec.recording == self.ok:
+            return []
+        self.ok = rec.recording
+        msg = (f"recording works again ({rec.dropped} messages lost); monitoring went on" if rec.recording else
+               f"recording failed: {rec.last_error}; monitoring goes on, retrying")
+        return [Alert(MONITOR_ID, time.time(), AlertKind.RECORDER_FAILED, Level.ALARM, not rec.recording,
+                      None, None, None, msg)]
+
+
+def watchdog(stop: threading.Event, alive: Callable[[], bool], restart: Callable[[], None]) -> None:
+    """Until ``stop``: every 0.5 s, ``restart()`` the worker if it is not ``alive()``."""
+    while not stop.wait(0.5):
+        if not alive():
+            restart()
+
+
+def discard_backlog(q: queue.Queue[Any]) -> int:
+    """Empty ``q`` (marking each item done); returns how many items it held."""
+    n = 0
+    while True:
+        try:
+            q.get_nowait()
+        except queue.Empty:
+            return n
+        n += 1
+        q.task_done()
+
+
+def health(worker_last_run: float, worker_restarts: int, rec: RotatingRecorder | None) -> dict[str, object]:
+    """The worker's and the recorder's part of the status reply's ``monitor`` object."""
+    return {"worker_last_run": round(worker_last_run, 3), "worker_restarts": worker_restarts,
+            "recording": bool(rec and rec.recording), "recorder_errors": rec.errors if rec else 0,
+            "recorder_dropped": rec.dropped if rec else 0}
