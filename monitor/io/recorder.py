@@ -134,11 +134,11 @@ class RotatingRecorder:
 
     It never raises an ``OSError`` (a full disk, permissions): the broken file is abandoned,
     what it lost is counted in ``dropped``, ``errors`` counts the failures, ``recording`` turns
-    false and a new file is tried after a backoff (1 s, doubling to 30 s). After :meth:`close`
+    false and a new file is tried after a backoff (1 s, doubling to 10 s). After :meth:`close`
     nothing is written and no file is opened. Thread-safe.
     """
 
-    BACKOFF_S = (1.0, 30.0)
+    BACKOFF_S = (1.0, 10.0)
 
     def __init__(self, directory: str | Path, max_bytes: int = 256 << 20, max_s: float = 3600.0,
                  flush_s: float = 1.0, stem: str = "vibscreen"):
