@@ -50,12 +50,14 @@ def test_full_disk_monitoring_and_alerting_go_on_and_recording_resumes(small_dis
         assert mon["worker_restarts"] == 0 and time.time() - mon["worker_last_run"] < 2
         assert st["blocks"] == 400 and st["summary"]["location"] == "B"  # every block analysed
         filler.unlink()
+        freed = time.monotonic()
         stop = threading.Event()
         later = Scenario(screen_id="after", duration_s=100, seed=2, t0=T0)
         pub = threading.Thread(target=stream, args=(s, MODEL, [later]), kwargs={"speed": 4, "stop": stop})
         pub.start()
         try:
             assert got.wait(_recorder_alert(False), 30)
+            print(f"full disk: recording resumed {time.monotonic() - freed:.2f} s after space was freed")
             time.sleep(1.5)
         finally:
             stop.set()
