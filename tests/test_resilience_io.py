@@ -91,3 +91,15 @@ def test_publisher_started_before_the_subscriber_counts_what_nobody_took():
     assert delivered == 60 and 20 <= delivered.unmatched <= 25
     assert abs(len(got) - delivered.matched) <= 1
     assert "60 blocks, " in delivered.describe() and "while no subscriber was listening" in delivered.describe()
+
+
+def test_recorder_takes_any_contract_seq_and_refuses_an_unrecordable_time(tmp_path):
+    rec = RotatingRecorder(tmp_path)
+    rec.write("screens/s1/centroid", T0, PAYLOAD, sequence=2**40)  # the contract allows seq < 2**63
+    rec.write("screens/s1/centroid", 2e10, PAYLOAD, sequence=1)  # beyond uint64 ns: refused, counted
+    rec.write("screens/s1/centroid", T0 + 1, PAYLOAD, sequence=2**62)
+    rec.close()
+    assert rec.recording and rec.refused == 1 and rec.dropped == 1 and rec.errors == 0
+    (path,) = rec.files
+    reader = RecordingReader(path)
+    assert [m.log_time_ns for m in reader] == [int(T0 * 1e9), int((T0 + 1) * 1e9)] and reader.complete

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -33,6 +34,13 @@ _LOG_LEVEL = {"warning": 3, "alarm": 4, "critical": 5}
 def ns(t: float) -> int:
     """UNIX seconds → integer nanoseconds."""
     return int(round(t * 1e9))
+
+
+def _log_time(t: float) -> int:
+    """``ns(t)``, or ValueError (nothing written) if MCAP's uint64 nanoseconds cannot hold it."""
+    if not (math.isfinite(t) and 0 <= t < 1.8e10):
+        raise ValueError(f"time {t!r} s cannot be recorded (MCAP times are uint64 nanoseconds)")
+    return ns(t)
 
 
 class Recorder:
@@ -73,9 +81,9 @@ class Recorder:
     def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0) -> None:
         """Add one JSON message; the channel's schema follows the topic's last segment."""
         leaf = topic.rsplit("/", 1)[-1]
-        t = ns(time_s)
+        t = _log_time(time_s)
         self._writer.add_message(self._channel(topic, leaf), log_time=t, publish_time=t,
-                                 data=data, sequence=sequence)
+                                 data=data, sequence=sequence & 0xFFFFFFFF)  # MCAP's is uint32; payloads keep seq
 
     def write_alert(self, topic: str, alert: Alert) -> None:
         """The alert on its own channel, and as a foxglove.Log line."""
@@ -150,7 +158,7 @@ class RotatingRecorder:
         self._lock = threading.Lock()
         self._closed = False
         self.recording = True  # false from a failure until data reaches the disk again
-        self.errors = self.dropped = 0
+        self.errors = self.dropped = self.refused = 0
         self.last_error = ""
         self._pending = 0  # messages not yet flushed to disk: lost if the file breaks
         self._retry_at, self._backoff = 0.0, self.BACKOFF_S[0]
@@ -178,6 +186,11 @@ class RotatingRecorder:
                 self._pending += messages
             except OSError as exc:
                 self._failed(exc, messages)
+            except ValueError as exc:  # a time MCAP cannot hold: refused before anything was written
+                self.dropped += messages
+                self.refused += 1
+                if self.refused % 100 == 1:
+                    log.error("not recorded (%d so far, logged every 100th): %s", self.refused, exc)
 
     def _failed(self, exc: OSError, messages: int) -> None:
         self.errors += 1
