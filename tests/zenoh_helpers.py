@@ -90,17 +90,19 @@ def daemon(record_dir, *extra: str):
 
 
 @contextmanager
-def live_monitor(record_dir, config=None, on_alert=None):
+def live_monitor(record_dir, config=None, on_alert=None, **options):
     """An in-process :class:`Monitor` on a free loopback port, and a client session connected to it.
 
     Yields (monitor, client session); on exit the client closes, then the monitor stops.
+    ``options``: further :class:`DaemonOptions` fields.
     """
     from monitor.live.daemon import DaemonOptions, Monitor
     from monitor.pipeline.config import MonitorConfig
 
     port = free_port()
     with zenoh.open(zenoh_config(listen=[loopback(port)])) as session:
-        mon = Monitor(session, config or MonitorConfig(), DaemonOptions(record_dir=record_dir), on_alert=on_alert)
+        opts = DaemonOptions(record_dir=record_dir, **options)
+        mon = Monitor(session, config or MonitorConfig(), opts, on_alert=on_alert)
         try:
             with client(port) as s:
                 yield mon, s

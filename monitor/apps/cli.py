@@ -85,7 +85,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     opts = DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
                          rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
                          state_dir=Path(args.state_dir) if args.state_dir else None,
-                         summary_every_s=args.summary_every)
+                         summary_every_s=args.summary_every, evict_after_s=args.evict_after,
+                         max_queue_bytes=int(args.max_queue_mb * (1 << 20)))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
@@ -163,6 +164,8 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--state-dir", help="folder for learned baselines (with baseline = \"learn\")")
     p.add_argument("--summary-every", type=float, default=30.0, help="s between health summary lines")
     p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until signalled)")
+    p.add_argument("--evict-after", type=float, default=3600.0, help="s of silence before a screen is forgotten")
+    p.add_argument("--max-queue-mb", type=float, default=256.0, help="payload MB queued at most (default 256)")
     p.add_argument("--log-level", default="INFO")
     p.set_defaults(func=cmd_run)
 

@@ -21,12 +21,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..constants import GROUPS, SIDE, Side, State
 from ..dsp.window import WindowAmplitudes
 from ..errors import ConfigError
 from .estimator import Estimate
 
 __all__ = ["DecisionSettings", "Decision", "decide", "steady_reason", "unknown"]
+
+NO_MOTION_SNR = 100.0  # |Z|² over its noise variance: below on all six channels, nothing to fit
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,8 @@ def steady_reason(amp: WindowAmplitudes, nominal_hz: float, s: DecisionSettings)
         return f"amplitude changing ({amp.amplitude_spread:.0%} in the window)"
     if amp.phase_rms > s.max_phase_rms:
         return "phase not steady"
+    if not np.any(np.abs(amp.z) ** 2 > NO_MOTION_SNR * amp.var):
+        return "no motion above the noise (flat or zero signals)"
     return ""
 
 

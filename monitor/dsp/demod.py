@@ -19,15 +19,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from .kalman import Resonator
 from .window import Segment
 
-__all__ = ["Demodulator", "SegmentEnd", "WARMUP_PERIODS"]
+__all__ = ["Demodulator", "SegmentEnd", "WARMUP_PERIODS", "CARRIER_CACHE"]
 
 WARMUP_PERIODS = 2.0  # filter settling after a (re)start, in units of 1/(2π·bandwidth)
+CARRIER_CACHE = 4  # block lengths whose carrier is kept (least recently used goes first)
 
 
 @dataclass(frozen=True)
@@ -39,12 +41,19 @@ class SegmentEnd:
     segment: Segment
 
 
+@lru_cache(maxsize=16)
+def _resonator(drive_hz: float, fs: float, bandwidth_hz: float) -> Resonator:
+    """One filter design per (drive, rate, bandwidth), shared by the screens (it is never changed):
+    a new screen costs no Riccati solution (1.3 ms)."""
+    return Resonator(drive_hz, fs, bandwidth_hz)
+
+
 class Demodulator:
     """Kalman resonator, residual noise and demodulation of one screen at sampling rate ``fs`` (Hz)."""
 
     def __init__(self, drive_hz: float, fs: float, bandwidth_hz: float, segment_s: float):
         self.fs = fs
-        self.res = Resonator(drive_hz, fs, bandwidth_hz)
+        self.res = _resonator(drive_hz, fs, bandwidth_hz)
         self.w0 = 2 * math.pi * drive_hz / fs  # rad/sample
         self.seg_n = max(1, int(round(segment_s * fs)))
         self.warmup_n = int(WARMUP_PERIODS / (2 * math.pi * bandwidth_hz) * fs)
@@ -66,10 +75,13 @@ class Demodulator:
         return self.k
 
     def carrier(self, n: int) -> np.ndarray:
-        """e^{-i·w0·k} for k = 0..n-1 (cached per block length)."""
-        c = self._carriers.get(n)
+        """e^{-i·w0·k} for k = 0..n-1 (cached for the last ``CARRIER_CACHE`` block lengths)."""
+        c = self._carriers.pop(n, None)
         if c is None:
-            c = self._carriers[n] = np.exp(-1j * self.w0 * np.arange(n))
+            c = np.exp(-1j * self.w0 * np.arange(n))
+            while len(self._carriers) >= CARRIER_CACHE:
+                del self._carriers[next(iter(self._carriers))]  # the least recently used
+        self._carriers[n] = c  # (re)inserted last: the most recently used
         return c
 
     def update(self, y: np.ndarray) -> list[SegmentEnd]:

@@ -94,6 +94,8 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     mag = np.abs(ph[:, main])
     phase = np.unwrap(np.angle(ph[:, main]))
     wts = n * mag**2
+    if not np.sum(wts) > 0:  # no motion at all (e.g. six zero channels): weigh the segments alike
+        wts = n.astype(float)
     if len(t) > 1:
         tm, pm = np.average(t, weights=wts), np.average(phase, weights=wts)
         slope = float(np.sum(wts * (t - tm) * (phase - pm)) / max(np.sum(wts * (t - tm) ** 2), 1e-30))  # rad/s

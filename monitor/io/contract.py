@@ -12,7 +12,6 @@ monitor.errors.InvalidBlock: bad_screen_id: screen_id must be 1-64 of A-Z a-z 0-
 
 from __future__ import annotations
 
-import math
 from typing import TypeGuard
 
 import numpy as np
@@ -23,9 +22,14 @@ from ..errors import InvalidBlock, MonitorError
 from ..records import CentroidBlock
 
 __all__ = ["parse_block", "encode_block", "key", "screen_of_key", "valid_screen_id", "InvalidBlock",
-           "CentroidBlock", "SCREEN_ID", "MAX_SAMPLES", "FS_RANGE", "DEFAULT_PREFIX", "LEVELS"]
+           "CentroidBlock", "SCREEN_ID", "MAX_SAMPLES", "FS_RANGE", "DEFAULT_PREFIX", "LEVELS", "T0_RANGE",
+           "MAX_SEQ", "MAX_PAYLOAD_BYTES", "MAX_ABS_SAMPLE"]
 
 MAX_SAMPLES = 10_000
+T0_RANGE = (946684800.0, 4102444800.0)  # UNIX s: 2000-01-01 .. 2100-01-01, the contract's range
+MAX_SEQ = 2**63  # seq < this
+MAX_PAYLOAD_BYTES = 4 << 20  # 10,000 samples x 6 channels as JSON is under 2 MB; larger is never decoded
+MAX_ABS_SAMPLE = 1e6  # m or rad: beyond, no screen's motion (and squares would overflow downstream)
 FS_RANGE = (50.0, 100_000.0)  # Hz: below 50 Hz a 16 Hz screen cannot be analysed
 DEFAULT_PREFIX = "screens"
 
@@ -48,6 +52,8 @@ def screen_of_key(prefix: str, k: str, leaf: str) -> str | None:
 
 def parse_block(payload: bytes | str) -> CentroidBlock:
     """Decode and validate one CentroidBlock; raises :class:`InvalidBlock`."""
+    if len(payload) > MAX_PAYLOAD_BYTES:
+        raise InvalidBlock("too_large", f"{len(payload)} bytes, over the {MAX_PAYLOAD_BYTES >> 20} MB limit")
     try:
         obj = orjson.loads(payload)  # 5x the standard library's speed; strict JSON (no NaN literals)
     except orjson.JSONDecodeError as exc:
@@ -58,10 +64,11 @@ def parse_block(payload: bytes | str) -> CentroidBlock:
     if not valid_screen_id(sid):
         raise InvalidBlock("bad_screen_id", "screen_id must be 1-64 of A-Z a-z 0-9 _ -")
     seq, t0, fs = obj.get("seq"), obj.get("t0"), obj.get("fs")
-    if not isinstance(seq, int) or isinstance(seq, bool) or seq < 0:
-        raise InvalidBlock("bad_seq", f"seq must be an integer >= 0, got {seq!r}")
-    if not _is_number(t0) or not math.isfinite(t0) or t0 < 0:
-        raise InvalidBlock("bad_t0", f"t0 must be a finite UNIX time, got {t0!r}")
+    if not isinstance(seq, int) or isinstance(seq, bool) or not 0 <= seq < MAX_SEQ:
+        raise InvalidBlock("bad_seq", f"seq must be an integer in 0..2^63-1, got {str(seq)[:40]}")
+    if not _is_number(t0) or not T0_RANGE[0] <= t0 <= T0_RANGE[1]:  # NaN fails too
+        raise InvalidBlock("bad_t0", f"t0 must be a UNIX time in {T0_RANGE[0]:.0f}..{T0_RANGE[1]:.0f}, "
+                                     f"got {str(t0)[:40]}")
     if not _is_number(fs) or not FS_RANGE[0] <= fs <= FS_RANGE[1]:
         raise InvalidBlock("bad_fs", f"fs must be in {FS_RANGE[0]:g}..{FS_RANGE[1]:g} Hz, got {fs!r}")
     rows = []
@@ -78,6 +85,8 @@ def parse_block(payload: bytes | str) -> CentroidBlock:
         raise InvalidBlock("bad_value", "arrays must hold numbers only") from None
     if not np.all(np.isfinite(data)):
         raise InvalidBlock("non_finite", "arrays must hold finite numbers")
+    if np.max(np.abs(data)) > MAX_ABS_SAMPLE:
+        raise InvalidBlock("bad_value", f"samples must be within ±{MAX_ABS_SAMPLE:g} (m, rad)")
     return CentroidBlock(sid, seq, float(t0), float(fs), data)
 
 

@@ -4,7 +4,9 @@ Any recording works whose channels end in ``/centroid`` and carry CentroidBlocks
 (JSON), whoever wrote it. Several files are one stream, in the order given
 (rotated files of a daemon). The screen id comes from the topic
 (``…/<id>/centroid``) and must match the payload's. Blocks the daemon rejected
-were never recorded, and blocks rejected here change nothing, so replaying a
+were never recorded, except those refused as out of order (on ``…/<id>/rejected``:
+they count toward a resync, so they are fed here in their place and refused
+again), and blocks rejected here change nothing, so replaying a
 daemon's recording reproduces its features and alerts.
 """
 
@@ -95,8 +97,8 @@ def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_
     reader = RecordingReader(path)
     rep = FileReport(path)
     for i, msg in enumerate(reader):
-        if not msg.topic.endswith("/centroid") or msg.schema not in CENTROID_SCHEMAS:
-            continue
+        if not msg.topic.endswith(("/centroid", "/rejected")) or msg.schema not in CENTROID_SCHEMAS:
+            continue  # /rejected: blocks the daemon refused as out of order (they count toward a resync)
         parts = msg.topic.rsplit("/", 2)
         sid = parts[-2] if len(parts) == 3 else None
         if len(parts) == 3:

@@ -96,6 +96,7 @@ FOXGLOVE_LOG: dict[str, Any] = {
 
 BY_LEAF: dict[str, tuple[str, dict[str, Any]]] = {
     "centroid": ("vibscreen.CentroidBlock", CENTROID_BLOCK),
+    "rejected": ("vibscreen.CentroidBlock", CENTROID_BLOCK),  # refused blocks that count toward a resync
     "features": ("vibscreen.Features", FEATURES),
     "alerts": ("vibscreen.Alert", ALERT),
     "log": ("foxglove.Log", FOXGLOVE_LOG),

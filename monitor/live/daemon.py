@@ -23,12 +23,12 @@ import zenoh
 
 from ..io.baseline_store import BaselineFiles
 from ..io.contract import DEFAULT_PREFIX, key, screen_of_key
-from ..io.feed import feed
 from ..io.recorder import RotatingRecorder, record_outputs
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
 from ..pipeline.text import format_alert, format_summary
 from ..records import Alert, Features, Output
+from .ingest import AlertBudget, ByteQueue, ingest, payload_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters"]
 
@@ -45,6 +45,10 @@ class DaemonOptions:
     state_dir: Path | None = None  # learned baselines
     summary_every_s: float = 30.0
     queue_size: int = 20000
+    max_queue_bytes: int = 256 << 20  # payload bytes queued; beyond, blocks are dropped (counted)
+    max_ahead_s: float = 86400.0  # blocks whose t0 is further ahead of this clock: future_t0
+    evict_after_s: float = 3600.0  # a screen silent this long (wall clock) is forgotten
+    alerts_per_minute: int = 10  # published and logged per screen and kind; the rest counted
 
 
 @dataclass
@@ -73,12 +77,13 @@ class Monitor:
             Path(self.opts.record_dir).mkdir(parents=True, exist_ok=True)  # fail now, not at the first block
             self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s)
         self.on_alert = on_alert or (lambda a: None)
-        self._queue: queue.Queue[tuple[str, bytes, float]] = queue.Queue(self.opts.queue_size)
+        self._queue = ByteQueue(self.opts.queue_size, self.opts.max_queue_bytes)
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
+        self._budget = AlertBudget(self.opts.alerts_per_minute)
         p = self.opts.prefix
         self._sub = session.declare_subscriber(f"{p}/*/centroid", self._on_sample)
         self._queryable = session.declare_queryable(f"{p}/*/status", self._on_query)
@@ -90,7 +95,7 @@ class Monitor:
     # --- zenoh threads: keep these tiny -----------------------------------
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
-            self._queue.put_nowait((str(sample.key_expr), sample.payload.to_bytes(), time.monotonic()))
+            self._queue.put_nowait((str(sample.key_expr), payload_of(sample), time.monotonic()))
         except queue.Full:
             self.counters.dropped_queue_full += 1
         except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead
@@ -159,29 +164,24 @@ class Monitor:
 
     def _handle(self, k: str, payload: bytes, arrival: float) -> None:
         self.counters.received += 1
-        sid = screen_of_key(self.opts.prefix, k, "centroid")
         with self._lock:
-            if sid is None:
-                self.pipeline.reject("bad_key", f"key {k[:80]!r} is not {self.opts.prefix}/<id>/centroid")
-                return
-            try:
-                block, outputs = feed(self.pipeline, payload, sid)
-            except Exception:  # noqa: BLE001 - a bug must not take the daemon down
-                self.pipeline.reject("internal_error", "pipeline failed on this block", sid)
-                log.exception("pipeline failed on a block of %s", sid)
-                return
-        if block is None:
+            got = ingest(self.pipeline, self.opts.prefix, k, payload, self.opts.max_ahead_s)
+        if self.recorder and (b := got.behind) is not None:  # replay feeds these to its sequencer too
+            self.recorder.write(k.rsplit("/", 1)[0] + "/rejected", b.t0, payload, b.seq & 0xFFFFFFFF)
+        if got.block is None or got.screen_id is None:
             return
         self.counters.accepted += 1
-        self._last_arrival[sid] = arrival
-        if self.recorder:
-            self.recorder.write(k, block.t0, payload, sequence=block.seq)
-        self._emit(outputs)
+        self._last_arrival[got.screen_id] = arrival
+        if self.recorder:  # MCAP's sequence field is a uint32
+            self.recorder.write(k, got.block.t0, payload, sequence=got.block.seq & 0xFFFFFFFF)
+        self._emit(got.outputs)
 
     def _emit(self, outputs: Sequence[Output]) -> None:
         if self.recorder:
             record_outputs(self.recorder, self.opts.prefix, outputs)
         for o in outputs:
+            if isinstance(o, Alert) and not self._budget.allow(o):
+                continue  # chatter: recorded and counted, not published
             leaf = "features" if isinstance(o, Features) else "alerts"
             self._publish(key(self.opts.prefix, o.screen_id, leaf), json.dumps(o.to_dict()).encode())
             if isinstance(o, Alert):
@@ -197,8 +197,14 @@ class Monitor:
 
     def _tick(self, now: float) -> None:
         stale_after = self.cfg.alerts.stale_after_s
+        backlogged = self._queue.lag > 1.0 and not self._queue.empty()  # arrival times say nothing then
         for sid, last in list(self._last_arrival.items()):
-            if now - last >= stale_after:
+            if now - last >= self.opts.evict_after_s:  # forgotten: frees the slot for a new screen
+                with self._lock:
+                    self.pipeline.evict(sid)
+                del self._last_arrival[sid]
+                self._budget.forget(sid)
+            elif now - last >= stale_after and not backlogged:
                 with self._lock:
                     alerts = self.pipeline.mark_stale(sid)
                 self._emit(alerts)

@@ -44,7 +44,7 @@ from .stage import BaselineStore
 __all__ = ["Pipeline", "MAX_SCREENS"]
 
 log = logging.getLogger("monitor.pipeline")
-MAX_SCREENS = 2000  # screens one pipeline keeps state for; more are refused
+MAX_SCREENS = 2000  # screens one pipeline keeps state for; new ids beyond are refused (counted)
 
 
 class Pipeline:
@@ -65,6 +65,7 @@ class Pipeline:
         self._screens: dict[str, ScreenPipeline] = {}
         self._commission_on_sight: set[str] = set()  # recommissioned before they were seen
         self.rejected: Counter[str] = Counter()  # refused blocks by reason, all screens
+        self.evicted = 0  # screens forgotten by :meth:`evict`
 
     @property
     def screen_ids(self) -> tuple[str, ...]:
@@ -93,6 +94,17 @@ class Pipeline:
         if n <= 10 or n % 1000 == 0:
             log.warning("rejected block%s (%s, %d so far): %s",
                         f" for {screen_id}" if screen_id else "", reason, n, detail)
+
+    def evict(self, screen_id: str) -> bool:
+        """Forget an (idle) screen and free its slot; its next block starts it afresh. False: unknown id.
+
+        A learned baseline already saved stays in the store and is loaded again.
+        """
+        if self._screens.pop(screen_id, None) is None:
+            return False
+        self.evicted += 1
+        log.info("%s: evicted (idle); %d screens kept", screen_id, len(self._screens))
+        return True
 
     def mark_stale(self, screen_id: str) -> list[Alert]:
         """The sensor has been silent for ``stale_after_s`` (the daemon's wall clock says so)."""

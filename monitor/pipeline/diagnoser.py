@@ -54,7 +54,12 @@ class Diagnoser:
         why = steady_reason(amp, self.drive_hz, self.settings)
         if why:
             return Diagnosis(unknown(why))
-        est = self.estimate = self.estimator.fit(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal)
+        try:
+            est = self.estimator.fit(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal)
+        except np.linalg.LinAlgError:  # a degenerate window (no usable motion): not judged
+            self.estimate = None
+            return Diagnosis(unknown("the model fit failed on this window (degenerate motion)"))
+        self.estimate = est
         self.trail.append([f.chi2 / est.scale for f in est.groups])
         summed = np.sum(self.trail, axis=0)
         order = np.argsort(summed)

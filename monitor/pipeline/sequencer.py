@@ -5,7 +5,7 @@ A block that overlaps data already accepted is refused (``repeated_seq``,
 a row mean the sensor's clock went back (or one block carried a bogus future
 time): the timeline starts over. A gap restarts the signal; a gap of
 ``stale_after_s`` or more raises ``sensor_stale`` first, and the next block
-clears it. A new sampling rate restarts the analysis.
+clears it (never timed before its raise). A new sampling rate restarts the analysis.
 
 >>> import numpy as np
 >>> from monitor.records import CentroidBlock
@@ -61,6 +61,7 @@ class Sequencer:
         self.last_seq: int | None = None
         self.expected_t0 = 0.0  # UNIX s where the next block should start
         self.stale = False
+        self.stale_time = 0.0  # UNIX s of the last sensor_stale raise
         self.blocks = self.samples = self.gaps = self.stale_raised = 0
         self.behind = 0  # consecutive blocks timed before data already accepted
         self.t_first: float | None = None
@@ -124,7 +125,7 @@ class Sequencer:
         return out
 
     def _stale_raise(self, time: float) -> Alert:
-        self.stale = True
+        self.stale, self.stale_time = True, time
         silent = time - self.expected_t0
         self.stale_raised += 1
         return Alert(self.screen_id, time, AlertKind.SENSOR_STALE, Level.WARNING, True, None, None, None,
@@ -132,5 +133,5 @@ class Sequencer:
 
     def _stale_clear(self, time: float) -> Alert:
         self.stale = False
-        return Alert(self.screen_id, time, AlertKind.SENSOR_STALE, Level.WARNING, False, None, None, None,
+        return Alert(self.screen_id, max(time, self.stale_time), AlertKind.SENSOR_STALE, Level.WARNING, False, None, None, None,
                      "sensor data resumed")

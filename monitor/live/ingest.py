@@ -1,0 +1,147 @@
+"""The daemon's ingest helpers: one payload into the pipeline, oversized payloads, the alert budget.
+
+:func:`ingest` checks the key, refuses a payload too large to decode (the Zenoh
+callback queues an :class:`Oversized` marker instead of its bytes), refuses
+blocks too far ahead of this machine's clock, and reports the blocks refused as
+out of order (they count toward a resync, so the daemon records them for
+replay). :class:`AlertBudget` keeps alert chatter off the network and the log:
+at most ``per_minute`` raises per screen and kind, a clear only for a raise
+that went out.
+
+>>> from monitor.records import Alert
+>>> b = AlertBudget(1)
+>>> up = Alert("s1", 1.0, "sensor_stale", "warning", True, None, None, None, "")
+>>> down = Alert("s1", 2.0, "sensor_stale", "warning", False, None, None, None, "")
+>>> [b.allow(up), b.allow(down), b.allow(up), b.allow(down)], b.suppressed
+([True, True, False, False], 2)
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import zenoh
+
+from ..io.contract import MAX_PAYLOAD_BYTES, screen_of_key
+from ..io.feed import feed
+from ..pipeline.core import Pipeline
+from ..records import Alert, CentroidBlock, Output
+
+__all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of"]
+
+log = logging.getLogger("monitor.daemon")
+
+
+class Oversized(bytes):
+    """Stands in the queue for a payload over ``MAX_PAYLOAD_BYTES`` (never copied, never decoded)."""
+
+    def __new__(cls, size: int) -> "Oversized":
+        obj = super().__new__(cls, b"")
+        obj.size = size
+        return obj
+
+    size: int
+
+    def __repr__(self) -> str:
+        return f"a payload of {self.size} bytes (over {MAX_PAYLOAD_BYTES >> 20} MB)"
+
+
+@dataclass
+class Ingested:
+    screen_id: str | None
+    block: CentroidBlock | None = None  # accepted
+    outputs: list[Output] = field(default_factory=list)
+    behind: CentroidBlock | None = None  # refused as out of order: counts toward a resync
+
+
+def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s: float) -> Ingested:
+    """One payload from key ``k`` through the pipeline (the caller holds its lock); never raises."""
+    got = Ingested(screen_of_key(prefix, k, "centroid"))
+    sid = got.screen_id
+    if sid is None:
+        pipeline.reject("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid")
+        return got
+    if isinstance(payload, Oversized):
+        pipeline.reject("too_large", f"{payload!r}, never decoded", sid)
+        return got
+
+    def on_reject(reason: str, block: CentroidBlock | None) -> None:
+        if reason == "out_of_order":
+            got.behind = block
+
+    try:
+        got.block, got.outputs = feed(pipeline, payload, sid, time.time() + max_ahead_s, on_reject)
+    except Exception:  # noqa: BLE001 - a bug must not take the daemon down
+        pipeline.reject("internal_error", "pipeline failed on this block", sid)
+        log.exception("pipeline failed on a block of %s", sid)
+    return got
+
+
+class AlertBudget:
+    """Per screen and kind: at most ``per_minute`` raises go out; a clear goes out when its raise did."""
+
+    def __init__(self, per_minute: int):
+        self.per_minute = per_minute
+        self.suppressed = 0
+        self._sent: dict[tuple[str, str], deque[float]] = {}
+        self._active: set[tuple[str, str]] = set()  # raised and published, not yet cleared
+
+    def allow(self, alert: Alert) -> bool:
+        k = (alert.screen_id, alert.kind)
+        if not alert.active:
+            ok = k in self._active
+            self._active.discard(k)
+        else:
+            now = time.monotonic()
+            sent = self._sent.setdefault(k, deque())
+            while sent and now - sent[0] >= 60.0:
+                sent.popleft()
+            ok = len(sent) < self.per_minute
+            if ok:
+                sent.append(now)
+                self._active.add(k)
+        self.suppressed += not ok
+        return ok
+
+    def forget(self, screen_id: str) -> None:
+        """An evicted screen: its budget goes with it."""
+        for k in [k for k in self._sent if k[0] == screen_id]:
+            del self._sent[k]
+            self._active.discard(k)
+
+
+def payload_of(sample: zenoh.Sample) -> bytes:
+    """The sample's bytes, or an :class:`Oversized` marker when it is too large to decode."""
+    size = len(sample.payload)
+    return Oversized(size) if size > MAX_PAYLOAD_BYTES else sample.payload.to_bytes()
+
+
+Item = tuple[str, bytes, float]  # key, payload, arrival (monotonic s)
+
+
+class ByteQueue(queue.Queue[Item]):
+    """A queue of (key, payload, arrival) bounded in items and in payload bytes (``queue.Full`` beyond)."""
+
+    def __init__(self, maxsize: int, max_bytes: int):
+        super().__init__(maxsize)
+        self.max_bytes, self.bytes = max_bytes, 0
+        self.lag = 0.0  # s the last item taken had waited: a backlog when large
+
+    def put(self, item: Item, block: bool = True, timeout: float | None = None) -> None:
+        if self.bytes + len(item[1]) > self.max_bytes:
+            raise queue.Full
+        super().put(item, block, timeout)
+
+    def _put(self, item: Item) -> None:  # under the queue's mutex
+        self.bytes += len(item[1])
+        super()._put(item)
+
+    def _get(self) -> Item:
+        item = super()._get()
+        self.bytes -= len(item[1])
+        self.lag = time.monotonic() - item[2]
+        return item
