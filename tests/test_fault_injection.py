@@ -3,24 +3,21 @@ at the contract's edges, spoofed clocks, many screen ids, and the bounds on memo
 
 import json
 import random
+import threading
 import time
 
-import numpy as np
 import zenoh
 
 from monitor.constants import CHANNELS
-from monitor.dsp.demod import CARRIER_CACHE, Demodulator
 from monitor.io.contract import encode_block, parse_block
 from monitor.io.reader import RecordingReader
-from monitor.io.recorder import Recorder
 from monitor.io.replay import replay
-from monitor.live.ingest import AlertBudget, ByteQueue
 from monitor.live.publisher import stream
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.pipeline import Pipeline
-from monitor.pipeline.sequencer import RESYNC_BLOCKS, Sequencer
+from monitor.pipeline.sequencer import RESYNC_BLOCKS
 from monitor.records import Alert, CentroidBlock, Features
 
 from .zenoh_helpers import Collector, live_monitor, wait_until
@@ -143,19 +140,6 @@ def test_t0_and_seq_at_the_contract_edges(tmp_path):
     assert len(result.features) == len(got.features) >= 2 and result.files[0].complete
 
 
-def test_six_zero_channels_are_unknown_with_a_reason(tmp_path):
-    blocks = [CentroidBlock("z", k, T0 + 0.1 * k, 1000.0, np.zeros((6, 100))) for k in range(160)]
-    p = Pipeline()
-    features = [o for b in blocks for o in p.update(b) if isinstance(o, Features)]
-    assert features and {f.state for f in features} == {"unknown"}
-    assert all("no motion" in f.reason for f in features)
-    with Recorder(tmp_path / "zero.mcap") as rec:
-        for b in blocks:
-            rec.write("screens/z/centroid", b.t0, encode_block(b), b.seq)
-    result = replay([tmp_path / "zero.mcap"])
-    assert result.summaries()[0]["state"] == "unknown" and len(result.features) == len(features)
-
-
 def test_far_future_spoofed_blocks_do_not_push_a_screens_timeline(tmp_path):
     now = time.time()
     sc = Scenario(screen_id="s1", duration_s=30, fault_group="B", fault_health=0.6, seed=23, t0=now - 60)
@@ -219,44 +203,20 @@ def test_three_thousand_ids_then_a_real_screen_after_eviction(tmp_path):
     assert mon.pipeline.snapshot("real").latest is not None
 
 
-def test_the_carrier_cache_keeps_a_few_lengths():
-    d = Demodulator(16.167, 1000.0, 1.0, 0.1)
-    for n in range(1, 1500):
-        d.update(np.zeros((6, n % 300 + 1)))
-    assert len(d._carriers) == CARRIER_CACHE
-    assert np.allclose(d.carrier(7), np.exp(-1j * d.w0 * np.arange(7)))
-
-
-def test_the_queue_is_bounded_in_bytes():
-    q = ByteQueue(100, max_bytes=1000)
-    q.put_nowait(("k", b"a" * 600, 0.0))
-    try:
-        q.put_nowait(("k", b"b" * 600, 0.0))
-        raise AssertionError("over the byte bound")
-    except Exception as exc:  # queue.Full
-        assert type(exc).__name__ == "Full"
-    q.get_nowait()
-    q.put_nowait(("k", b"b" * 600, 0.0))
-    assert q.bytes == 600
-
-
-def test_alert_chatter_is_rate_limited_and_every_published_raise_is_cleared():
-    budget = AlertBudget(3)
-    out = []
-    for k in range(10):
-        for active in (True, False):
-            a = Alert("s1", float(k), "sensor_stale", "warning", active, None, None, None, "")
-            if budget.allow(a):
-                out.append(active)
-    other = Alert("s1", 11.0, "spring_fault", "alarm", True, "B", "feed", 0.6, "")
-    assert out == [True, False] * 3 and budget.suppressed == 14
-    assert budget.allow(other)  # stale chatter does not mute a spring fault
-
-
-def test_stale_clear_is_never_timed_before_its_raise():
-    s = Sequencer("s1", 1000.0, stale_after_s=5.0)
-    s.update(CentroidBlock("s1", 0, T0, 1000.0, np.zeros((6, 100))))
-    (raised,) = s.mark_stale()  # a wall clock said so; the next block was only late in a queue
-    adm = s.update(CentroidBlock("s1", 1, T0 + 0.1, 1000.0, np.zeros((6, 100))))
-    (cleared,) = adm.alerts
-    assert raised.active and not cleared.active and cleared.time >= raised.time
+def test_a_flood_on_one_key_does_not_blind_another_screen(tmp_path):
+    sc = Scenario(screen_id="s1", duration_s=14, fault_group="B", fault_health=0.6, seed=27, t0=T0)
+    _, _, ref_features = _offline(list(simulate(MODEL, sc)))
+    heavy = _block_json(screen_id="evil", **{c: [0.5] * 9999 + [None] for c in CHANNELS})  # costly to refuse
+    with live_monitor(tmp_path, queue_size=400) as (mon, s):
+        got = Collector(s)
+        real = threading.Thread(target=stream, args=(s, MODEL, [sc]), kwargs={"speed": 7})  # 2 s
+        evil = s.declare_publisher("screens/evil/centroid", congestion_control=BLOCK)
+        real.start()
+        while real.is_alive():
+            evil.put(heavy)
+            time.sleep(0)  # the GIL for the others; still more than the worker can refuse
+        assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= len(ref_features), 20)
+        evil.undeclare()
+    assert mon.counters.dropped_queue_full > 0  # the flood overflowed its share of the queue
+    assert mon.pipeline.snapshot("s1").blocks == 140
+    assert [f["health"] for f in got.features] == [f["health"] for f in ref_features]

@@ -86,7 +86,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                          rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
                          state_dir=Path(args.state_dir) if args.state_dir else None,
                          summary_every_s=args.summary_every, evict_after_s=args.evict_after,
-                         max_queue_bytes=int(args.max_queue_mb * (1 << 20)))
+                         max_queue_bytes=args.max_queue_mb * (1 << 20))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())

@@ -28,7 +28,7 @@ from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
 from ..pipeline.text import format_alert, format_summary
 from ..records import Alert, Features, Output
-from .ingest import AlertBudget, ByteQueue, ingest, payload_of
+from .ingest import AlertBudget, ByteQueue, check_limits, ingest, payload_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters"]
 
@@ -45,7 +45,7 @@ class DaemonOptions:
     state_dir: Path | None = None  # learned baselines
     summary_every_s: float = 30.0
     queue_size: int = 20000
-    max_queue_bytes: int = 256 << 20  # payload bytes queued; beyond, blocks are dropped (counted)
+    max_queue_bytes: float = 256 << 20  # payload bytes queued; beyond, blocks are dropped (counted)
     max_ahead_s: float = 86400.0  # blocks whose t0 is further ahead of this clock: future_t0
     evict_after_s: float = 3600.0  # a screen silent this long (wall clock) is forgotten
     alerts_per_minute: int = 10  # published and logged per screen and kind; the rest counted
@@ -66,7 +66,7 @@ class Monitor:
 
     def __init__(self, session: zenoh.Session, config: MonitorConfig | None = None,
                  options: DaemonOptions | None = None, on_alert: Callable[[Alert], None] | None = None):
-        self.session, self.opts = session, options or DaemonOptions()
+        self.session, self.opts = session, check_limits(options or DaemonOptions())
         store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
         self.store = store
         self.pipeline = Pipeline(config, baselines=store)

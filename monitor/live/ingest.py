@@ -23,17 +23,33 @@ import queue
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import zenoh
 
+from ..errors import ConfigError
 from ..io.contract import MAX_PAYLOAD_BYTES, screen_of_key
 from ..io.feed import feed
 from ..pipeline.core import Pipeline
 from ..records import Alert, CentroidBlock, Output
 
-__all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of"]
+__all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of", "check_limits"]
+
+T = TypeVar("T")
+LIMITS = {"max_queue_bytes": "--max-queue-mb", "max_ahead_s": "", "evict_after_s": "--evict-after",
+          "alerts_per_minute": "", "queue_size": ""}  # daemon options that must be > 0
 
 log = logging.getLogger("monitor.daemon")
+
+
+def check_limits(opts: T) -> T:
+    """The daemon's ingest limits are numbers > 0 (NaN is not); raises :class:`ConfigError` naming the option."""
+    for name, flag in LIMITS.items():
+        v = getattr(opts, name)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < float("inf"):
+            shown = v / (1 << 20) if name == "max_queue_bytes" and isinstance(v, (int, float)) else v
+            raise ConfigError(f"{flag or name} must be a number > 0, got {shown!r}")
+    return opts
 
 
 class Oversized(bytes):
@@ -124,24 +140,36 @@ Item = tuple[str, bytes, float]  # key, payload, arrival (monotonic s)
 
 
 class ByteQueue(queue.Queue[Item]):
-    """A queue of (key, payload, arrival) bounded in items and in payload bytes (``queue.Full`` beyond)."""
+    """A queue of (key, payload, arrival) bounded in items and in payload bytes (``queue.Full`` beyond);
+    one key holds at most a quarter of either, so a flood on one key leaves room for the others."""
 
-    def __init__(self, maxsize: int, max_bytes: int):
+    def __init__(self, maxsize: int, max_bytes: float):
         super().__init__(maxsize)
         self.max_bytes, self.bytes = max_bytes, 0
         self.lag = 0.0  # s the last item taken had waited: a backlog when large
+        self._per_key: dict[str, list[int]] = {}  # key: [items, bytes] queued
 
     def put(self, item: Item, block: bool = True, timeout: float | None = None) -> None:
-        if self.bytes + len(item[1]) > self.max_bytes:
+        n, size = self._per_key.get(item[0], (0, 0))
+        if self.bytes + len(item[1]) > self.max_bytes or 4 * (size + len(item[1])) > self.max_bytes or (
+                self.maxsize > 0 and 4 * n >= self.maxsize):
             raise queue.Full
         super().put(item, block, timeout)
 
     def _put(self, item: Item) -> None:  # under the queue's mutex
         self.bytes += len(item[1])
+        held = self._per_key.setdefault(item[0], [0, 0])
+        held[0] += 1
+        held[1] += len(item[1])
         super()._put(item)
 
     def _get(self) -> Item:
         item = super()._get()
         self.bytes -= len(item[1])
+        held = self._per_key[item[0]]
+        held[0] -= 1
+        held[1] -= len(item[1])
+        if not held[0]:
+            del self._per_key[item[0]]
         self.lag = time.monotonic() - item[2]
         return item

@@ -1,0 +1,88 @@
+"""Bounds and edge values without the network: zero channels, the carrier cache, the byte-bounded
+queue, the alert budget, the stale clear's time."""
+
+import queue
+import subprocess
+import sys
+
+import numpy as np
+
+from monitor.dsp.demod import CARRIER_CACHE, Demodulator
+from monitor.io.contract import encode_block
+from monitor.io.recorder import Recorder
+from monitor.io.replay import replay
+from monitor.live.ingest import AlertBudget, ByteQueue
+from monitor.live.transport import free_port, loopback
+from monitor.pipeline import Pipeline
+from monitor.pipeline.sequencer import Sequencer
+from monitor.records import Alert, CentroidBlock, Features
+
+T0 = 1765000000.0
+
+
+def test_six_zero_channels_are_unknown_with_a_reason(tmp_path):
+    blocks = [CentroidBlock("z", k, T0 + 0.1 * k, 1000.0, np.zeros((6, 100))) for k in range(160)]
+    p = Pipeline()
+    features = [o for b in blocks for o in p.update(b) if isinstance(o, Features)]
+    assert features and {f.state for f in features} == {"unknown"}
+    assert all("no motion" in f.reason for f in features)
+    with Recorder(tmp_path / "zero.mcap") as rec:
+        for b in blocks:
+            rec.write("screens/z/centroid", b.t0, encode_block(b), b.seq)
+    result = replay([tmp_path / "zero.mcap"])
+    assert result.summaries()[0]["state"] == "unknown" and len(result.features) == len(features)
+
+
+def test_the_carrier_cache_keeps_a_few_lengths():
+    d = Demodulator(16.167, 1000.0, 1.0, 0.1)
+    for n in range(1, 1500):
+        d.update(np.zeros((6, n % 300 + 1)))
+    assert len(d._carriers) == CARRIER_CACHE
+    assert np.allclose(d.carrier(7), np.exp(-1j * d.w0 * np.arange(7)))
+
+
+def test_the_queue_is_bounded_in_bytes_and_per_key():
+    q = ByteQueue(8, max_bytes=1000)
+
+    def fits(k, n):
+        try:
+            q.put_nowait((k, b"x" * n, 0.0))
+            return True
+        except queue.Full:
+            return False
+
+    assert fits("a", 200) and not fits("a", 100)  # one key: at most a quarter of the bytes
+    assert fits("b", 250) and fits("c", 250) and fits("d", 250) and not fits("e", 100)  # all keys: 1000
+    assert q.get_nowait()[0] == "a" and q.bytes == 750 and fits("e", 100)
+    assert fits("f", 1) and fits("f", 1) and not fits("f", 1)  # and a quarter of the items
+
+
+def test_alert_chatter_is_rate_limited_and_every_published_raise_is_cleared():
+    budget = AlertBudget(3)
+    out = []
+    for k in range(10):
+        for active in (True, False):
+            a = Alert("s1", float(k), "sensor_stale", "warning", active, None, None, None, "")
+            if budget.allow(a):
+                out.append(active)
+    other = Alert("s1", 11.0, "spring_fault", "alarm", True, "B", "feed", 0.6, "")
+    assert out == [True, False] * 3 and budget.suppressed == 14
+    assert budget.allow(other)  # stale chatter does not mute a spring fault
+
+
+def test_stale_clear_is_never_timed_before_its_raise():
+    s = Sequencer("s1", 1000.0, stale_after_s=5.0)
+    s.update(CentroidBlock("s1", 0, T0, 1000.0, np.zeros((6, 100))))
+    (raised,) = s.mark_stale()  # a wall clock said so; the next block was only late in a queue
+    adm = s.update(CentroidBlock("s1", 1, T0 + 0.1, 1000.0, np.zeros((6, 100))))
+    (cleared,) = adm.alerts
+    assert raised.active and not cleared.active and cleared.time >= raised.time
+
+
+def test_ingest_limits_are_range_checked_in_one_line():
+    for flag, value in (("--evict-after", "nan"), ("--max-queue-mb", "0")):
+        proc = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", "--listen",
+                               loopback(free_port()), flag, value, "--duration", "1"],
+                              capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 2 and proc.stderr.strip().splitlines()[-1] == \
+            f"error: {flag} must be a number > 0, got {float(value)!r}"
