@@ -191,9 +191,9 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--state-dir", help="folder for learned baselines (with baseline = \"learn\")")
     p.add_argument("--summary-every", type=number(lo=0, lo_open=True), default=30.0, help="s between health summary lines")
     p.add_argument("--duration", type=number(lo=0, lo_open=True), help="stop after this many seconds (default: run until signalled)")
-    p.add_argument("--evict-after", type=number(lo=0, lo_open=True), default=3600.0,
+    p.add_argument("--evict-after", type=float, default=3600.0,
                    help="s of silence before a screen is forgotten (default 3600)")
-    p.add_argument("--max-queue-mb", type=number(lo=0, lo_open=True), default=256.0,
+    p.add_argument("--max-queue-mb", type=float, default=256.0,
                    help="payload MB queued at most (default 256)")
     p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
     p.set_defaults(func=cmd_run)
