@@ -125,16 +125,19 @@ def check_output(path: str | Path, option: str, inputs: Iterable[str | Path] = (
 
 
 def check_folder(path: str | Path, option: str) -> Path:
-    """A folder the command will write into: created if missing, refused if a file or not writable."""
+    """A folder the command will write into: refused if a file or not writable; a missing one must be
+    creatable (its nearest existing parent writable). Nothing is created here: a start that fails
+    later leaves nothing behind."""
     d = Path(path)
     if d.exists() and not d.is_dir():
         raise MonitorError(f"{option} {path} is a file, not a folder")
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise MonitorError(f"{option} {path}: cannot create the folder ({exc.strerror})") from None
-    if not os.access(d, os.W_OK | os.X_OK):
-        raise MonitorError(f"{option} {path}: the folder is not writable")
+    probe = d
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise MonitorError(f"{option} {path}: cannot create the folder ({probe} is a file)")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise MonitorError(f"{option} {path}: {'the folder' if probe == d else probe} is not writable")
     return d
 
 
