@@ -42,5 +42,6 @@ def assert_one_line(proc: subprocess.CompletedProcess, *words: str) -> None:
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr
     assert lines[0].startswith("error: ") and "Traceback" not in proc.stderr
+    assert ".rs:" not in lines[0]  # Zenoh's Rust source locations are left out
     for w in words:
         assert w in lines[0], lines[0]

@@ -59,6 +59,7 @@ def test_every_session_problem_is_one_line_naming_the_option(pki, bad_files, arg
 def test_monitor_run_errors_name_the_option(pki, bad_files, tmp_path):
     rec = str(tmp_path / "rec")
     cases = [(["--acl"], ["--acl", "--users-file"]),
+             (["--mode", "client", "--connect", loopback(free_port())], ["--connect", "no Zenoh router answered"]),
              (["--users-file", f"{bad_files}/users-bad.txt"], ["--users-file", ":1", "user:password"]),
              (["--listen", "tls/127.0.0.1:0", "--tls-cert", f"{pki}/monitor.pem", "--tls-key", f"{pki}/sensor.key",
                "--tls-ca", f"{pki}/ca.pem"], ["TLS", "--tls-key"])]
