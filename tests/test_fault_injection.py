@@ -16,7 +16,9 @@ from monitor.live.publisher import stream
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
+from monitor.diagnosis.alerts import AlertSettings
 from monitor.pipeline import Pipeline
+from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.sequencer import RESYNC_BLOCKS
 from monitor.records import Alert, CentroidBlock, Features
 
@@ -159,6 +161,23 @@ def test_far_future_spoofed_blocks_do_not_push_a_screens_timeline(tmp_path):
     assert rejected == {"future_t0": len(range(0, len(blocks), 10))}
     assert got.alerts == ref_alerts and any(a["level"] == "alarm" for a in ref_alerts)
     assert not any(a["kind"] == "sensor_stale" for a in got.alerts)
+
+
+def test_a_backlog_raises_no_false_sensor_stale(tmp_path):
+    """Blocks that wait in a backlog longer than stale_after_s are late, not missing."""
+    sc = Scenario(screen_id="s1", duration_s=8, seed=28, t0=T0)
+    alerts = []
+    cfg = MonitorConfig(alerts=AlertSettings(stale_after_s=1.0))
+    with live_monitor(tmp_path, cfg, alerts.append) as (mon, s):
+        real = threading.Thread(target=stream, args=(s, MODEL, [sc]), kwargs={"speed": 1})
+        real.start()
+        time.sleep(2)
+        with mon._lock:  # the worker stalls for 2.5 s (as on a long fit or a slow disk): a backlog
+            time.sleep(2.5)
+        real.join()
+        assert mon.wait_idle(30)
+    assert mon.pipeline.snapshot("s1").blocks == 80
+    assert [a for a in alerts if a.kind == "sensor_stale" and a.time < T0 + 8] == []
 
 
 def test_publisher_restart_resync_replays_as_it_ran_live(tmp_path):

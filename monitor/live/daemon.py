@@ -197,7 +197,7 @@ class Monitor:
 
     def _tick(self, now: float) -> None:
         stale_after = self.cfg.alerts.stale_after_s
-        backlogged = self._queue.lag > 1.0 and not self._queue.empty()  # arrival times say nothing then
+        backlogged = self._queue.backlog_s() > stale_after / 2  # then arrival times say nothing
         for sid, last in list(self._last_arrival.items()):
             if now - last >= self.opts.evict_after_s:  # forgotten: frees the slot for a new screen
                 with self._lock:

@@ -146,7 +146,6 @@ class ByteQueue(queue.Queue[Item]):
     def __init__(self, maxsize: int, max_bytes: float):
         super().__init__(maxsize)
         self.max_bytes, self.bytes = max_bytes, 0
-        self.lag = 0.0  # s the last item taken had waited: a backlog when large
         self._per_key: dict[str, list[int]] = {}  # key: [items, bytes] queued
 
     def put(self, item: Item, block: bool = True, timeout: float | None = None) -> None:
@@ -155,6 +154,11 @@ class ByteQueue(queue.Queue[Item]):
                 self.maxsize > 0 and 4 * n >= self.maxsize):
             raise queue.Full
         super().put(item, block, timeout)
+
+    def backlog_s(self) -> float:
+        """How long the oldest item has waited (0 when empty), s."""
+        with self.mutex:
+            return time.monotonic() - self.queue[0][2] if self.queue else 0.0
 
     def _put(self, item: Item) -> None:  # under the queue's mutex
         self.bytes += len(item[1])
@@ -171,5 +175,4 @@ class ByteQueue(queue.Queue[Item]):
         held[1] -= len(item[1])
         if not held[0]:
             del self._per_key[item[0]]
-        self.lag = time.monotonic() - item[2]
         return item
