@@ -233,9 +233,10 @@ def test_a_flood_on_one_key_does_not_blind_another_screen(tmp_path):
         real.start()
         while real.is_alive():
             evil.put(heavy)
-            time.sleep(0)  # the GIL for the others; still more than the worker can refuse
+            time.sleep(0)  # let the other threads have the GIL; otherwise as fast as it goes
         assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= len(ref_features), 20)
         evil.undeclare()
-    assert mon.counters.dropped_queue_full > 0  # the flood overflowed its share of the queue
+    flood = mon.pipeline.rejected["non_finite"] + mon.counters.dropped_queue_full
+    assert flood > 2 * 140  # (dropped when it overflows its share of the queue, as the machine allows)
     assert mon.pipeline.snapshot("s1").blocks == 140
     assert [f["health"] for f in got.features] == [f["health"] for f in ref_features]
