@@ -212,12 +212,14 @@ def test_three_thousand_ids_then_a_real_screen_after_eviction(tmp_path):
         s.put("screens/real/centroid", _block_json(screen_id="real", seq=0, t0=T0 - 100), congestion_control=BLOCK)
         assert mon.wait_idle(60)
         refused = mon.pipeline.rejected["too_many_screens"]
-        full, took = len(mon.pipeline.screen_ids), time.monotonic() - start
+        full, early, took = len(mon.pipeline.screen_ids), mon.pipeline.evicted, time.monotonic() - start
         assert wait_until(lambda: mon.pipeline.evicted >= 2000, 10)  # idle 4 s: forgotten
         stream(s, MODEL, [sc], speed=0)
         assert mon.wait_idle(60)
     print(f"3000 ids in {took:.1f} s")
-    assert full == 2000 and refused == 1001  # the cap refuses new ids only, and counts them
+    # the cap refuses new ids only, and counts them (on a slow machine the first ids may already have
+    # been evicted, idle for 4 s, before the last arrived: their slots went to later ids)
+    assert full <= 2000 and refused >= 1 and full + early + refused == 3001
     assert "real" in mon.pipeline and mon.pipeline.snapshot("real").blocks == 140
     assert mon.pipeline.snapshot("real").latest is not None
 
