@@ -23,7 +23,8 @@ if TYPE_CHECKING:
     from .errors import MonitorError
     from .io.contract import parse_block
     from .io.reader import RecordingReader
-    from .io.recorder import Recorder, RotatingRecorder
+    from .io.recorder import Recorder
+    from .io.rotating import RotatingRecorder
     from .io.replay import replay
     from .pipeline.config import MonitorConfig
     from .pipeline.core import Pipeline
@@ -35,7 +36,7 @@ __all__ = ["Pipeline", "MonitorConfig", "ScreenSnapshot", "CentroidBlock", "Feat
 
 _WHERE = {"Pipeline": ".pipeline.core", "MonitorConfig": ".pipeline.config", "ScreenSnapshot": ".pipeline.snapshot",
           "CentroidBlock": ".records", "Features": ".records", "Alert": ".records", "Output": ".records",
-          "parse_block": ".io.contract", "Recorder": ".io.recorder", "RotatingRecorder": ".io.recorder",
+          "parse_block": ".io.contract", "Recorder": ".io.recorder", "RotatingRecorder": ".io.rotating",
           "RecordingReader": ".io.reader", "replay": ".io.replay", "MonitorError": ".errors"}
 
 

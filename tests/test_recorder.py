@@ -3,7 +3,8 @@
 import json
 
 from monitor.io.reader import RecordingReader
-from monitor.io.recorder import Recorder, RotatingRecorder
+from monitor.io.recorder import Recorder
+from monitor.io.rotating import RotatingRecorder
 from monitor.records import Alert
 
 

@@ -9,7 +9,8 @@ import zenoh
 
 from monitor.io.contract import encode_block, key
 from monitor.io.reader import RecordingReader
-from monitor.io.recorder import Recorder, RotatingRecorder
+from monitor.io.recorder import Recorder
+from monitor.io.rotating import RotatingRecorder
 from monitor.io.replay import replay
 from monitor.live.publisher import PacedPublisher
 from monitor.live.transport import free_port, loopback, zenoh_config

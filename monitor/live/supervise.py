@@ -10,7 +10,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ..constants import AlertKind, Level
-from ..io.recorder import RotatingRecorder
+from ..io.rotating import RotatingRecorder
 from ..records import Alert
 
 __all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "health"]
