@@ -210,7 +210,8 @@ def test_three_thousand_ids_then_a_real_screen_after_eviction(tmp_path):
             s.put(f"screens/id{i}/centroid", json.dumps({"screen_id": f"id{i}", "seq": 0, "t0": T0, "fs": 1000.0,
                                                         **tiny}).encode(), congestion_control=BLOCK)
         s.put("screens/real/centroid", _block_json(screen_id="real", seq=0, t0=T0 - 100), congestion_control=BLOCK)
-        assert mon.wait_idle(60)
+        # an empty queue is not enough: puts may still be on their way over loopback
+        assert wait_until(lambda: mon.counters.received >= 3001, 60) and mon.wait_idle(60)
         refused = mon.pipeline.rejected["too_many_screens"]
         full, early, took = len(mon.pipeline.screen_ids), mon.pipeline.evicted, time.monotonic() - start
         assert wait_until(lambda: mon.pipeline.evicted >= 2000, 10)  # idle 4 s: forgotten
