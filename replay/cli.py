@@ -13,10 +13,12 @@ from pathlib import Path
 from monitor.apps.argtypes import (Parser, check_folder, check_inputs, check_output, integer, number, screen_id,
                                    write_atomic)
 from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
+from monitor.errors import MonitorError
 from monitor.pipeline.config import MonitorConfig
 
 __all__ = ["main", "replay_parser", "tune_parser", "commission_parser", "EXIT_NOTHING"]
 
+PLOT_NAMES = ("*-health.png", "*-signals.png", "*-ellipses.png")  # what replay/plots.py writes
 EXIT_NOTHING = 1  # nothing usable in the recordings, or they cannot support a choice
 
 
@@ -26,7 +28,8 @@ def replay_parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
     p.add_argument("--json", action="store_true", help="JSON Lines of the contract: alerts, then summaries")
     p.add_argument("--out", help="write the features and alerts to this MCAP file")
-    p.add_argument("--force", action="store_true", help="replace an existing --out file (never an input)")
+    p.add_argument("--force", action="store_true", help="replace an existing --out file (never an input) "
+                                                        "and existing plots in --plot DIR")
     p.add_argument("--plot", metavar="DIR", help="write PNG plots per screen into DIR")
     p.add_argument("--config", help="monitor settings TOML (as the daemon's)")
     p.add_argument("--state-dir", help="commissioned screens' baselines (read, never written; with "
@@ -87,12 +90,22 @@ def run_publish(args: argparse.Namespace) -> int:
     return 1 if n.nobody else 0
 
 
+def check_plots(directory: str, force: bool) -> None:
+    """Refuse a --plot folder that is a file, or holds plots of an earlier replay (unless ``force``)."""
+    d = check_folder(directory, "--plot")
+    earlier = sorted(p.name for pattern in PLOT_NAMES for p in d.glob(pattern)) if d.is_dir() else []
+    if earlier and not force:
+        raise MonitorError(f"--plot {directory} already holds plots ({earlier[0]}, ...); use --force to replace them")
+
+
 def run_replay(args: argparse.Namespace) -> int:
     from .replay import progress_bar, replay
     from .report import json_lines, nothing_usable, text_report
 
     check_inputs(args.files)
     out = check_output(args.out, "--out", args.files, args.force) if args.out else None
+    if args.plot:
+        check_plots(args.plot, args.force)
     if args.publish:
         return run_publish(args)
     cfg = MonitorConfig.load(args.config)

@@ -70,6 +70,18 @@ def test_replay_out_refuses_an_existing_file_unless_force(small, tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".part")]
 
 
+def test_replay_plot_refuses_a_folder_with_earlier_plots_unless_force(small, tmp_path):
+    plots = tmp_path / "plots"
+    plots.mkdir()
+    earlier = plots / "s1-health.png"
+    earlier.write_bytes(b"an earlier plot")
+    one_line_error(cli("replay", str(small), "--plot", str(plots)), "--plot", "--force")
+    assert earlier.read_bytes() == b"an earlier plot"
+    done = cli("replay", str(small), "--plot", str(plots), "--force")
+    assert done.returncode == 0, done.stderr
+    assert earlier.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"  # replaced by a real plot
+
+
 def test_simulate_out_refuses_an_existing_file_unless_overwrite(tmp_path):
     out = tmp_path / "sim.mcap"
     out.write_bytes(b"keep me")
