@@ -142,14 +142,14 @@ class Monitor:
         with self._lock:
             got = ingest(self.pipeline, self.opts.prefix, k, payload, self.opts.max_ahead_s)
         if self.recorder and (b := got.behind) is not None:  # replay feeds these to its sequencer too
-            self.recorder.write(k.rsplit("/", 1)[0] + "/rejected", b.t0, payload, b.seq & 0xFFFFFFFF)
+            self.recorder.write(k.rsplit("/", 1)[0] + "/rejected", b.t0, payload, b.seq)
         if got.block is None or got.screen_id is None:
             return
         self.counters.accepted += 1
         self._last_arrival[got.screen_id] = arrival
         try:
-            if self.recorder:  # MCAP's sequence field is a uint32
-                self.recorder.write(k, got.block.t0, payload, sequence=got.block.seq & 0xFFFFFFFF)
+            if self.recorder:  # the recorder fits seq into MCAP's uint32 sequence field
+                self.recorder.write(k, got.block.t0, payload, sequence=got.block.seq)
         finally:  # outputs are published whatever the recorder does
             self._emit(got.outputs)
 
