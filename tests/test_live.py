@@ -104,3 +104,34 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
     assert rejected["repeated_seq"] == n and rejected["out_of_order"] == n and rejected["bad_key"] == n
     assert [f["health"] for f in got.features] == [f["health"] for f in reference]
     assert [f["state"] for f in got.features] == [f["state"] for f in reference]
+
+
+class _Sink:
+    def __init__(self, fail: bool = False):
+        self.fail, self.blocks, self.outputs, self.closed = fail, 0, [], False
+
+    def on_block(self, topic, block, payload):
+        self.blocks += 1
+        if self.fail:
+            raise RuntimeError("a broken view")
+
+    def on_outputs(self, outputs):
+        self.outputs.extend(outputs)
+        if self.fail:
+            raise RuntimeError("a broken view")
+
+    def close(self):
+        self.closed = True
+
+
+def test_views_hear_every_block_and_output_and_a_broken_one_is_only_counted(tmp_path):
+    sc = Scenario(screen_id="s1", duration_s=25, fault_group="B", fault_health=0.6, seed=5, t0=T0)
+    good, broken, alerts = _Sink(), _Sink(fail=True), []
+    with live_monitor(tmp_path, on_alert=alerts.append, sinks=[broken, good]) as (mon, s):
+        stream(s, MODEL, [sc], speed=0)
+        assert mon.wait_idle(60)
+        status = mon.status()
+    assert good.blocks == broken.blocks == 250 and good.closed and broken.closed
+    assert [o for o in good.outputs if getattr(o, "kind", None) == "spring_fault"] == alerts and alerts
+    assert mon.counters.sink_errors >= 250 and status[0]["monitor"]["sink_errors"] >= 250
+    assert status[0]["screen_id"] == "s1" and mon.status(["nope"]) == []

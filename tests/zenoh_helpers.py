@@ -90,7 +90,7 @@ def daemon(record_dir, *extra: str, protocol: str = "tcp"):
 
 
 @contextmanager
-def live_monitor(record_dir, config=None, on_alert=None, **options):
+def live_monitor(record_dir, config=None, on_alert=None, sinks=(), **options):
     """An in-process :class:`Monitor` on a free loopback port, and a client session connected to it.
 
     Yields (monitor, client session); on exit the client closes, then the monitor stops.
@@ -102,7 +102,7 @@ def live_monitor(record_dir, config=None, on_alert=None, **options):
     port = free_port()
     with zenoh.open(zenoh_config(listen=[loopback(port)])) as session:
         opts = DaemonOptions(record_dir=record_dir, **options)
-        mon = Monitor(session, config or MonitorConfig(), opts, on_alert=on_alert)
+        mon = Monitor(session, config or MonitorConfig(), opts, on_alert=on_alert, sinks=sinks)
         try:
             with client(port) as s:
                 yield mon, s

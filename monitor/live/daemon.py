@@ -18,6 +18,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import zenoh
 
@@ -31,6 +32,7 @@ from ..pipeline.text import format_alert, format_summary
 from ..records import Alert, Features, Output
 from .commission import answer_commission
 from .options import Counters, DaemonOptions
+from .sinks import Sink
 from .supervise import MONITOR_ID, RecorderWatch, discard_backlog, health, watchdog
 from .ingest import AlertBudget, ByteQueue, check_limits, ingest, payload_of
 
@@ -46,7 +48,8 @@ class Monitor:
     """One monitor process: a Zenoh session feeding one :class:`Pipeline`."""
 
     def __init__(self, session: zenoh.Session, config: MonitorConfig | None = None,
-                 options: DaemonOptions | None = None, on_alert: Callable[[Alert], None] | None = None):
+                 options: DaemonOptions | None = None, on_alert: Callable[[Alert], None] | None = None,
+                 sinks: Sequence[Sink] = ()):
         self.session, self.opts = session, check_limits(options or DaemonOptions())
         store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
         self.store = store
@@ -58,6 +61,7 @@ class Monitor:
             Path(self.opts.record_dir).mkdir(parents=True, exist_ok=True)  # fail now, not at the first block
             self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s)
         self.on_alert = on_alert or (lambda a: None)
+        self.sinks: list[Sink] = list(sinks)  # views of the fleet (live/sinks.py); add before data flows
         self._queue = ByteQueue(self.opts.queue_size, self.opts.max_queue_bytes)
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -88,21 +92,35 @@ class Monitor:
     def _on_query(self, query: zenoh.Query) -> None:
         try:
             sid = screen_of_key(self.opts.prefix, str(query.key_expr), "status")
-            with self._lock:
-                ids = [sid] if sid is not None and sid in self.pipeline else (
-                    list(self.pipeline.screen_ids) if "*" in str(query.key_expr) else [])
-                c = self.counters
-                daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
-                          "callback_errors": c.callback_errors, "worker_errors": c.worker_errors,
-                          "published": dict(c.published), "rejected": dict(self.pipeline.rejected)}
-                daemon.update(health(c.worker_last_run, c.worker_restarts, self.recorder))
-                replies = [(key(self.opts.prefix, i, "status"), json.dumps({**self.pipeline.status(i), "monitor": daemon}))
-                           for i in ids]
-            for k, body in replies:
-                query.reply(k, body, encoding=JSON)
+            ids = [sid] if sid is not None else None if "*" in str(query.key_expr) else []
+            for status in self.status(ids):
+                query.reply(key(self.opts.prefix, status["screen_id"], "status"), json.dumps(status), encoding=JSON)
         except Exception:  # noqa: BLE001
             self.counters.callback_errors += 1
             log.exception("status query failed")
+
+    def status(self, screen_ids: Sequence[str] | None = None) -> list[dict[str, Any]]:
+        """The status reply (README: Contract additions) of each screen in ``screen_ids`` that was seen
+        (None: all, in order of first sight), each with the daemon's own counters under ``monitor``.
+        Safe from any thread."""
+        with self._lock:
+            ids = [i for i in (self.pipeline.screen_ids if screen_ids is None else screen_ids) if i in self.pipeline]
+            c = self.counters
+            daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
+                      "callback_errors": c.callback_errors, "worker_errors": c.worker_errors,
+                      "sink_errors": c.sink_errors, "published": dict(c.published),
+                      "rejected": dict(self.pipeline.rejected)}
+            daemon.update(health(c.worker_last_run, c.worker_restarts, self.recorder))
+            return [{**self.pipeline.status(i), "monitor": daemon} for i in ids]
+
+    def _to_sinks(self, method: str, *args: Any) -> None:
+        for sink in self.sinks:
+            try:
+                getattr(sink, method)(*args)
+            except Exception:  # noqa: BLE001 - a view must not stop the analysis
+                self.counters.sink_errors += 1
+                if self.counters.sink_errors % 100 == 1:
+                    log.exception("sink %s failed (logged every 100th)", type(sink).__name__)
 
     # --- worker -------------------------------------------------------------
     def _start_worker(self, restart: bool = True) -> None:
@@ -151,6 +169,7 @@ class Monitor:
             if self.recorder:  # the recorder fits seq into MCAP's uint32 sequence field
                 self.recorder.write(k, got.block.t0, payload, sequence=got.block.seq)
         finally:  # outputs are published whatever the recorder does
+            self._to_sinks("on_block", k, got.block, payload)
             self._emit(got.outputs)
 
     def _emit(self, outputs: Sequence[Output]) -> None:
@@ -164,6 +183,8 @@ class Monitor:
                 self.on_alert(o)
         if self.recorder:  # after publishing: what the recorder does cannot hold back an alert
             record_outputs(self.recorder, self.opts.prefix, outputs)
+        if outputs:
+            self._to_sinks("on_outputs", outputs)
 
     def _publish(self, topic: str, body: bytes) -> None:
         pub = self._publishers.get(topic)
@@ -220,6 +241,7 @@ class Monitor:
             self.recorder.close()
         for pub in list(self._publishers.values()):
             pub.undeclare()
+        self._to_sinks("close")
         r, c = self.pipeline.rejected, self.counters
         log.log(logging.WARNING if c.dropped_at_stop else logging.INFO, "stopped: %d blocks received, %d accepted, "
                 "%d rejected %s, %d dropped (queue full), %d not processed (still queued after %.0f s)", c.received,

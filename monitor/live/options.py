@@ -34,6 +34,7 @@ class Counters:
     callback_errors: int = 0
     worker_errors: int = 0
     worker_restarts: int = 0
+    sink_errors: int = 0  # exceptions raised by a view of the fleet (live/sinks.py)
     worker_last_run: float = 0.0  # UNIX time the worker loop last went round
     dropped_at_stop: int = 0  # still queued when the stop's drain time ran out
     published: Counter[str] = field(default_factory=Counter)  # messages published, by leaf

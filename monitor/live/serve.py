@@ -4,24 +4,28 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable, Sequence
 
 import zenoh
 
 from ..pipeline.config import MonitorConfig
 from .daemon import DaemonOptions, Monitor
+from .sinks import Sink
 from .transport import open_session
 
 __all__ = ["serve"]
 
 
 def serve(conf: zenoh.Config, config: MonitorConfig, options: DaemonOptions, stop: threading.Event,
-          duration_s: float | None = None) -> Monitor:
+          duration_s: float | None = None, views: Sequence[Callable[[Monitor], Sink]] = ()) -> Monitor:
     """Run a monitor on a session of ``conf`` until ``stop`` is set or ``duration_s`` has passed.
 
-    Returns the stopped monitor (its recording finished, its session closed).
+    ``views``: each makes a :class:`Sink` of the running monitor (it may read ``Monitor.status``).
+    Returns the stopped monitor (its recording finished, its session closed, its views closed).
     """
     with open_session(conf) as session:
         mon = Monitor(session, config, options)
+        mon.sinks.extend(make(mon) for make in views)
         deadline = time.monotonic() + duration_s if duration_s else None
         while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
             stop.wait(0.2)

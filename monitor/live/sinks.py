@@ -1,0 +1,29 @@
+"""What else hears the daemon: every analysed block and every output, for a view of the fleet.
+
+A :class:`Sink` (a dashboard, a Foxglove server, an OPC UA server) is called on
+the daemon's worker thread, after the outputs are published and recorded. It
+must return at once (hand the data to a thread or event loop of its own), and
+whatever it raises is counted (``Counters.sink_errors``), never passed on:
+a view cannot stop the analysis. Replay calls the same two methods
+(:func:`monitor.io.replay.replay`'s ``on_block`` and ``on_outputs``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+from ..records import CentroidBlock, Output
+
+__all__ = ["Sink"]
+
+
+class Sink(Protocol):
+    def on_block(self, topic: str, block: CentroidBlock, payload: bytes) -> None:
+        """One block the pipeline accepted (``topic``: its key; ``payload``: the bytes it came as)."""
+
+    def on_outputs(self, outputs: Sequence[Output]) -> None:
+        """Features and alerts, in the order the pipeline produced them."""
+
+    def close(self) -> None:
+        """The daemon stops: release ports and threads."""
