@@ -1,6 +1,7 @@
 """The records the monitor reads and writes, as typed dataclasses.
 
 - :class:`CentroidBlock`: samples of the six centroid DOF (the input; ``../shared/contract.md``);
+- :class:`AccelBlock`: samples of accelerometers as mounted on the box (the other input);
 - :class:`Features`: one analysis hop of one screen (``<prefix>/<id>/features``);
 - :class:`Alert`: a raise, change or clear (``<prefix>/<id>/alerts``);
 - :data:`Output`: what :meth:`monitor.Pipeline.update` returns, ``Features | Alert``.
@@ -12,14 +13,14 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, TypeAlias
 
 import numpy as np
 
 from .constants import AlertKind, BaselineSource, Level, Side, State
 
-__all__ = ["CentroidBlock", "Features", "Alert", "Output"]
+__all__ = ["CentroidBlock", "AccelBlock", "Block", "Features", "Alert", "Output"]
 
 
 @dataclass
@@ -44,6 +45,36 @@ class CentroidBlock:
 
 
 @dataclass
+class AccelBlock:
+    """Triaxial accelerometers sampled together; sample i is at ``t0 + i/fs`` (s).
+
+    ``names``: one per sensor; ``positions``: (N, 3) m from the centroid at rest, screen axes;
+    ``data``: (N, 3, n) m/s² along X, Y, Z as the sensors read them (gravity and offsets included).
+    """
+
+    screen_id: str
+    seq: int
+    t0: float  # UNIX s of sample 0
+    fs: float  # Hz
+    names: tuple[str, ...]
+    positions: np.ndarray
+    data: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Samples per channel."""
+        return int(self.data.shape[2])
+
+    @property
+    def t_end(self) -> float:
+        """Time just after the last sample, s."""
+        return self.t0 + self.n / self.fs
+
+
+Block: TypeAlias = CentroidBlock | AccelBlock  # what a screen's sensors send
+
+
+@dataclass
 class Alert:
     """An alert as published and recorded (contract fields; ``time`` in UNIX s)."""
 
@@ -52,7 +83,7 @@ class Alert:
     kind: AlertKind
     level: Level
     active: bool
-    location: str | None  # group A..D
+    location: str | None  # group A..D, or the sensor's name for sensor_fault
     side: Side | None
     health: float | None  # 0..1
     message: str
@@ -92,6 +123,8 @@ class Features:
     as_built_deviation: float | None = None  # fraction of the motion the nominal model does not explain
     misfit: float | None = None  # fraction of the motion the fit in use leaves unexplained, this window
     commissioning: str = ""  # commissioning's progress or refusal; "" when not commissioning
+    sensors: dict[str, str] = field(default_factory=dict)  # accelerometers: name -> "ok" or why left out
+    sensor_disagreement: dict[str, float] = field(default_factory=dict)  # name -> last relative RMS miss
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .kalman import Resonator
 
-__all__ = ["Segment", "Rolling", "WindowAmplitudes", "amplitudes"]
+__all__ = ["Segment", "Rolling", "WindowAmplitudes", "amplitudes", "referred_from_design"]
 
 REL_FLOOR = 2e-5  # relative precision floor of a complex amplitude
 ABS_FLOOR = 1e-12  # m or rad
@@ -116,3 +116,10 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     var = np.maximum(4.0 * sigma2 / n.sum(), (REL_FLOOR * np.abs(z)) ** 2 + ABS_FLOOR**2)
     spread = float((mag.max() - mag.min()) / max(mag.mean(), 1e-30))
     return WindowAmplitudes(z, var, omega / (2 * math.pi), spread, phase_rms, int(n.sum()))
+
+
+def referred_from_design(amp: WindowAmplitudes, drive_hz: float) -> WindowAmplitudes:
+    """Amplitudes of accelerations that were scaled to displacements at ``drive_hz`` (``−a/ω_d²``),
+    referred to the running frequency: × (ω_d/ω)², variances × (ω_d/ω)⁴."""
+    g = (drive_hz / amp.frequency_hz) ** 2 if amp.frequency_hz > 0 else 1.0
+    return replace(amp, z=amp.z * g, var=amp.var * g * g)

@@ -12,7 +12,7 @@ monitor.errors.InvalidBlock: bad_screen_id: screen_id must be 1-64 of A-Z a-z 0-
 
 from __future__ import annotations
 
-from typing import TypeGuard
+from typing import Any, TypeGuard
 
 import numpy as np
 import orjson
@@ -23,7 +23,7 @@ from ..records import CentroidBlock
 
 __all__ = ["parse_block", "encode_block", "key", "screen_of_key", "valid_screen_id", "InvalidBlock",
            "CentroidBlock", "SCREEN_ID", "MAX_SAMPLES", "FS_RANGE", "DEFAULT_PREFIX", "LEVELS", "T0_RANGE",
-           "MAX_SEQ", "MAX_PAYLOAD_BYTES", "MAX_ABS_SAMPLE"]
+           "MAX_SEQ", "MAX_PAYLOAD_BYTES", "MAX_ABS_SAMPLE", "parse_header", "sample_array"]
 
 MAX_SAMPLES = 10_000
 T0_RANGE = (946684800.0, 4102444800.0)  # UNIX s: 2000-01-01 .. 2100-01-01, the contract's range
@@ -52,6 +52,20 @@ def screen_of_key(prefix: str, k: str, leaf: str) -> str | None:
 
 def parse_block(payload: bytes | str) -> CentroidBlock:
     """Decode and validate one CentroidBlock; raises :class:`InvalidBlock`."""
+    obj, sid, seq, t0, fs = parse_header(payload)
+    rows = []
+    for ch in CHANNELS:
+        v = obj.get(ch)
+        if not isinstance(v, list) or not 1 <= len(v) <= MAX_SAMPLES:
+            raise InvalidBlock("bad_length", f"{ch} must be a list of 1..{MAX_SAMPLES} numbers")
+        rows.append(v)
+    if len({len(r) for r in rows}) != 1:
+        raise InvalidBlock("bad_length", "the six arrays differ in length")
+    return CentroidBlock(sid, seq, t0, fs, sample_array(rows, "m, rad"))
+
+
+def parse_header(payload: bytes | str) -> tuple[dict[str, Any], str, int, float, float]:
+    """Decode a block's JSON and check the fields every block has: (object, screen_id, seq, t0, fs)."""
     if len(payload) > MAX_PAYLOAD_BYTES:
         raise InvalidBlock("too_large", f"{len(payload)} bytes, over the {MAX_PAYLOAD_BYTES >> 20} MB limit")
     try:
@@ -71,14 +85,11 @@ def parse_block(payload: bytes | str) -> CentroidBlock:
                                      f"got {str(t0)[:40]}")
     if not _is_number(fs) or not FS_RANGE[0] <= fs <= FS_RANGE[1]:
         raise InvalidBlock("bad_fs", f"fs must be in {FS_RANGE[0]:g}..{FS_RANGE[1]:g} Hz, got {fs!r}")
-    rows = []
-    for ch in CHANNELS:
-        v = obj.get(ch)
-        if not isinstance(v, list) or not 1 <= len(v) <= MAX_SAMPLES:
-            raise InvalidBlock("bad_length", f"{ch} must be a list of 1..{MAX_SAMPLES} numbers")
-        rows.append(v)
-    if len({len(r) for r in rows}) != 1:
-        raise InvalidBlock("bad_length", "the six arrays differ in length")
+    return obj, sid, seq, float(t0), float(fs)
+
+
+def sample_array(rows: list[Any], units: str) -> np.ndarray:
+    """Equal-length lists of samples as a float array; refuses non-numbers, non-finite and huge values."""
     try:
         data = np.array(rows, dtype=float)
     except (TypeError, ValueError):
@@ -86,8 +97,8 @@ def parse_block(payload: bytes | str) -> CentroidBlock:
     if not np.all(np.isfinite(data)):
         raise InvalidBlock("non_finite", "arrays must hold finite numbers")
     if np.max(np.abs(data)) > MAX_ABS_SAMPLE:
-        raise InvalidBlock("bad_value", f"samples must be within ±{MAX_ABS_SAMPLE:g} (m, rad)")
-    return CentroidBlock(sid, seq, float(t0), float(fs), data)
+        raise InvalidBlock("bad_value", f"samples must be within ±{MAX_ABS_SAMPLE:g} ({units})")
+    return data
 
 
 def _is_number(v: object) -> TypeGuard[int | float]:

@@ -51,6 +51,7 @@ class Stepper:
         b = np.concatenate([np.zeros(n), minv @ qhat])
         lhs = np.eye(2 * n) - 0.5 * dt * a
         self.n = n
+        self.acc_x, self.acc_u = a[n:], b[n:]  # accelerations from the state and the input
         self.ad = np.linalg.solve(lhs, np.eye(2 * n) + 0.5 * dt * a)
         self.bd = np.linalg.solve(lhs, 0.5 * dt * b)
         self.lam, self.vec = np.linalg.eig(self.ad)
@@ -61,15 +62,20 @@ class Stepper:
             self.keep = np.flatnonzero(self.lam.imag >= -1e-12 * np.abs(self.lam))
             self.weight = np.where(self.lam[self.keep].imag > 1e-12 * np.abs(self.lam[self.keep]), 2.0, 1.0)
 
-    def run(self, state: State, u: np.ndarray) -> tuple[np.ndarray, State]:
+    def acceleration(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(N, n) accelerations M⁻¹(Q̂u − Cv − Kq) of states ``x`` (N, 2n) under inputs ``u`` (N,)."""
+        return x @ self.acc_x.T + u[:, None] * self.acc_u
+
+    def run(self, state: State, u: np.ndarray, full: bool = False) -> tuple[np.ndarray, State]:
         """Integrate ``len(u) - 1`` steps with force Q̂·u; ``u[0]`` belongs to the start state.
 
-        Returns q at steps 1..N, shape (N, n), and the state after the last step.
+        Returns q at steps 1..N, shape (N, n) (``full``: the states (q, v), (N, 2n)), and the
+        state after the last step.
         """
         n = self.n
         w = u[:-1] + u[1:]
         if w.size == 0:
-            return np.empty((0, n)), state
+            return np.empty((0, 2 * n if full else n)), state
         x0 = np.concatenate([state.q, state.v])
         if self.modal:
             xi0 = np.linalg.solve(self.vec, x0)
@@ -84,4 +90,4 @@ class Stepper:
             for j, wj in enumerate(w):
                 xk = self.ad @ xk + self.bd * wj
                 x[j] = xk
-        return x[:, :n], State(q=x[-1, :n].copy(), v=x[-1, n:].copy())
+        return x if full else x[:, :n], State(q=x[-1, :n].copy(), v=x[-1, n:].copy())

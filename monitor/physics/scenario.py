@@ -21,6 +21,7 @@ import numpy as np
 
 from ..constants import GROUPS
 from ..errors import ScenarioError
+from .accelerometers import Layout
 
 __all__ = ["Scenario", "DEFAULT_NOISE_UM"]
 
@@ -56,6 +57,7 @@ class Scenario:
     t0: float = 1765000000.0  # UNIX time of the first sample
     as_built: int | None = None  # seed of an as-built screen's tolerances (physics.asbuilt); None: the drawing
     speed_wander: float = 0.0  # slow random exciter-speed variation, fraction of the drive speed
+    accel: Layout | None = None  # accelerometers as mounted: AccelBlocks instead of CentroidBlocks
 
     def __post_init__(self) -> None:
         self._check_types()
@@ -91,7 +93,7 @@ class Scenario:
         """Every number finite and of the right type (fleet files can hold anything)."""
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name in ("fault_group", "degrade") or (v is None and f.name in _OPTIONAL):
+            if f.name in ("fault_group", "degrade", "accel") or (v is None and f.name in _OPTIONAL):
                 continue
             want = _INTS.get(f.name)
             if want is not None:
@@ -153,13 +155,15 @@ class Scenario:
     def metadata(self) -> dict[str, str]:
         """The ground truth as an MCAP ``scenario`` metadata record (string values)."""
         d = asdict(self)
-        out = {k: ("" if v is None else str(v)) for k, v in d.items() if k != "degrade"}
+        out = {k: ("" if v is None else str(v)) for k, v in d.items() if k not in ("degrade", "accel")}
         out["health"] = str(self.fault_health)
         out["fault_group"] = self.fault_group or ""
         if self.as_built is not None:  # what this as-built screen differs by from its drawing
             from .asbuilt import draw
 
             out["as_built_truth"] = json.dumps(draw(self.as_built).to_dict())
+        if self.accel is not None:  # the sensors as simulated: sensitivities drawn, faults
+            out["accel_truth"] = json.dumps(self.accel.realised(self.seed).to_dict())
         if self.degrade is not None:
             out["degrade_start_s"], out["degrade_end_s"] = (str(v) for v in self.degrade)
             out["onset_s"] = str(self.degrade[0])

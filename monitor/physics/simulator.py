@@ -19,7 +19,8 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from ..records import CentroidBlock
+from ..records import AccelBlock, Block, CentroidBlock
+from .accelerometers import readings
 from .asbuilt import AsBuiltModel, SensorErrors, draw
 from .model import ScreenModel
 from .newmark import State, Stepper
@@ -43,50 +44,66 @@ def drive(sc: Scenario, omega0: float, amp: float, t: np.ndarray) -> np.ndarray:
 
 
 def simulate(model: ScreenModel, sc: Scenario, substeps: int = SUBSTEPS,
-             segment_s: float = 0.1) -> Iterator[CentroidBlock]:
-    """Yield the scenario's CentroidBlocks in order (clean model plus white noise).
+             segment_s: float = 0.1) -> Iterator[Block]:
+    """Yield the scenario's blocks in order: CentroidBlocks (clean model plus white noise), or
+    AccelBlocks of ``sc.accel``'s sensors (:mod:`monitor.physics.accelerometers`).
 
     With ``sc.as_built`` the screen is that seed's as-built screen
-    (:mod:`monitor.physics.asbuilt`), seen through sensors with gain errors and drift.
+    (:mod:`monitor.physics.asbuilt`); its centroid channels carry gain errors and drift.
     """
     sensors = None
     if sc.as_built is not None:
         ab = draw(sc.as_built)
         model, sensors = AsBuiltModel(model.params, tolerances=ab), SensorErrors(ab, sc.seed)
     omega0 = 2 * math.pi * sc.drive_hz if sc.drive_hz else model.params.omega_rad_s
+    rng = np.random.default_rng(sc.seed)
+    layout = sc.accel.realised(sc.seed) if sc.accel is not None else None
+    sigma = sc.noise_um * 1e-6
+    seq, emitted = 0, 0
+    for chunk in _motion(model, sc, omega0, substeps, segment_s, layout is not None):
+        t = (emitted + np.arange(chunk.shape[1])) / sc.fs
+        t0 = sc.t0 + emitted / sc.fs
+        if layout is not None:
+            names, pos, data = readings(layout, chunk[6:], t, rng, omega0)
+            yield AccelBlock(sc.screen_id, seq, t0, sc.fs, names, pos, data)
+        else:
+            if sensors is not None:
+                chunk = sensors.apply(chunk, t)
+            if sigma > 0:
+                chunk = chunk + rng.normal(0.0, sigma, chunk.shape)
+            yield CentroidBlock(sc.screen_id, seq, t0, sc.fs, chunk)
+        seq += 1
+        emitted += chunk.shape[1]
+
+
+def _motion(model: ScreenModel, sc: Scenario, omega0: float, substeps: int, segment_s: float,
+            accel: bool) -> Iterator[np.ndarray]:
+    """The clean motion in blocks of ``sc.block`` samples: q (6, n), or q and accelerations (12, n)."""
     amp = sc.force * (omega0 / model.params.omega_rad_s) ** 2  # eccentric force grows as ω²
     dt = 1.0 / (sc.fs * substeps)
     total = int(round(sc.duration_s * sc.fs))
     seg_n = max(1, int(round(segment_s * sc.fs)))
-    rng = np.random.default_rng(sc.seed)
-    sigma = sc.noise_um * 1e-6
     qhat = model.force_vector()
     steppers: dict[tuple[tuple[float, ...], float], Stepper] = {}
-
     state = _initial_state(model, sc, omega0, amp)
-    samples = [state.q]  # sample 0 is the start state
-    seq, emitted = 0, 0
+    first = _stepper(steppers, model, sc.health_at(0.0), sc.mass_at(0.0), qhat, dt)
+    x0 = np.concatenate([state.q, state.v])[None, :]
+    a0 = first.acceleration(x0, drive(sc, omega0, amp, np.zeros(1)))[0]
+    samples = [np.concatenate([state.q, a0]) if accel else state.q]  # sample 0 is the start state
     j = 0  # index of the sample the state belongs to
-    while emitted < total:
+    while j + 1 < total or samples:
         n = min(seg_n, total - j - 1) if j + 1 < total else 0
         if n > 0:
             t_start = j / sc.fs
-            health, mass = sc.health_at(t_start), sc.mass_at(t_start)
-            stepper = _stepper(steppers, model, health, mass, qhat, dt)
+            stepper = _stepper(steppers, model, sc.health_at(t_start), sc.mass_at(t_start), qhat, dt)
             u = drive(sc, omega0, amp, t_start + dt * np.arange(n * substeps + 1))
-            q, state = stepper.run(state, u)
-            samples.extend(q[substeps - 1 :: substeps])
+            x, state = stepper.run(state, u, full=accel)
+            x = x[substeps - 1 :: substeps]
+            samples.extend(np.hstack([x[:, :6], stepper.acceleration(x, u[substeps::substeps])]) if accel else x)
             j += n
         while len(samples) >= sc.block or (samples and j + 1 >= total):
-            chunk = np.array(samples[: sc.block]).T
+            yield np.array(samples[: sc.block]).T
             del samples[: sc.block]
-            if sensors is not None:
-                chunk = sensors.apply(chunk, (emitted + np.arange(chunk.shape[1])) / sc.fs)
-            if sigma > 0:
-                chunk = chunk + rng.normal(0.0, sigma, chunk.shape)
-            yield CentroidBlock(sc.screen_id, seq, sc.t0 + emitted / sc.fs, sc.fs, chunk)
-            seq += 1
-            emitted += chunk.shape[1]
 
 
 def _stepper(cache: dict[tuple[tuple[float, ...], float], Stepper], model: ScreenModel, health: np.ndarray,
@@ -103,7 +120,7 @@ def _stepper(cache: dict[tuple[tuple[float, ...], float], Stepper], model: Scree
     return stepper
 
 
-def simulate_fleet(model: ScreenModel, scenarios: list[Scenario]) -> Iterator[CentroidBlock]:
+def simulate_fleet(model: ScreenModel, scenarios: list[Scenario]) -> Iterator[Block]:
     """Blocks of several screens, merged in time order."""
     return heapq.merge(*(simulate(model, sc) for sc in scenarios), key=lambda b: b.t0)
 

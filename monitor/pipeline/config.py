@@ -21,6 +21,12 @@
     hysteresis = 0.03
     stale_after_s = 5.0
 
+    [sensors]                # accelerometer input (AccelBlocks): DC removal, the sensor check
+    max_disagreement = 0.15
+
+    [mounting."*".feed-left] # per screen (or "*") and sensor: calibration and orientation
+    sensitivity = [1.004, 0.998, 1.0]
+
     [screen]                 # overrides of Table 1 for another screen (monitor.physics.params)
 
 >>> c = MonitorConfig.from_toml(MonitorConfig().to_toml())
@@ -39,11 +45,15 @@ from typing import Any, Literal
 
 from ..diagnosis.alerts import AlertSettings
 from ..diagnosis.decision import DecisionSettings
+from ..diagnosis.sensor_check import SensorSettings
 from ..errors import ConfigError
 from ..physics.params import ScreenParams
+from ..dsp.mounting import Mounting
+from .mounting_config import mountings_of, mountings_to_toml, parse_mountings
 
 log = logging.getLogger("monitor.config")
-__all__ = ["MonitorConfig", "PipelineSettings", "DecisionSettings", "AlertSettings", "ScreenParams"]
+__all__ = ["MonitorConfig", "PipelineSettings", "DecisionSettings", "AlertSettings", "SensorSettings",
+           "ScreenParams"]
 
 
 @dataclass(frozen=True)
@@ -76,6 +86,12 @@ class MonitorConfig:
     decision: DecisionSettings = field(default_factory=DecisionSettings)
     alerts: AlertSettings = field(default_factory=AlertSettings)
     screen: ScreenParams = field(default_factory=ScreenParams)
+    sensors: SensorSettings = field(default_factory=SensorSettings)
+    mounting: dict[str, dict[str, Mounting]] = field(default_factory=dict)  # screen or "*" -> sensor -> mounting
+
+    def mountings_of(self, screen_id: str) -> dict[str, Mounting]:
+        """One screen's accelerometer corrections (the ``"*"`` tables, then its own)."""
+        return mountings_of(self.mounting, screen_id)
 
     @classmethod
     def from_toml(cls, text: str) -> "MonitorConfig":
@@ -83,7 +99,7 @@ class MonitorConfig:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"bad TOML: {exc}") from None
-        unknown = sorted(set(doc) - {"pipeline", "decision", "alerts", "screen"})
+        unknown = sorted(set(doc) - {"pipeline", "decision", "alerts", "screen", "sensors", "mounting"})
         if unknown:
             raise ConfigError(f"unknown section(s): {', '.join(unknown)}")
         base = cls()
@@ -91,7 +107,9 @@ class MonitorConfig:
             return cls(pipeline=_merge(base.pipeline, doc.get("pipeline", {}), "pipeline"),
                        decision=_merge(base.decision, doc.get("decision", {}), "decision"),
                        alerts=_merge(base.alerts, doc.get("alerts", {}), "alerts"),
-                       screen=base.screen.with_overrides(doc.get("screen", {})))
+                       screen=base.screen.with_overrides(doc.get("screen", {})),
+                       sensors=_merge(base.sensors, doc.get("sensors", {}), "sensors"),
+                       mounting=parse_mountings(doc.get("mounting", {})))
         except (TypeError, ValueError) as exc:
             raise ConfigError(str(exc)) from None
 
@@ -113,7 +131,7 @@ class MonitorConfig:
     def to_toml(self) -> str:
         """The settings as TOML (the screen table lists only what differs from Table 1)."""
         out = []
-        for name in ("pipeline", "decision", "alerts"):
+        for name in ("pipeline", "decision", "alerts", "sensors"):
             out.append(f"[{name}]")
             out += [f"{k} = {_toml_value(v)}" for k, v in asdict(getattr(self, name)).items()]
             out.append("")
@@ -123,6 +141,8 @@ class MonitorConfig:
         if diff:
             out.append("[screen]")
             out += [f"{k} = {_toml_value(v)}" for k, v in diff.items()]
+            out.append("")
+        out += mountings_to_toml(self.mounting)
         return "\n".join(out) + "\n"
 
 

@@ -1,4 +1,4 @@
-"""The pipeline: CentroidBlocks in, feature objects and alerts out. No I/O.
+"""The pipeline: CentroidBlocks or AccelBlocks in, feature objects and alerts out. No I/O.
 
 One :class:`Pipeline` serves many screens; each gets its own
 :class:`~monitor.pipeline.screen.ScreenPipeline` on first sight. Per block:
@@ -35,7 +35,7 @@ from ..diagnosis.commissioning import Commissioning
 from ..diagnosis.estimator import ModelEstimator
 from ..errors import InvalidBlock
 from ..physics.model import ScreenModel
-from ..records import Alert, CentroidBlock, Features, Output  # noqa: F401 (Features: the doctest)
+from ..records import Alert, Block, CentroidBlock, Features, Output  # noqa: F401 (Features: the doctest)
 from .config import MonitorConfig
 from .screen import ScreenPipeline
 from .snapshot import ScreenSnapshot
@@ -75,7 +75,7 @@ class Pipeline:
     def __contains__(self, screen_id: object) -> bool:
         return screen_id in self._screens
 
-    def update(self, block: CentroidBlock) -> list[Output]:
+    def update(self, block: Block) -> list[Output]:
         """Process one valid block; raises :class:`~monitor.errors.InvalidBlock` for out-of-order or
         repeated ones (they change nothing)."""
         st = self._screens.get(block.screen_id)
@@ -84,6 +84,12 @@ class Pipeline:
                 raise InvalidBlock("too_many_screens", f"already {MAX_SCREENS} screens; {block.screen_id!r} refused")
             st = self._screens[block.screen_id] = self._new_screen(block.screen_id, block.fs)
         return st.update(block)
+
+    def fused(self, screen_id: str) -> CentroidBlock | None:
+        """The centroid motion the last block of an accelerometer screen was fused into (m, rad at the
+        design frequency; None: a CentroidBlock screen, or the good sensors cannot observe six motions)."""
+        st = self._screens.get(screen_id)
+        return None if st is None else st.fused
 
     def reject(self, reason: str, detail: str, screen_id: str | None = None) -> None:
         """Count (and log, sparingly) a refused block."""

@@ -8,6 +8,7 @@ ellipses, and the paper's location and Eq. 13 health (judged windows only).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from ..physics.model import ellipse_slope
 from ..records import Features
 from .diagnoser import Diagnosis
 
-__all__ = ["build_features", "finite_or_none"]
+__all__ = ["build_features", "blind_features", "finite_or_none"]
 
 
 def finite_or_none(v: float | None) -> float | None:
@@ -28,7 +29,8 @@ def finite_or_none(v: float | None) -> float | None:
 
 
 def build_features(screen_id: str, time: float, amp: WindowAmplitudes, diag: Diagnosis,
-                   baseline: Baseline, commissioning: str = "") -> Features:
+                   baseline: Baseline, commissioning: str = "", sensors: Mapping[str, str] | None = None,
+                   disagreement: Mapping[str, float] | None = None) -> Features:
     """The feature object of one hop ending at ``time`` (UNIX s).
 
     σ_h and the evidence are scaled by the fit's Birge ratio, so a fit that the model
@@ -63,4 +65,19 @@ def build_features(screen_id: str, time: float, amp: WindowAmplitudes, diag: Dia
         evidence=opt(est.evidence / scale if est else None), location_margin=opt(diag.margin),
         noise_rms={c: float(v) for c, v in zip(CHANNELS, np.sqrt(amp.var * amp.samples / 4))},
         baseline=baseline.source, as_built_deviation=opt(deviation), misfit=opt(est.misfit if est else None),
-        commissioning=commissioning)
+        commissioning=commissioning, sensors=dict(sensors or {}), sensor_disagreement=_ratios(disagreement))
+
+
+def _ratios(disagreement: Mapping[str, float] | None) -> dict[str, float]:
+    return {k: round(v, 4) for k, v in (disagreement or {}).items() if math.isfinite(v)}
+
+
+def blind_features(screen_id: str, time: float, reason: str, baseline: Baseline, sensors: Mapping[str, str],
+                   disagreement: Mapping[str, float]) -> Features:
+    """An ``unknown`` hop of an accelerometer screen whose good sensors cannot observe the six motions."""
+    return Features(
+        screen_id=screen_id, time=time, state=State.UNKNOWN, reason=reason, frequency_hz=None, pp={}, phasor={},
+        delta_theta_z_pp=None, slope_theta_x_theta_z=None, slope_theta_y_theta_z=None, location=None, side=None,
+        health=None, health_sigma=None, health_paper=None, location_paper=None, mass_factor=None,
+        mass_factor_sigma=None, force_scale=None, force_scale_sigma=None, evidence=None, location_margin=None,
+        noise_rms={}, baseline=baseline.source, sensors=dict(sensors), sensor_disagreement=_ratios(disagreement))

@@ -16,17 +16,22 @@ import logging
 import math
 from collections.abc import Callable
 
+import numpy as np
+
+from ..constants import AlertKind
 from ..diagnosis.alerts import SpringFaultTracker
 from ..diagnosis.as_built import Window
 from ..diagnosis.baseline import Baseline
 from ..diagnosis.commissioning import Commissioning
 from ..diagnosis.estimator import ModelEstimator
 from ..dsp.demod import Demodulator
-from ..dsp.window import WindowAmplitudes, amplitudes
-from ..records import Alert, CentroidBlock, Features, Output
+from ..dsp.window import WindowAmplitudes, amplitudes, referred_from_design
+from ..errors import InvalidBlock
+from ..records import AccelBlock, Alert, Block, CentroidBlock, Features, Output
+from .accel import AccelFrontEnd
 from .config import MonitorConfig
 from .diagnoser import Diagnoser, Diagnosis
-from .features import build_features
+from .features import blind_features, build_features
 from .hop import HopClock
 from .sequencer import Sequencer
 from .snapshot import ScreenSnapshot
@@ -57,7 +62,10 @@ class ScreenPipeline:
         self.estimator, self.model_baseline = estimator, model_baseline or baseline
         self.t_ref: float | None = None  # UNIX time of sample k = 0
         self.latest: Features | None = None
-        self.active: dict[str, Alert] = {}
+        self.active: dict[str, Alert] = {}  # by kind (sensor_fault: by kind and sensor)
+        self.front: AccelFrontEnd | None = None  # an accelerometer screen's fusion
+        self.fused: CentroidBlock | None = None  # the last AccelBlock, fused
+        self._blind_next = -math.inf  # when the next unknown hop of a blind accelerometer screen is due
 
     def _demodulator(self, fs: float) -> Demodulator:
         ps = self.cfg.pipeline
@@ -69,21 +77,55 @@ class ScreenPipeline:
         self.hops.reset()
         self.diagnoser.reset()
 
-    def update(self, block: CentroidBlock) -> list[Output]:
+    def update(self, block: Block) -> list[Output]:
         """Process one valid block of this screen; raises ``InvalidBlock`` for a misplaced one."""
+        accel = isinstance(block, AccelBlock)
+        if self.sequencer.blocks and accel != (self.front is not None):
+            raise InvalidBlock("mixed_input", f"{self.screen_id} sends {'CentroidBlocks' if accel else 'AccelBlocks'}; "
+                                              "one screen has one kind of input")
         adm = self.sequencer.update(block)
         if adm.new_rate:
             self.demod = self._demodulator(block.fs)
         if adm.new_rate or adm.restart:
             self.reset_signal()
         out: list[Output] = [*self._track(adm.alerts)]
+        if isinstance(block, AccelBlock):
+            data = self._fuse(block, adm.new_rate or adm.restart, out)
+            if data is None:
+                return out + self._blind(block.t_end)
+        else:
+            data = block.data
         if self.demod.k == 0:
             self.t_ref = block.t0
         t_ref = block.t0 if self.t_ref is None else self.t_ref
-        for end in self.demod.update(block.data):
+        for end in self.demod.update(data):
             if self.hops.update(end):
                 out += self._hop(t_ref + end.t_end)
         return out
+
+    def _fuse(self, block: AccelBlock, restart: bool, out: list[Output]) -> np.ndarray | None:
+        """The block's fused motion (None: blind); sensor alerts go to ``out``."""
+        if self.front is None:
+            self.front = AccelFrontEnd(self.screen_id, block.fs, self.cfg)
+        elif restart:
+            self.front.restart(block.fs)
+        got = self.front.update(block)
+        out += self._track(got.alerts)
+        self.fused = got.block
+        if got.left_out or got.block is None:  # what the window holds was seen with that sensor
+            self.reset_signal()
+        return None if got.block is None else got.block.data
+
+    def _blind(self, time: float) -> list[Output]:
+        """An unknown hop every ``hop_s`` while the good sensors cannot observe the six motions."""
+        if time < self._blind_next:
+            return []
+        self._blind_next = time + self.cfg.pipeline.hop_s
+        assert self.front is not None
+        f = self.latest = blind_features(self.screen_id, time, self.front.blind, self.baseline,
+                                         self.front.status(), self.front.ratios)
+        self.summary.update(f)
+        return [f]
 
     def mark_stale(self) -> list[Alert]:
         return self._track(self.sequencer.mark_stale())
@@ -91,17 +133,21 @@ class ScreenPipeline:
     def _track(self, alerts: list[Alert]) -> list[Alert]:
         """Keep the active alert of each kind; returns ``alerts``."""
         for a in alerts:
+            k = f"{a.kind}:{a.location}" if a.kind == AlertKind.SENSOR_FAULT else str(a.kind)
             if a.active:
-                self.active[a.kind] = a
+                self.active[k] = a
             else:
-                self.active.pop(a.kind, None)
+                self.active.pop(k, None)
         return alerts
 
     def _hop(self, time: float) -> list[Output]:
         amp = amplitudes(self.hops.rolling, self.demod.res)
+        if self.front is not None:  # fused displacements are exact at the design frequency
+            amp = referred_from_design(amp, self.cfg.screen.drive_hz)
         diag = self.diagnoser.update(amp, self.baseline.calibration)
         progress = self.learner.progress() if self.learner is not None else ""
-        f = self.latest = build_features(self.screen_id, time, amp, diag, self.baseline, progress)
+        sensors = (self.front.status(), self.front.ratios) if self.front is not None else ({}, {})
+        f = self.latest = build_features(self.screen_id, time, amp, diag, self.baseline, progress, *sensors)
         self.summary.update(f)
         dec = diag.decision
         alerts = self._track(self.tracker.update(time, dec.state, dec.location, dec.health))

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 from ..constants import AlertKind, Level
 from ..errors import InvalidBlock
-from ..records import Alert, CentroidBlock
+from ..records import Alert, Block
 
 __all__ = ["Sequencer", "Admission", "SequenceCounts", "RESYNC_BLOCKS"]
 
@@ -75,7 +75,7 @@ class Sequencer:
         return SequenceCounts(self.blocks, self.samples, self.gaps, self.stale, self.stale_raised,
                               self.t_first, self.fs)
 
-    def update(self, block: CentroidBlock) -> Admission:
+    def update(self, block: Block) -> Admission:
         """Admit one block; raises ``InvalidBlock`` for a repeated or out-of-order one."""
         adm = Admission()
         tol = 0.5 / block.fs
@@ -99,7 +99,7 @@ class Sequencer:
         self.samples += block.n
         return adm
 
-    def _behind(self, block: CentroidBlock) -> None:
+    def _behind(self, block: Block) -> None:
         if block.seq == self.last_seq:
             raise InvalidBlock("repeated_seq", f"seq {block.seq} at t0 {block.t0:.3f} was accepted already")
         self.behind += 1

@@ -1,0 +1,136 @@
+"""Accelerometers into the six centroid motions, block by block, and how far each sensor disagrees.
+
+Per block of one screen: each sensor's readings are corrected for its mounting
+(:class:`~monitor.dsp.mounting.Mounting`), gravity and offsets are removed by a
+2nd-order Butterworth high-pass (``highpass_hz``, well below the running
+frequency; its state runs on across blocks, so block boundaries leave no
+trace), and the sensors in the good set are fused by rigid-body least squares
+(:mod:`~monitor.physics.rigid_body`). For the sensor check, each sensor is also
+predicted from the others (the good set without it) and the energies of the
+miss and of the prediction are kept: :class:`Disagreement`.
+
+The fused accelerations leave as displacements at the design frequency ω_d,
+``q = −a / ω_d²`` divided by the high-pass's gain there: exact at ω_d, and the
+pipeline refers the running frequency's phasor back by ``(ω_d/ω)²``
+(:func:`~monitor.dsp.window.amplitudes`). The high-pass turns every channel by
+the same few degrees, which the diagnosis does not see (no phase reference).
+
+>>> import numpy as np
+>>> from monitor.physics.rigid_body import design
+>>> r = np.array([[2.2, 0.2, 1.5], [2.2, 0.2, -1.5], [-2.2, 0.2, 1.5], [-2.2, 0.2, -1.5]])
+>>> t = np.arange(2000) / 1000.0
+>>> q = np.outer([20.0, 18.0, 0.0, 0.0, 0.0, 1.4], np.sin(2 * np.pi * 16 * t))
+>>> a = (design(r) @ q).reshape(4, 3, -1) + np.array([0.0, -9.81, 0.0])[:, None]   # gravity too
+>>> f = Fusion(1000.0, 16.0, highpass_hz=1.0)
+>>> clean = f.clean(("fl", "fr", "dl", "dr"), r, a, {})
+>>> good = {"fl", "fr", "dl", "dr"}
+>>> x = f.fuse(clean, good)[:, 1000:] * -(2 * np.pi * 16) ** 2     # back to m/s², after the settling
+>>> np.round(np.ptp(x, axis=1), 2).tolist(), {k: round(v.ratio, 3) for k, v in f.misses(clean, good).items()}
+([40.0, 36.0, 0.0, 0.0, 0.0, 2.8], {'fl': 0.0, 'fr': 0.0, 'dl': 0.0, 'dr': 0.0})
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Set
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
+
+from .mounting import Mounting
+from ..physics.rigid_body import design, fusion_matrix, observes_all
+
+__all__ = ["Fusion", "Disagreement"]
+
+NO_MOUNTING = Mounting()
+
+
+@dataclass(frozen=True)
+class Disagreement:
+    """One sensor over one block: energy of its reading minus what the others predict, of the
+    prediction and of the reading itself (m²/s⁴ · samples); ``ratio`` = √(miss ÷ predicted)."""
+
+    miss: float
+    predicted: float
+    own: float
+
+    @property
+    def ratio(self) -> float:
+        return math.sqrt(self.miss / self.predicted) if self.predicted > 0 else math.inf if self.miss > 0 else 0.0
+
+
+class Fusion:
+    """The fusion of one screen's sensors at sampling rate ``fs`` (Hz); ``drive_hz``: the design speed."""
+
+    def __init__(self, fs: float, drive_hz: float, highpass_hz: float = 1.0):
+        self.sos = butter(2, highpass_hz, "highpass", fs=fs, output="sos")
+        self._zi0 = sosfilt_zi(self.sos)  # (sections, 2): steady state for a unit step
+        gain = abs(sosfreqz(self.sos, worN=[drive_hz], fs=fs)[1][0])
+        self.to_displacement = -1.0 / (2 * math.pi * drive_hz) ** 2 / gain
+        self._state: dict[str, np.ndarray] = {}  # per sensor: (sections, 3, 2) filter state
+        self._matrices: dict[tuple[str, ...], np.ndarray | None] = {}
+        self._positions: dict[str, tuple[float, ...]] = {}
+
+    def reset(self) -> None:
+        """Forget the filters (start, gap, new rate): the next block starts them afresh."""
+        self._state.clear()
+
+    def clean(self, names: tuple[str, ...], positions: np.ndarray, data: np.ndarray,
+              mountings: Mapping[str, Mounting]) -> dict[str, np.ndarray]:
+        """One block's readings ``data`` (N, 3, n) m/s² of sensors ``names`` at ``positions`` (N, 3) m,
+        corrected and high-passed: name -> (3, n) m/s² in the screen's axes."""
+        self._learn_positions(names, positions)
+        return {name: self._highpass(name, mountings.get(name, NO_MOUNTING).correct(raw))
+                for name, raw in zip(names, data)}
+
+    def fuse(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> np.ndarray | None:
+        """(6, n) centroid displacements at the design frequency from the good sensors (None: they
+        cannot observe all six motions)."""
+        use = tuple(n for n in clean if n in good)
+        f = self._matrix(use)
+        return None if f is None else self.to_displacement * (f @ np.concatenate([clean[n] for n in use]))
+
+    def misses(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> dict[str, Disagreement]:
+        """Each sensor against the prediction of the other good ones (all others, when the good ones
+        cannot observe the six motions); sensors left without redundancy are not in the result."""
+        use = tuple(n for n in clean if n in good)
+        return self._misses(clean, use if self._matrix(use) is not None else tuple(clean))
+
+    def _learn_positions(self, names: tuple[str, ...], positions: np.ndarray) -> None:
+        for name, pos in zip(names, positions):
+            p = tuple(pos.tolist())
+            if self._positions.get(name) != p:  # a new sensor, or one moved: new matrices
+                self._positions[name] = p
+                self._matrices.clear()
+                self._state.pop(name, None)
+
+    def _highpass(self, name: str, x: np.ndarray) -> np.ndarray:
+        zi = self._state.get(name)
+        if zi is None:  # start in the steady state of the first sample: offsets leave no transient
+            zi = self._zi0[:, None, :] * x[None, :, :1]
+        y, self._state[name] = sosfilt(self.sos, x, axis=-1, zi=zi)
+        return y
+
+    def _matrix(self, use: tuple[str, ...]) -> np.ndarray | None:
+        """The fusion matrix of sensors ``use`` (in that order), None when they cannot see 6 DOF."""
+        key = tuple(sorted(use))
+        if key not in self._matrices:
+            pos = np.array([self._positions[n] for n in key]).reshape(-1, 3)
+            self._matrices[key] = fusion_matrix(pos) if observes_all(pos) else None
+        f = self._matrices[key]
+        if f is None or key == use:
+            return f
+        order = np.concatenate([3 * key.index(n) + np.arange(3) for n in use])  # columns in the order of use
+        return f[:, np.argsort(order)]
+
+    def _misses(self, clean: Mapping[str, np.ndarray], use: tuple[str, ...]) -> dict[str, Disagreement]:
+        out = {}
+        for name, x in clean.items():
+            others = tuple(sorted(n for n in use if n != name))
+            f = self._matrix(others)
+            if f is None:
+                continue  # no redundancy left to judge this sensor by
+            pred = design(np.array([self._positions[name]])) @ (f @ np.concatenate([clean[n] for n in others]))
+            out[name] = Disagreement(float(np.sum((x - pred) ** 2)), float(np.sum(pred**2)), float(np.sum(x**2)))
+        return out

@@ -1,0 +1,94 @@
+"""The accelerometer front end of one screen: AccelBlocks in, fused CentroidBlocks and sensor alerts out.
+
+Per block: :class:`~monitor.dsp.fusion.Fusion` corrects and high-passes every
+sensor and predicts each from the others; the
+:class:`~monitor.diagnosis.sensor_check.SensorJudge` updates the good set; the
+good sensors are fused into the six centroid motions (displacements at the
+design frequency), which go on through the pipeline like a CentroidBlock. A
+sensor left out raises ``sensor_fault`` (``location``: its name; level
+``warning``), taken back it clears; when the good sensors no longer observe all
+six motions every active sensor fault goes to ``alarm`` and the screen is
+``unknown`` with that reason.
+"""
+
+from __future__ import annotations
+
+from ..constants import AlertKind, Level
+from ..diagnosis.sensor_check import Change, SensorJudge
+from ..dsp.fusion import Fusion
+from ..records import AccelBlock, Alert, CentroidBlock
+from .config import MonitorConfig
+
+__all__ = ["AccelFrontEnd", "Fronted"]
+
+
+class Fronted:
+    """What one AccelBlock gave: the fused block (None: cannot observe 6 DOF), alerts, whether a
+    sensor was left out (the analysis restarts without it)."""
+
+    __slots__ = ("block", "alerts", "left_out")
+
+    def __init__(self, block: CentroidBlock | None, alerts: list[Alert], left_out: bool):
+        self.block, self.alerts, self.left_out = block, alerts, left_out
+
+
+class AccelFrontEnd:
+    """Fusion and the sensor check of one screen at sampling rate ``fs`` (Hz)."""
+
+    def __init__(self, screen_id: str, fs: float, cfg: MonitorConfig):
+        self.screen_id, self.cfg = screen_id, cfg
+        self.mountings = cfg.mountings_of(screen_id)
+        self.fusion = Fusion(fs, cfg.screen.drive_hz, cfg.sensors.highpass_hz)
+        self.judge = SensorJudge(cfg.sensors, fs)
+        self.active: dict[str, Alert] = {}  # sensor name -> its active sensor_fault
+        self.blind = ""  # why the good sensors cannot observe the six motions ("" when they can)
+        self.ratios: dict[str, float] = {}  # each sensor's last disagreement (relative RMS)
+
+    def restart(self, fs: float) -> None:
+        """A gap, resync or new rate: filters start afresh; verdicts stand."""
+        if fs != self.judge.fs:
+            self.fusion = Fusion(fs, self.cfg.screen.drive_hz, self.cfg.sensors.highpass_hz)
+            self.judge.fs = fs
+        self.fusion.reset()
+        self.judge.reset()
+
+    def update(self, b: AccelBlock) -> Fronted:
+        clean = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
+        misses = self.fusion.misses(clean, self.judge.good)
+        self.ratios.update({k: d.ratio for k, d in misses.items()})
+        changes = self.judge.update(b.names, misses, b.n)
+        disp = self.fusion.fuse(clean, self.judge.good)
+        alerts = [self._alert(b.t_end, c) for c in changes]
+        blind = "" if disp is not None else self._blind_reason(b.names)
+        if bool(blind) != bool(self.blind):
+            alerts += self._relevel(b.t_end, Level.ALARM if blind else Level.WARNING, blind)
+        self.blind = blind
+        block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
+        return Fronted(block, alerts, any(not c.good for c in changes))
+
+    def status(self) -> dict[str, str]:
+        """Each sensor seen: ``ok`` or why it is left out."""
+        return {**{n: "ok" for n in sorted(self.judge.good)}, **self.judge.bad}
+
+    def _blind_reason(self, names: tuple[str, ...]) -> str:
+        good = sorted(n for n in names if n in self.judge.good)
+        return (f"sensors: {', '.join(good) or 'none'} left of {len(names)}; the six motions need three good "
+                "sensors not on one line")
+
+    def _alert(self, time: float, c: Change) -> Alert:
+        if c.good:
+            self.active.pop(c.name, None)
+            return Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, False, c.name, None, None,
+                         f"sensor {c.name} agrees with the others again: back in the fusion")
+        a = self.active[c.name] = Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, True, c.name,
+                                        None, None, f"sensor {c.name} {c.reason}: left out of the fusion")
+        return a
+
+    def _relevel(self, time: float, level: Level, blind: str) -> list[Alert]:
+        out = []
+        for name, a in self.active.items():
+            why = f"; {blind}: the screen cannot be diagnosed" if blind else "; the others observe all six motions"
+            self.active[name] = Alert(self.screen_id, time, a.kind, level, True, name, None, None,
+                                      a.message.split(";")[0] + why)
+            out.append(self.active[name])
+        return out
