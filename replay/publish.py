@@ -18,6 +18,6 @@ def republish(session: zenoh.Session, paths: Sequence[str | Path], speed: float 
     with PacedPublisher(session, speed) as out:
         for path in paths:
             for msg in RecordingReader(path):
-                if msg.topic.endswith("/centroid"):
+                if msg.topic.endswith(("/centroid", "/accel")):  # what sensors publish
                     out.put(msg.topic, msg.log_time_ns / 1e9, msg.data)
     return out.delivery

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import cast
 
 from ..io.contract import DEFAULT_PREFIX
+from ..physics.accelerometers import Layout, default_layout, parse_layout
 from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
@@ -42,7 +43,14 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
 
 def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
-    """The simulated screens: a fleet file, or one scenario per ``--screen``."""
+    """The simulated screens: a fleet file, or one scenario per ``--screen``; ``--accel``: all of them
+    seen through that accelerometer layout."""
+    scenarios = _scenarios(args)
+    layout = _layout(args.accel) if getattr(args, "accel", None) else None
+    return [replace(sc, accel=layout) for sc in scenarios] if layout else scenarios
+
+
+def _scenarios(args: argparse.Namespace) -> list[Scenario]:
     if args.fleet:
         try:
             text = Path(args.fleet).read_text(encoding="utf-8")
@@ -62,6 +70,18 @@ def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
     as_built = {} if args.as_built is None else {"as_built": args.as_built}
     return [scenario_from({**base, "screen_id": sid, "seed": args.seed + i,
                            **{k: v + i for k, v in as_built.items()}}) for i, sid in enumerate(ids)]
+
+
+def _layout(path: str) -> Layout:
+    """``--accel``: ``corners`` (four sensors at (±2.2, 0.2, ±1.5) m) or a layout TOML file."""
+    if path == "corners":
+        return default_layout()
+    try:
+        return parse_layout(Path(path).read_text(encoding="utf-8"), path)
+    except OSError as exc:
+        raise MonitorError(f"--accel {path}: cannot read it ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise MonitorError(f"--accel {path}: not UTF-8 text") from None
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -177,6 +197,8 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
                    help="an as-built screen drawn from SEED (tolerances of springs, inertia, exciter, sensors; "
                         "material on a deck); several --screen get SEED, SEED+1, ...")
     p.add_argument("--speed-wander", type=number(lo=0, hi=0.049), help="slow random exciter-speed variation, fraction (e.g. 0.006)")
+    p.add_argument("--accel", metavar="LAYOUT", help="accelerometers as mounted instead of the centroid: a layout TOML "
+                   "(README: Accelerometers) or 'corners' (four at the side plates' corners); AccelBlocks on <id>/accel")
 
 
 def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

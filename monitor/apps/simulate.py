@@ -6,7 +6,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..io.contract import DEFAULT_PREFIX, encode_block, key
+from ..io.codec import encode, leaf_of
+from ..io.contract import DEFAULT_PREFIX, key
 from ..io.recorder import Recorder
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
@@ -28,7 +29,7 @@ def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Pat
         for sc in scenarios:
             rec.metadata("scenario", sc.metadata())
         for b in simulate_fleet(model, list(scenarios)):
-            rec.write(key(prefix, b.screen_id, "centroid"), b.t0, encode_block(b), sequence=b.seq)
+            rec.write(key(prefix, b.screen_id, leaf_of(b)), b.t0, encode(b), sequence=b.seq)
             n += 1
     return n
 

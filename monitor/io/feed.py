@@ -12,18 +12,19 @@ from collections.abc import Callable
 
 from ..errors import InvalidBlock
 from ..pipeline.core import Pipeline
-from ..records import CentroidBlock, Output
-from .contract import parse_block
+from ..records import Block, CentroidBlock, Output
+from .codec import parse
 
-__all__ = ["feed", "OnReject"]
+__all__ = ["feed", "analysed", "OnReject"]
 
-OnReject = Callable[[str, CentroidBlock | None], None]  # (reason, the parsed block if it parsed)
+OnReject = Callable[[str, Block | None], None]  # (reason, the parsed block if it parsed)
 
 
 def feed(pipeline: Pipeline, payload: bytes | str, key_screen: str | None = None,
-         not_after: float | None = None,
-         on_reject: OnReject | None = None) -> tuple[CentroidBlock | None, list[Output]]:
-    """Parse and process one payload: (the accepted block or None, outputs).
+         not_after: float | None = None, on_reject: OnReject | None = None,
+         leaf: str = "centroid") -> tuple[Block | None, list[Output]]:
+    """Parse and process one payload that came on a key ending in ``leaf`` (``centroid``,
+    ``accel``, or a daemon's ``rejected``/``rejected_accel``): (the accepted block or None, outputs).
 
     ``key_screen`` is the screen id of the key the payload came on; the payload must
     name the same. ``not_after``: a live monitor's limit on t0 (UNIX s; later is
@@ -33,7 +34,7 @@ def feed(pipeline: Pipeline, payload: bytes | str, key_screen: str | None = None
     """
     block = None
     try:
-        block = parse_block(payload)
+        block = parse(leaf, payload)
         if key_screen is not None and block.screen_id != key_screen:
             raise InvalidBlock("id_mismatch", f"payload says {block.screen_id!r}, key says {key_screen!r}")
         if not_after is not None and block.t0 > not_after:
@@ -45,3 +46,9 @@ def feed(pipeline: Pipeline, payload: bytes | str, key_screen: str | None = None
         if on_reject is not None:
             on_reject(exc.reason, block)
         return None, []
+
+
+def analysed(pipeline: Pipeline, block: Block) -> CentroidBlock | None:
+    """The centroid motion an accepted block was analysed as: the block itself, or an AccelBlock's
+    fusion (None while its good sensors cannot observe the six motions)."""
+    return block if isinstance(block, CentroidBlock) else pipeline.fused(block.screen_id)

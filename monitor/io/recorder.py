@@ -18,10 +18,11 @@ from typing import BinaryIO, Protocol
 
 from mcap.writer import CompressionType, Writer
 
-from ..records import Alert, Output
+from ..records import Alert, CentroidBlock, Output
+from .contract import encode_block
 from .schemas import BY_LEAF
 
-__all__ = ["Recorder", "Writes", "record_outputs", "LOG_TOPIC", "ns"]
+__all__ = ["Recorder", "Writes", "record_outputs", "record_fused", "LOG_TOPIC", "ns"]
 
 LOG_TOPIC = "monitor/log"
 LIBRARY = "vibscreen-monitor"
@@ -161,3 +162,9 @@ def record_outputs(rec: Writes, prefix: str, outputs: Iterable[Output]) -> None:
             rec.write_alert(f"{prefix}/{o.screen_id}/alerts", o)
         else:
             rec.write(f"{prefix}/{o.screen_id}/features", o.time, json.dumps(o.to_dict()).encode())
+
+
+def record_fused(rec: Writes, prefix: str, block: CentroidBlock) -> None:
+    """An AccelBlock's fusion under ``<prefix>/<id>/fused`` (a CentroidBlock: replay and plots show it;
+    replay analyses the ``/accel`` channel it came from, never this one)."""
+    rec.write(f"{prefix}/{block.screen_id}/fused", block.t0, encode_block(block), sequence=block.seq)

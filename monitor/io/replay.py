@@ -1,7 +1,9 @@
 """Offline replay: MCAP recordings through the daemon's own pipeline, as fast as the CPU allows.
 
 Any recording works whose channels end in ``/centroid`` and carry CentroidBlocks
-(JSON), whoever wrote it. Several files are one stream, in the order given
+(JSON), or end in ``/accel`` and carry AccelBlocks, whoever wrote it; an
+AccelBlock goes through the same fusion and sensor check as in the daemon, and
+``on_block`` sees its fusion (a daemon's ``/fused`` channel is never read back). Several files are one stream, in the order given
 (rotated files of a daemon). The screen id comes from the topic
 (``…/<id>/centroid``) and must match the payload's. Blocks the daemon rejected
 were never recorded, except those refused as out of order (on ``…/<id>/rejected``:
@@ -22,12 +24,15 @@ from ..pipeline.core import Pipeline
 from ..pipeline.stage import BaselineStore
 from ..pipeline.snapshot import ScreenSnapshot
 from ..records import Alert, CentroidBlock, Features, Output
-from .feed import feed
+from .feed import analysed, feed
 from .reader import RecordingReader
 
-__all__ = ["replay", "ReplayResult", "FileReport", "CENTROID_SCHEMAS"]
+__all__ = ["replay", "ReplayResult", "FileReport", "BLOCK_SCHEMAS"]
 
-CENTROID_SCHEMAS = {"", "vibscreen.CentroidBlock"}
+BLOCK_SCHEMAS = {  # the channels replay reads, by topic leaf, and the schemas they may carry
+    "centroid": {"", "vibscreen.CentroidBlock"}, "rejected": {"", "vibscreen.CentroidBlock"},
+    "accel": {"", "vibscreen.AccelBlock"}, "rejected_accel": {"", "vibscreen.AccelBlock"},
+}
 
 
 @dataclass
@@ -97,18 +102,19 @@ def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_
     reader = RecordingReader(path)
     rep = FileReport(path)
     for i, msg in enumerate(reader):
-        if not msg.topic.endswith(("/centroid", "/rejected")) or msg.schema not in CENTROID_SCHEMAS:
-            continue  # /rejected: blocks the daemon refused as out of order (they count toward a resync)
         parts = msg.topic.rsplit("/", 2)
+        if msg.schema not in BLOCK_SCHEMAS.get(parts[-1], ()):
+            continue  # rejected: blocks the daemon refused as out of order (they count toward a resync)
         sid = parts[-2] if len(parts) == 3 else None
         if len(parts) == 3:
             result.prefix = parts[0]
-        block, outputs = feed(result.pipeline, msg.data, sid)
+        block, outputs = feed(result.pipeline, msg.data, sid, leaf=parts[-1])
         if block is None:
             continue
         rep.blocks += 1
-        if on_block is not None:
-            on_block(msg.topic, block, msg.data)
+        shown = analysed(result.pipeline, block)
+        if on_block is not None and shown is not None:
+            on_block(msg.topic, shown, msg.data)
         for o in outputs:
             if isinstance(o, Features):
                 result.features.append(o)

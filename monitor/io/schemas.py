@@ -74,6 +74,24 @@ CENTROID_BLOCK: dict[str, Any] = {
     "required": ["screen_id", "seq", "t0", "fs", *CHANNELS],
 }
 
+_AXES = {"ax": _ARRAY, "ay": _ARRAY, "az": _ARRAY}
+ACCEL_BLOCK: dict[str, Any] = {
+    "title": "vibscreen.AccelBlock",
+    "description": "Triaxial accelerometers as mounted; sample i at t0 + i/fs. Positions m, accelerations m/s².",
+    "type": "object",
+    "properties": {
+        "screen_id": {"type": "string"},
+        "seq": {"type": "integer"},
+        "t0": {"type": "number"},
+        "fs": {"type": "number"},
+        "sensors": {"type": "array", "items": {
+            "type": "object",
+            "properties": {"name": {"type": "string"}, "position": {**_ARRAY, "minItems": 3, "maxItems": 3}, **_AXES},
+            "required": ["name", "position", *_AXES]}},
+    },
+    "required": ["screen_id", "seq", "t0", "fs", "sensors"],
+}
+
 ALERT = dataclass_schema(Alert, "vibscreen.Alert")
 FEATURES = dataclass_schema(Features, "vibscreen.Features", required=["screen_id", "time", "state"],
                             description="One analysis hop of one screen (see README, 'Feature fields').")
@@ -97,6 +115,9 @@ FOXGLOVE_LOG: dict[str, Any] = {
 BY_LEAF: dict[str, tuple[str, dict[str, Any]]] = {
     "centroid": ("vibscreen.CentroidBlock", CENTROID_BLOCK),
     "rejected": ("vibscreen.CentroidBlock", CENTROID_BLOCK),  # refused blocks that count toward a resync
+    "accel": ("vibscreen.AccelBlock", ACCEL_BLOCK),
+    "rejected_accel": ("vibscreen.AccelBlock", ACCEL_BLOCK),
+    "fused": ("vibscreen.CentroidBlock", CENTROID_BLOCK),  # an AccelBlock's fusion (m, rad at the design speed)
     "features": ("vibscreen.Features", FEATURES),
     "alerts": ("vibscreen.Alert", ALERT),
     "log": ("foxglove.Log", FOXGLOVE_LOG),

@@ -24,7 +24,8 @@ import zenoh
 
 from ..io.baseline_store import BaselineFiles
 from ..io.contract import key, screen_of_key
-from ..io.recorder import record_outputs
+from ..io.codec import LEAVES, REJECTED
+from ..io.recorder import record_fused, record_outputs
 from ..io.rotating import RotatingRecorder
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
@@ -70,7 +71,7 @@ class Monitor:
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
         p = self.opts.prefix
-        self._sub = session.declare_subscriber(f"{p}/*/centroid", self._on_sample)
+        self._subs = [session.declare_subscriber(f"{p}/*/{leaf}", self._on_sample) for leaf in LEAVES]
         self._queryable = session.declare_queryable(f"{p}/*/status", self._on_query)
         self._commission = session.declare_queryable(f"{p}/*/commission", lambda q: answer_commission(self, q))
         self._recorder_watch = RecorderWatch(self.recorder) if self.recorder else None
@@ -78,7 +79,7 @@ class Monitor:
         self._start_worker(restart=False)
         threading.Thread(target=watchdog, args=(self._stop, lambda: self._worker.is_alive(), self._start_worker),
                          name="monitor-watchdog", daemon=True).start()
-        log.info("monitoring %s/*/centroid%s", p, f", recording to {self.opts.record_dir}" if self.recorder else "")
+        log.info("monitoring %s/*/centroid and %s/*/accel%s", p, p, f", recording to {self.opts.record_dir}" if self.recorder else "")
 
     # --- zenoh threads: keep these tiny -----------------------------------
     def _on_sample(self, sample: zenoh.Sample) -> None:
@@ -160,7 +161,7 @@ class Monitor:
         with self._lock:
             got = ingest(self.pipeline, self.opts.prefix, k, payload, self.opts.max_ahead_s)
         if self.recorder and (b := got.behind) is not None:  # replay feeds these to its sequencer too
-            self.recorder.write(k.rsplit("/", 1)[0] + "/rejected", b.t0, payload, b.seq)
+            self.recorder.write(k.rsplit("/", 1)[0] + "/" + REJECTED[got.leaf], b.t0, payload, b.seq)
         if got.block is None or got.screen_id is None:
             return
         self.counters.accepted += 1
@@ -168,8 +169,11 @@ class Monitor:
         try:
             if self.recorder:  # the recorder fits seq into MCAP's uint32 sequence field
                 self.recorder.write(k, got.block.t0, payload, sequence=got.block.seq)
+                if got.analysed is not None and got.analysed is not got.block:
+                    record_fused(self.recorder, self.opts.prefix, got.analysed)
         finally:  # outputs are published whatever the recorder does
-            self._to_sinks("on_block", k, got.block, payload)
+            if got.analysed is not None:
+                self._to_sinks("on_block", k, got.analysed, payload)
             self._emit(got.outputs)
 
     def _emit(self, outputs: Sequence[Output]) -> None:
@@ -230,7 +234,8 @@ class Monitor:
         """Undeclare, drain what was received (for at most ``drain_s``), then finish the recording."""
         if self._stop.is_set():
             return
-        self._sub.undeclare()
+        for sub in self._subs:
+            sub.undeclare()
         self._queryable.undeclare()
         self._commission.undeclare()
         self._stop_by = time.monotonic() + drain_s

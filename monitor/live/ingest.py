@@ -29,9 +29,10 @@ import zenoh
 
 from ..errors import ConfigError
 from ..io.contract import MAX_PAYLOAD_BYTES, screen_of_key
-from ..io.feed import feed
+from ..io.codec import LEAVES
+from ..io.feed import analysed, feed
 from ..pipeline.core import Pipeline
-from ..records import Alert, CentroidBlock, Output
+from ..records import Alert, Block, CentroidBlock, Output
 
 __all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of", "check_limits"]
 
@@ -69,28 +70,32 @@ class Oversized(bytes):
 @dataclass
 class Ingested:
     screen_id: str | None
-    block: CentroidBlock | None = None  # accepted
+    leaf: str = "centroid"  # the key's last segment: centroid or accel
+    block: Block | None = None  # accepted
+    analysed: CentroidBlock | None = None  # the centroid motion it was analysed as (an AccelBlock: fused)
     outputs: list[Output] = field(default_factory=list)
-    behind: CentroidBlock | None = None  # refused as out of order: counts toward a resync
+    behind: Block | None = None  # refused as out of order: counts toward a resync
 
 
 def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s: float) -> Ingested:
     """One payload from key ``k`` through the pipeline (the caller holds its lock); never raises."""
-    got = Ingested(screen_of_key(prefix, k, "centroid"))
+    leaf = k.rsplit("/", 1)[-1]
+    got = Ingested(screen_of_key(prefix, k, leaf) if leaf in LEAVES else None, leaf)
     sid = got.screen_id
     if sid is None:
-        pipeline.reject("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid")
+        pipeline.reject("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid or {prefix}/<id>/accel")
         return got
     if isinstance(payload, Oversized):
         pipeline.reject("too_large", f"{payload!r}, never decoded", sid)
         return got
 
-    def on_reject(reason: str, block: CentroidBlock | None) -> None:
+    def on_reject(reason: str, block: Block | None) -> None:
         if reason == "out_of_order":
             got.behind = block
 
     try:
-        got.block, got.outputs = feed(pipeline, payload, sid, time.time() + max_ahead_s, on_reject)
+        got.block, got.outputs = feed(pipeline, payload, sid, time.time() + max_ahead_s, on_reject, leaf)
+        got.analysed = None if got.block is None else analysed(pipeline, got.block)
     except Exception:  # noqa: BLE001 - a bug must not take the daemon down
         pipeline.reject("internal_error", "pipeline failed on this block", sid)
         log.exception("pipeline failed on a block of %s", sid)

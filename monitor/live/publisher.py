@@ -8,7 +8,8 @@ from collections.abc import Sequence
 
 import zenoh
 
-from ..io.contract import DEFAULT_PREFIX, encode_block, key
+from ..io.codec import encode, leaf_of
+from ..io.contract import DEFAULT_PREFIX, key
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate_fleet
@@ -104,5 +105,5 @@ def stream(session: zenoh.Session, model: ScreenModel, scenarios: Sequence[Scena
         for b in simulate_fleet(model, list(scenarios)):
             if stop is not None and stop.is_set():
                 break
-            out.put(key(prefix, b.screen_id, "centroid"), b.t_end, encode_block(b))
+            out.put(key(prefix, b.screen_id, leaf_of(b)), b.t_end, encode(b))
     return out.delivery

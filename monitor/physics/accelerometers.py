@@ -124,13 +124,13 @@ def _sensor(s: Any, source: str) -> SensorSpec:
     unknown = sorted(set(s) - {"name", "position", "euler_deg", "sensitivity", "offset", "fault", "fault_onset_s"})
     if unknown:
         raise ScenarioError(f"{where}: unknown key(s): {', '.join(unknown)}")
-    vec = {}
+    vec: dict[str, tuple[float, float, float]] = {}
     for key, default, unit in (("position", None, "m"), ("euler_deg", [0, 0, 0], "degrees"),
                                ("sensitivity", [1, 1, 1], "ratio"), ("offset", [0, 0, 0], "m/s²")):
         v = s.get(key, default)
         if not isinstance(v, list) or len(v) != 3 or not all(_number(x) for x in v):
             raise ScenarioError(f"{where}: {key} must be 3 numbers ({unit}), got {v!r}")
-        vec[key] = tuple(float(x) for x in v)
+        vec[key] = (float(v[0]), float(v[1]), float(v[2]))
     fault, onset = s.get("fault", ""), s.get("fault_onset_s", 0.0)
     if not isinstance(fault, str) or not FAULTS.fullmatch(fault):
         raise ScenarioError(f"{where}: fault must be dead, missing, loose, flip:AXIS, swap:AXES, gain:G or "
@@ -138,8 +138,8 @@ def _sensor(s: Any, source: str) -> SensorSpec:
     if not _number(onset) or onset < 0:
         raise ScenarioError(f"{where}: fault_onset_s must be a number >= 0 (s), got {onset!r}")
     rot = Rotation.from_euler("xyz", vec["euler_deg"], degrees=True).as_matrix()
-    return SensorSpec(s["name"], vec["position"], vec["sensitivity"],  # type: ignore[arg-type]
-                      tuple(tuple(float(x) for x in row) for row in rot), vec["offset"], fault, float(onset))  # type: ignore[arg-type]
+    rows = tuple((float(r[0]), float(r[1]), float(r[2])) for r in rot)
+    return SensorSpec(s["name"], vec["position"], vec["sensitivity"], rows, vec["offset"], fault, float(onset))
 
 
 def _number(v: Any) -> bool:
