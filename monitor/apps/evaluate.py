@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..constants import GROUPS
+from ..physics.accelerometers import Layout
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from ..physics.simulator import simulate
 from ..pipeline.config import MonitorConfig
@@ -67,11 +68,13 @@ def grid(quick: bool = False, noise_um: float = DEFAULT_NOISE_UM, seed: int = 0)
     return cases
 
 
-def run_case(case: Case, duration_s: float = 24.0, config: MonitorConfig | None = None) -> Outcome:
+def run_case(case: Case, duration_s: float = 24.0, config: MonitorConfig | None = None,
+             layout: Layout | None = None) -> Outcome:
+    """One case through a fresh pipeline; ``layout``: seen through those accelerometers."""
     p = Pipeline(config)
     sc = Scenario(screen_id="eval", duration_s=duration_s, fault_group=case.group, fault_health=case.health,
                   mass=case.load, force=case.force, drive_hz=p.model.params.drive_hz * case.speed,
-                  noise_um=case.noise_um, seed=case.seed)
+                  noise_um=case.noise_um, seed=case.seed, accel=layout)
     for b in simulate(p.model, sc):
         p.update(b)
     s = p.summary("eval")

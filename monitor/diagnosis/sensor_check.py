@@ -1,18 +1,26 @@
 """Which accelerometers to trust: each is judged by how well the others predict it.
 
-Every ``judge_s`` of samples the :class:`SensorJudge` takes each sensor's
-disagreement with the rigid-body motion of the others
-(:class:`~monitor.dsp.fusion.Disagreement`, summed over the blocks): the
-worst good sensor above ``max_disagreement`` is left out (one per verdict, since
-a bad sensor also spoils the prediction of the good ones); a left-out sensor is
-taken back after ``agree_intervals`` verdicts in a row below ``agree_again``. A
-sensor missing from a block is left out at once. While the screen hardly moves
-(predicted motion below ``min_motion``) nothing is judged.
+Every ``judge_s`` of samples the :class:`SensorJudge` weighs the evidence
+(:class:`Evidence`, summed over the blocks): the suspect is the good sensor
+without which the others fit one rigid motion best (and, where several do
+equally well, as sensors on one plane do for the axis normal to it, the one
+without which the screen rocks least: a screen's rocking is a few per cent of
+its main motion); it is left out when the others then predict it worse than
+``max_disagreement`` (relative RMS). A sensor that reads almost nothing while
+the others move is left out as dead without any of this. One per
+verdict: a bad sensor spoils every set it is in, so it is found by leaving it
+out, never by how badly it predicts the others. A left-out sensor is taken back
+after ``agree_intervals`` verdicts in a row in which the good ones predict it
+better than ``agree_again``. A sensor missing from a block is left out at once.
+While the screen hardly moves (below ``min_motion``) nothing is judged.
 
 >>> from monitor.dsp.fusion import Disagreement
 >>> j = SensorJudge(SensorSettings(judge_s=1.0, settle_s=0.0), fs=100.0)
->>> ok, dead = Disagreement(0.01, 400.0, 400.0), Disagreement(400.0, 400.0, 0.0)
->>> j.update(("a", "b", "c", "d"), {"a": ok, "b": ok, "c": ok, "d": dead}, 100)
+>>> fit, bad = Disagreement(0.01, 400.0, 400.0), Disagreement(300.0, 400.0, 400.0)
+>>> ev = Evidence(bad, {"a": bad, "b": bad, "c": bad, "d": fit},
+...               {"a": fit, "b": fit, "c": fit, "d": Disagreement(400.0, 400.0, 0.0)},
+...               {"a": 0.9, "b": 0.9, "c": 0.9, "d": 0.01}, {"a": 400.0, "b": 400.0, "c": 400.0, "d": 0.1})
+>>> j.update(("a", "b", "c", "d"), ev, 100)
 [Change(name='d', good=False, reason='reads almost no motion (dead or disconnected)')]
 >>> sorted(j.good), j.bad
 (['a', 'b', 'c'], {'d': 'reads almost no motion (dead or disconnected)'})
@@ -27,7 +35,7 @@ from dataclasses import dataclass, field
 from ..dsp.fusion import Disagreement
 from ..errors import ConfigError
 
-__all__ = ["SensorSettings", "SensorJudge", "Change"]
+__all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence"]
 
 
 @dataclass(frozen=True)
@@ -62,12 +70,29 @@ class Change:
     reason: str  # why it was left out ("" when taken back)
 
 
+@dataclass(frozen=True)
+class Evidence:
+    """One block's evidence on the sensors of one screen."""
+
+    full: Disagreement | None  # the good sensors' fit to one rigid motion
+    without: Mapping[str, Disagreement]  # per good sensor: the fit of the other good ones
+    predicted: Mapping[str, Disagreement]  # per sensor: its miss against the good ones without it
+    rocking: Mapping[str, float]  # per good sensor: how much the others' motion rocks
+    level: Mapping[str, float]  # per sensor: energy of its (corrected, high-passed) reading
+
+
 @dataclass
-class _Tally:
+class _Sum:
     miss: float = 0.0
     predicted: float = 0.0
     own: float = 0.0
-    agreed: int = 0  # verdicts in a row below agree_again (a left-out sensor)
+
+    def add(self, d: Disagreement) -> None:
+        self.miss, self.predicted, self.own = self.miss + d.miss, self.predicted + d.predicted, self.own + d.own
+
+    @property
+    def ratio(self) -> float:
+        return Disagreement(self.miss, self.predicted, self.own).ratio
 
 
 @dataclass
@@ -78,7 +103,9 @@ class SensorJudge:
     fs: float
     good: set[str] = field(default_factory=set)
     bad: dict[str, str] = field(default_factory=dict)  # left out: name -> why
-    _tally: dict[str, _Tally] = field(default_factory=dict)
+    ratios: dict[str, float] = field(default_factory=dict)  # each sensor's last verdict: relative RMS miss
+    _agreed: dict[str, int] = field(default_factory=dict)  # a left-out sensor's verdicts in a row below agree_again
+    _sums: dict[tuple[str, str], _Sum] = field(default_factory=dict)  # (what, sensor) -> energies
     _n: int = 0
     _settle: int = 0
 
@@ -90,55 +117,79 @@ class SensorJudge:
         self._settle = int(self.settings.settle_s * self.fs)
         self.reset_sums()
 
-    def update(self, present: tuple[str, ...], misses: Mapping[str, Disagreement], n: int) -> list[Change]:
+    def reset_sums(self) -> None:
+        """Start the next verdict's sums."""
+        self._n = 0
+        self._sums.clear()
+
+    def update(self, present: tuple[str, ...], evidence: Evidence, n: int) -> list[Change]:
         """One block of ``n`` samples from sensors ``present``; returns the changes of the good set."""
         changes = [self._leave_out(name, "sends no data") for name in sorted(self.good - set(present))]
-        for name in present:
-            if name not in self.good and name not in self.bad:
-                self.good.add(name)  # a new sensor is trusted until it disagrees
-            self._tally.setdefault(name, _Tally())
+        self.good |= {name for name in present if name not in self.bad}  # a new sensor is trusted at first
+        if changes:
+            self.reset_sums()  # the sums were of another good set
         if self._settle > 0:
             self._settle -= n
             return changes
-        for name, d in misses.items():
-            t = self._tally[name]
-            t.miss, t.predicted, t.own = t.miss + d.miss, t.predicted + d.predicted, t.own + d.own
+        parts = [("without", evidence.without), ("predicted", evidence.predicted),
+                 ("full", {"": evidence.full} if evidence.full is not None else {})]
+        for what, by_name in parts:
+            for name, d in by_name.items():
+                self._sums.setdefault((what, name), _Sum()).add(d)
+        for what, values in (("rocking", evidence.rocking), ("level", evidence.level)):
+            for name, v in values.items():  # kept in the miss field
+                self._sums.setdefault((what, name), _Sum()).miss += v
         self._n += n
         if self._n >= self.settings.judge_s * self.fs:
             changes += self._verdict(present)
         return changes
 
     def _verdict(self, present: tuple[str, ...]) -> list[Change]:
-        s, n = self.settings, self._n
-        judged = {k: t for k, t in self._tally.items() if k in present and t.predicted > 0}
-        moving = bool(judged) and sorted(t.predicted / n for t in judged.values())[len(judged) // 2] >= s.min_motion**2
+        s, sums = self.settings, self._sums
+        predicted = {k: v for (what, k), v in sums.items() if what == "predicted" and k in present}
+        moving = bool(predicted) and sorted(v.predicted for v in predicted.values())[len(predicted) // 2] \
+            >= s.min_motion**2 * self._n
         changes = []
         if moving:
-            ratio = {k: Disagreement(t.miss, t.predicted, t.own).ratio for k, t in judged.items()}
-            worst = max((k for k in ratio if k in self.good), key=ratio.__getitem__, default=None)
-            if worst is not None and ratio[worst] > s.max_disagreement:
-                t = judged[worst]
-                why = ("reads almost no motion (dead or disconnected)" if t.own < 0.01 * t.predicted else
-                       f"disagrees with the rigid-body motion of the others by {ratio[worst]:.0%}")
-                changes.append(self._leave_out(worst, why))
-            for k in [k for k in self.bad if k in ratio]:
-                t = self._tally[k]
-                t.agreed = t.agreed + 1 if ratio[k] < s.agree_again else 0
-                if t.agreed >= s.agree_intervals:
+            self.ratios.update({k: v.ratio for k, v in predicted.items()})
+            changes += self._dead(present) or self._suspect(predicted)
+            for k in [k for k in self.bad if k in predicted]:
+                self._agreed[k] = self._agreed.get(k, 0) + 1 if predicted[k].ratio < s.agree_again else 0
+                if self._agreed[k] >= s.agree_intervals:
                     del self.bad[k]
                     self.good.add(k)
                     changes.append(Change(k, True, ""))
         self.reset_sums()
         return changes
 
-    def reset_sums(self) -> None:
-        """Start the next verdict's sums."""
-        self._n = 0
-        for t in self._tally.values():
-            t.miss = t.predicted = t.own = 0.0
+    def _dead(self, present: tuple[str, ...]) -> list[Change]:
+        """A good sensor reading under 1 % of the others' median energy: dead, whatever the geometry."""
+        level = {k: v.miss for (what, k), v in self._sums.items() if what == "level" and k in present}
+        if len(level) < 2:
+            return []
+        k = min((k for k in level if k in self.good), key=level.__getitem__, default=None)
+        others = sorted(v for name, v in level.items() if name != k)
+        if k is None or level[k] >= 0.01 * others[len(others) // 2]:
+            return []
+        return [self._leave_out(k, "reads almost no motion (dead or disconnected)")]
+
+    def _suspect(self, predicted: dict[str, _Sum]) -> list[Change]:
+        """The good sensor whose absence leaves the best rigid fit, if the rest predict it badly."""
+        without = {k: v for (what, k), v in self._sums.items() if what == "without" and k in self.good}
+        if not without:
+            return []  # too few good sensors to tell a bad one from the rest
+        best = min(v.ratio for v in without.values())
+        rock = {k: v.miss for (what, k), v in self._sums.items() if what == "rocking"}
+        ties = [k for k in without if without[k].ratio <= best + 0.5 * self.settings.agree_again]
+        k = min(ties, key=lambda name: rock.get(name, math.inf))
+        full = self._sums.get(("full", ""))
+        p = predicted.get(k)
+        if p is None or p.ratio <= self.settings.max_disagreement or (full and without[k].ratio >= full.ratio):
+            return []
+        return [self._leave_out(k, f"disagrees with the rigid-body motion of the others by {p.ratio:.0%}")]
 
     def _leave_out(self, name: str, why: str) -> Change:
         self.good.discard(name)
         self.bad[name] = why
-        self._tally.setdefault(name, _Tally()).agreed = 0
+        self._agreed[name] = 0
         return Change(name, False, why)

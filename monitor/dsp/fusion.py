@@ -5,9 +5,10 @@ Per block of one screen: each sensor's readings are corrected for its mounting
 2nd-order Butterworth high-pass (``highpass_hz``, well below the running
 frequency; its state runs on across blocks, so block boundaries leave no
 trace), and the sensors in the good set are fused by rigid-body least squares
-(:mod:`~monitor.physics.rigid_body`). For the sensor check, each sensor is also
-predicted from the others (the good set without it) and the energies of the
-miss and of the prediction are kept: :class:`Disagreement`.
+(:mod:`~monitor.physics.rigid_body`). For the sensor check it measures how far a
+set of sensors is from one rigid motion (:meth:`Fusion.residual`) and how well
+the others predict one sensor (:meth:`Fusion.prediction`), as energies of the
+miss and of the fit: :class:`Disagreement`.
 
 The fused accelerations leave as displacements at the design frequency ω_d,
 ``q = −a / ω_d²`` divided by the high-pass's gain there: exact at ω_d, and the
@@ -25,8 +26,8 @@ the same few degrees, which the diagnosis does not see (no phase reference).
 >>> clean = f.clean(("fl", "fr", "dl", "dr"), r, a, {})
 >>> good = {"fl", "fr", "dl", "dr"}
 >>> x = f.fuse(clean, good)[:, 1000:] * -(2 * np.pi * 16) ** 2     # back to m/s², after the settling
->>> np.round(np.ptp(x, axis=1), 2).tolist(), {k: round(v.ratio, 3) for k, v in f.misses(clean, good).items()}
-([40.0, 36.0, 0.0, 0.0, 0.0, 2.8], {'fl': 0.0, 'fr': 0.0, 'dl': 0.0, 'dr': 0.0})
+>>> np.round(np.ptp(x, axis=1), 2).tolist(), round(f.residual(clean, good).ratio, 6), f.prediction(clean, "fl", good).ratio < 1e-6
+([40.0, 36.0, 0.0, 0.0, 0.0, 2.8], 0.0, True)
 """
 
 from __future__ import annotations
@@ -91,11 +92,40 @@ class Fusion:
         f = self._matrix(use)
         return None if f is None else self.to_displacement * (f @ np.concatenate([clean[n] for n in use]))
 
-    def misses(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> dict[str, Disagreement]:
-        """Each sensor against the prediction of the other good ones (all others, when the good ones
-        cannot observe the six motions); sensors left without redundancy are not in the result."""
-        use = tuple(n for n in clean if n in good)
-        return self._misses(clean, use if self._matrix(use) is not None else tuple(clean))
+    def residual(self, clean: Mapping[str, np.ndarray], use: Set[str]) -> Disagreement | None:
+        """How far sensors ``use`` are from one rigid motion: the least-squares fit's miss (None: they
+        leave no redundancy, i.e. they cannot observe six motions with three readings to spare)."""
+        names = tuple(sorted(n for n in clean if n in use))
+        f = self._matrix(names) if len(names) >= 3 else None
+        if f is None:
+            return None
+        x = np.concatenate([clean[n] for n in names])
+        fit = design(np.array([self._positions[n] for n in names])) @ (f @ x)
+        return Disagreement(float(np.sum((x - fit) ** 2)), float(np.sum(fit**2)), float(np.sum(x**2)))
+
+    def rocking(self, clean: Mapping[str, np.ndarray], use: Set[str]) -> float | None:
+        """How much the motion sensors ``use`` see rocks: RMS of z, θx and θy (at the layout's lever arms)
+        ÷ RMS of x and y. A screen rocks little; a bad sensor taken as good makes it rock a lot."""
+        names = tuple(sorted(n for n in clean if n in use))
+        f = self._matrix(names)
+        if f is None:
+            return None
+        q = f @ np.concatenate([clean[n] for n in names])
+        pos = np.array([self._positions[n] for n in names])
+        lever_x, lever_z = np.sqrt(np.mean(pos[:, 0] ** 2)), np.sqrt(np.mean(pos[:, 2] ** 2))
+        rock = np.sum(q[2] ** 2) + lever_z**2 * np.sum(q[3] ** 2) + lever_x**2 * np.sum(q[4] ** 2)
+        return float(np.sqrt(rock / max(float(np.sum(q[0] ** 2 + q[1] ** 2)), 1e-300)))
+
+    def prediction(self, clean: Mapping[str, np.ndarray], name: str, use: Set[str]) -> Disagreement | None:
+        """Sensor ``name`` against the motion the sensors ``use`` (without it) see; None: they cannot
+        observe six motions."""
+        others = tuple(sorted(n for n in clean if n in use and n != name))
+        f = self._matrix(others)
+        if f is None:
+            return None
+        pred = design(np.array([self._positions[name]])) @ (f @ np.concatenate([clean[n] for n in others]))
+        x = clean[name]
+        return Disagreement(float(np.sum((x - pred) ** 2)), float(np.sum(pred**2)), float(np.sum(x**2)))
 
     def _learn_positions(self, names: tuple[str, ...], positions: np.ndarray) -> None:
         for name, pos in zip(names, positions):
@@ -122,15 +152,4 @@ class Fusion:
         if f is None or key == use:
             return f
         order = np.concatenate([3 * key.index(n) + np.arange(3) for n in use])  # columns in the order of use
-        return f[:, np.argsort(order)]
-
-    def _misses(self, clean: Mapping[str, np.ndarray], use: tuple[str, ...]) -> dict[str, Disagreement]:
-        out = {}
-        for name, x in clean.items():
-            others = tuple(sorted(n for n in use if n != name))
-            f = self._matrix(others)
-            if f is None:
-                continue  # no redundancy left to judge this sensor by
-            pred = design(np.array([self._positions[name]])) @ (f @ np.concatenate([clean[n] for n in others]))
-            out[name] = Disagreement(float(np.sum((x - pred) ** 2)), float(np.sum(pred**2)), float(np.sum(x**2)))
-        return out
+        return f[:, order]

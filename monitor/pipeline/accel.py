@@ -13,8 +13,10 @@ six motions every active sensor fault goes to ``alarm`` and the screen is
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..constants import AlertKind, Level
-from ..diagnosis.sensor_check import Change, SensorJudge
+from ..diagnosis.sensor_check import Change, Evidence, SensorJudge
 from ..dsp.fusion import Fusion
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
@@ -42,7 +44,6 @@ class AccelFrontEnd:
         self.judge = SensorJudge(cfg.sensors, fs)
         self.active: dict[str, Alert] = {}  # sensor name -> its active sensor_fault
         self.blind = ""  # why the good sensors cannot observe the six motions ("" when they can)
-        self.ratios: dict[str, float] = {}  # each sensor's last disagreement (relative RMS)
 
     def restart(self, fs: float) -> None:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
@@ -54,9 +55,7 @@ class AccelFrontEnd:
 
     def update(self, b: AccelBlock) -> Fronted:
         clean = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
-        misses = self.fusion.misses(clean, self.judge.good)
-        self.ratios.update({k: d.ratio for k, d in misses.items()})
-        changes = self.judge.update(b.names, misses, b.n)
+        changes = self.judge.update(b.names, self._evidence(clean), b.n)
         disp = self.fusion.fuse(clean, self.judge.good)
         alerts = [self._alert(b.t_end, c) for c in changes]
         blind = "" if disp is not None else self._blind_reason(b.names)
@@ -65,6 +64,21 @@ class AccelFrontEnd:
         self.blind = blind
         block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         return Fronted(block, alerts, any(not c.good for c in changes))
+
+    def _evidence(self, clean: dict[str, np.ndarray]) -> Evidence:
+        good, f = self.judge.good & set(clean), self.fusion
+        full = f.residual(clean, good)
+        without = {k: d for k in good if (d := f.residual(clean, good - {k})) is not None}
+        ref = good if full is not None else set(clean)  # too few good ones: each is judged by all the others
+        predicted = {k: d for k in clean if (d := f.prediction(clean, k, ref - {k})) is not None}
+        rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
+        level = {k: float(np.sum(x**2)) for k, x in clean.items()}
+        return Evidence(full, without, predicted, rocking, level)
+
+    @property
+    def ratios(self) -> dict[str, float]:
+        """Each sensor's last disagreement with the others (relative RMS)."""
+        return self.judge.ratios
 
     def status(self) -> dict[str, str]:
         """Each sensor seen: ``ok`` or why it is left out."""
