@@ -103,6 +103,7 @@ def live_monitor(record_dir, config=None, on_alert=None, sinks=(), **options):
     with zenoh.open(zenoh_config(listen=[loopback(port)])) as session:
         opts = DaemonOptions(record_dir=record_dir, **options)
         mon = Monitor(session, config or MonitorConfig(), opts, on_alert=on_alert, sinks=sinks)
+        mon.endpoint = loopback(port)  # where a test's own processes connect
         try:
             with client(port) as s:
                 yield mon, s

@@ -20,6 +20,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     if args.as_built:
         return _evaluate_as_built(args)
+    if args.accel:
+        from .evaluate_accel import evaluate_accel, format_accel
+
+        shown = progress_printer("evaluate --accel: runs") if sys.stderr.isatty() else None
+        res = evaluate_accel(args.quick, args.sensitivity_error, args.duration, args.jobs,
+                             MonitorConfig.load(args.config), shown)
+        print(json.dumps(res, indent=2) if args.json else format_accel(res))
+        return 0
     result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config))
     print(json.dumps(result, indent=2) if args.json else format_text(result))
     return 0
@@ -66,6 +74,10 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--as-built", action="store_true",
                    help="as-built screens: commissioning, then faults (see README); with --quick a corner of it")
     p.add_argument("--seeds", type=integer(lo=1), default=20, help="with --as-built: as-built screens drawn (default 20)")
+    p.add_argument("--accel", action="store_true", help="the accelerometer path beside the centroid path, and "
+                   "sensor faults (four corner sensors; see README)")
+    p.add_argument("--sensitivity-error", type=number(lo=0, hi=0.2), default=0.003,
+                   help="with --accel: sensitivities drawn within +-this per axis (default 0.003, calibrated)")
     p.set_defaults(func=cmd_evaluate)
 
 
