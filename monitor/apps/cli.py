@@ -1,4 +1,4 @@
-"""``python -m monitor``: paper | simulate | run | commission | demo | evaluate | bench.
+"""``python -m monitor``: paper | simulate | run | commission | status | watch | demo | evaluate | bench.
 
 Each command parses its options, calls the library and prints; errors end as
 one line ``error: ...`` with exit code 2 (:func:`~monitor.apps.cli_common.run_main`).
@@ -24,6 +24,7 @@ from ..errors import MonitorError
 from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
 from .cli_checks import add_checks
 from .security_config import add_security_config
+from .status import add_status
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 
 __all__ = ["main", "build_parser", "scenarios_from_args"]
@@ -257,6 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
     add_checks(sub)
     _add_commission(sub)
+    add_status(sub)
     add_security_config(sub)
     return ap
 

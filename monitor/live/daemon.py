@@ -34,7 +34,7 @@ from ..records import Alert, Features, Output
 from .commission import answer_commission
 from .options import Counters, DaemonOptions
 from .sinks import Sink
-from .supervise import MONITOR_ID, RecorderWatch, discard_backlog, health, watchdog
+from .supervise import MONITOR_ID, RecorderWatch, data_age, discard_backlog, health, watchdog
 from .ingest import AlertBudget, ByteQueue, check_limits, ingest, payload_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
@@ -112,7 +112,7 @@ class Monitor:
                       "sink_errors": c.sink_errors, "published": dict(c.published),
                       "rejected": dict(self.pipeline.rejected)}
             daemon.update(health(c.worker_last_run, c.worker_restarts, self.recorder))
-            return [{**self.pipeline.status(i), "monitor": daemon} for i in ids]
+            return [{**self.pipeline.status(i), **data_age(self._last_arrival, i), "monitor": daemon} for i in ids]
 
     def _to_sinks(self, method: str, *args: Any) -> None:
         for sink in self.sinks:

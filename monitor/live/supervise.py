@@ -13,7 +13,7 @@ from ..constants import AlertKind, Level
 from ..io.rotating import RotatingRecorder
 from ..records import Alert
 
-__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "health"]
+__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "health", "data_age"]
 
 log = logging.getLogger("monitor.daemon")
 MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
@@ -61,3 +61,10 @@ def health(worker_last_run: float, worker_restarts: int, rec: RotatingRecorder |
     return {"worker_last_run": round(worker_last_run, 3), "worker_restarts": worker_restarts,
             "recording": bool(rec and rec.recording), "recorder_errors": rec.errors if rec else 0,
             "recorder_dropped": rec.dropped if rec else 0}
+
+
+def data_age(last_arrival: dict[str, float], screen_id: str) -> dict[str, float | None]:
+    """The status reply's ``data_age_s``: seconds since the monitor accepted this screen's last block,
+    by its own monotonic clock (whatever the sensor's clock says); null before the first."""
+    last = last_arrival.get(screen_id)
+    return {"data_age_s": None if last is None else round(time.monotonic() - last, 3)}
