@@ -47,8 +47,8 @@ def ask_status(session: zenoh.Session, key_expr: str, timeout: float) -> tuple[l
 
 def _nobody(args: argparse.Namespace, errors: list[str]) -> str:
     why = f" (errors: {'; '.join(errors)})" if errors else ""
-    seen = f" and has it seen screen {args.screen}" if args.screen else ""
-    return f"no monitor answered on {_key(args)} within {args.timeout:g} s{why}: is it running{seen}?"
+    seen = f"screen {args.screen}" if args.screen else "a screen"
+    return f"no status on {_key(args)} within {args.timeout:g} s{why}: is the monitor running, and has it seen {seen}?"
 
 
 def _table(replies: list[str]) -> str:
