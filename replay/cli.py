@@ -8,7 +8,6 @@ import json
 import logging
 import sys
 import time
-from pathlib import Path
 
 from monitor.apps.argtypes import (Parser, check_folder, check_inputs, check_output, integer, number, screen_id,
                                    write_atomic)
@@ -66,13 +65,12 @@ def commission_parser() -> argparse.ArgumentParser:
 
 
 def run_commission(args: argparse.Namespace) -> int:
-    from monitor.apps.cli_common import progress_printer
-
     from .commission import commission
+    from .replay import terminal_progress
 
     check_inputs(args.files)
     check_folder(args.state_dir, "--state-dir")
-    show = progress_printer("commission") if sys.stderr.isatty() else None
+    show = terminal_progress("commission")
     results = commission(args.files, args.state_dir, MonitorConfig.load(args.config), args.screen, show)
     for r in results:
         print(f"{r.screen_id}: {r.message}" + (f" -> {r.path}" if r.path else ""))
@@ -99,7 +97,7 @@ def check_plots(directory: str, force: bool) -> None:
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    from .replay import progress_bar, replay
+    from .replay import replay, terminal_progress
     from .report import json_lines, nothing_usable, text_report
 
     check_inputs(args.files)
@@ -115,16 +113,13 @@ def run_replay(args: argparse.Namespace) -> int:
 
         capture = SignalCapture()
         on_block, on_outputs = capture.on_block, capture.on_outputs
-    big = sum(Path(f).stat().st_size for f in args.files if Path(f).exists()) > 4 << 20
-    show = progress_bar("replay") if big and not args.quiet and sys.stderr.isatty() else None
+    show = None if args.quiet else terminal_progress("replay")
     store = None
     if args.state_dir:
         from monitor.io.baseline_store import BaselineFiles
 
         store = BaselineFiles(args.state_dir, read_only=True)
     result = replay(args.files, cfg, on_block, on_outputs, show, store)
-    if show:
-        print(file=sys.stderr)
     empty = nothing_usable(result)
     if empty is not None:
         print(f"error: {empty}", file=sys.stderr)
@@ -149,6 +144,7 @@ def run_replay(args: argparse.Namespace) -> int:
 
 
 def run_tune(args: argparse.Namespace) -> int:
+    from .replay import terminal_progress
     from .tune import CannotTune, format_tuning, json_safe, load, plot_tradeoff, recording_paths, tune
 
     started = time.monotonic()
@@ -156,7 +152,7 @@ def run_tune(args: argparse.Namespace) -> int:
     out = check_output(args.out, "--out", [*args.recordings, *paths], args.force)
     png = check_output(args.png, "--png", [*args.recordings, *paths, out], args.force)
     cfg = MonitorConfig.load(args.config)
-    screens, notes = load(paths, cfg)
+    screens, notes = load(paths, cfg, terminal_progress("tune"))
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
     try:

@@ -32,7 +32,7 @@ class Commissioned:
 
 def commission(paths: Sequence[str | Path], state_dir: str | Path, config: MonitorConfig | None = None,
                screens: Sequence[str] | None = None,
-               progress: Callable[[int, int], None] | None = None) -> list[Commissioned]:
+               progress: Callable[[int, int, str], None] | None = None) -> list[Commissioned]:
     """Commission every screen of ``paths`` (or only ``screens``); save what was learned in ``state_dir``."""
     cfg = config or MonitorConfig()
     cfg = replace(cfg, pipeline=replace(cfg.pipeline, baseline="learn"))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from monitor.apps.cli_common import progress_printer as progress_bar
+from monitor.apps.progress import terminal_progress
 from monitor.io.replay import FileReport, ReplayResult, replay
 
-__all__ = ["replay", "ReplayResult", "FileReport", "progress_bar"]
+__all__ = ["replay", "ReplayResult", "FileReport", "terminal_progress"]

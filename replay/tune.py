@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -53,11 +53,17 @@ class Screen:
     decisions: list[tuple[float, str, str | None, float | None]]  # (time, state, location, health)
 
 
-def load(recordings: Sequence[Path], config: MonitorConfig) -> tuple[list[Screen], list[str]]:
-    """Run each recording through the pipeline once; returns the labelled screens and notes."""
+def load(recordings: Sequence[Path], config: MonitorConfig,
+         progress: Callable[[int, int, str], None] | None = None) -> tuple[list[Screen], list[str]]:
+    """Run each recording through the pipeline once; returns the labelled screens and notes.
+    ``progress(bytes read, bytes of all the recordings, file name)`` as replay calls it."""
     screens, notes = [], []
-    for path in recordings:
-        result = replay([path], config)
+    sizes = [Path(p).stat().st_size for p in recordings]
+    for i, path in enumerate(recordings):
+        before = sum(sizes[:i])
+        shown = None if progress is None else (  # one recording's bytes as a share of all of them
+            lambda done, _, name, before=before: progress(before + done, sum(sizes), name))
+        result = replay([path], config, progress=shown)
         metas = {m["screen_id"]: m for f in result.files for m in f.scenarios if "screen_id" in m}
         for sid in result.screen_ids:
             if sid not in metas:

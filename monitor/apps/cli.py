@@ -24,6 +24,7 @@ from ..errors import MonitorError
 from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
 from .cli_checks import add_checks
 from .security_config import add_security_config
+from .progress import terminal_progress
 from .status import add_status
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 
@@ -96,7 +97,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         now = round(time.time(), 3)
         scenarios = [replace(s, t0=now) if s.t0 == Scenario.t0 else s for s in scenarios]
     if out is not None:
-        n = write_simulation(model, scenarios, out, args.prefix)
+        n = write_simulation(model, scenarios, out, args.prefix, terminal_progress("simulate"))
         print(f"wrote {n} blocks of {len(scenarios)} screen(s) to {args.out}", file=sys.stderr)
         return 0
     ids = ", ".join(sc.screen_id for sc in scenarios)

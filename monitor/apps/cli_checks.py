@@ -9,7 +9,7 @@ import time
 
 from ..physics.scenario import DEFAULT_NOISE_UM
 from .argtypes import integer, number
-from .cli_common import progress_printer
+from .progress import terminal_progress
 
 __all__ = ["add_checks"]
 
@@ -20,7 +20,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     if args.as_built:
         return _evaluate_as_built(args)
-    result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config))
+    result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config),
+                      terminal_progress("evaluate: cases"))
     print(json.dumps(result, indent=2) if args.json else format_text(result))
     return 0
 
@@ -31,7 +32,7 @@ def _evaluate_as_built(args: argparse.Namespace) -> int:
     started = time.monotonic()
     kw = dict(seeds=2, loads=(1.1,), healths=(0.5, 0.85), groups=("B", "D"), commissioning_s=120.0,
               fault_s=30.0, healthy_s=60.0) if args.quick else dict(seeds=args.seeds)
-    shown = progress_printer("evaluate --as-built: screens") if sys.stderr.isatty() else None
+    shown = terminal_progress("evaluate --as-built: screens")
     outcomes = evaluate_as_built(jobs=args.jobs, noise_um=args.noise, progress=shown, **kw)
     result = score_as_built(outcomes)
     result["grid"] = {"seeds": kw["seeds"], "quick": args.quick, "noise_um": args.noise,

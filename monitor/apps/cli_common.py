@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -23,7 +22,7 @@ if TYPE_CHECKING:
     from ..live.security import Security
 
 __all__ = ["add_zenoh_options", "session_from_args", "security_from_args", "open_session", "setup_logging",
-           "run_main", "progress_printer", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+           "run_main", "EXIT_USAGE", "EXIT_INTERRUPTED"]
 
 EXIT_USAGE = 2  # bad input, settings or files
 EXIT_INTERRUPTED = 130  # Ctrl-C
@@ -118,18 +117,3 @@ def run_main(command: Callable[[], int]) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-
-
-def progress_printer(label: str) -> Callable[[int, int], None]:
-    """A one-line progress bar with an estimate of the time left, on standard error."""
-    started = time.monotonic()
-
-    def show(done: int, total: int) -> None:
-        frac = done / total if total else 1.0
-        bar = "#" * int(30 * frac)
-        spent = time.monotonic() - started
-        eta = f", {spent * (1 - frac) / frac:4.0f} s left" if 0 < frac < 1 else ""
-        end = "\n" if frac >= 1 else ""
-        print(f"\r{label} [{bar:<30}] {100 * frac:5.1f} %{eta}   ", end=end, file=sys.stderr, flush=True)
-
-    return show

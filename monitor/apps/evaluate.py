@@ -15,7 +15,7 @@ import itertools
 import math
 import os
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -140,22 +140,33 @@ def format_table(result: dict[str, Any]) -> str:
 
 
 def evaluate(quick: bool = False, noise_um: float = DEFAULT_NOISE_UM, seed: int = 0, duration_s: float = 24.0,
-             jobs: int = 0, config: MonitorConfig | None = None) -> dict[str, Any]:
-    """Run the grid (``jobs`` worker processes, 0: one per core) and score it."""
+             jobs: int = 0, config: MonitorConfig | None = None,
+             progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+    """Run the grid (``jobs`` worker processes, 0: one per core) and score it; ``progress(cases done,
+    cases)`` after each case."""
     cases = grid(quick, noise_um, seed)
     cfg = config or MonitorConfig()
     t = time.monotonic()
     jobs = jobs or os.cpu_count() or 1
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
-            outcomes = list(ex.map(run_case, cases, itertools.repeat(duration_s), itertools.repeat(cfg),
-                                   chunksize=4))
+            outcomes = _collect(ex.map(run_case, cases, itertools.repeat(duration_s), itertools.repeat(cfg),
+                                       chunksize=4), len(cases), progress)
     else:
-        outcomes = [run_case(c, duration_s, cfg) for c in cases]
+        outcomes = _collect((run_case(c, duration_s, cfg) for c in cases), len(cases), progress)
     result = score(outcomes, cfg.alerts.warning)
     result["grid"] = {"cases": len(cases), "duration_s": duration_s, "noise_um": noise_um,
                       "seed": seed, "quick": quick, "wall_s": round(time.monotonic() - t, 1)}
     return result
+
+
+def _collect(runs: Iterable[Outcome], n: int, progress: Callable[[int, int], None] | None) -> list[Outcome]:
+    outcomes = []
+    for outcome in runs:
+        outcomes.append(outcome)
+        if progress is not None:
+            progress(len(outcomes), n)
+    return outcomes
 
 
 def format_text(result: dict[str, Any]) -> str:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -21,16 +21,21 @@ if TYPE_CHECKING:
 __all__ = ["write_simulation", "publish_live"]
 
 
-def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Path,
-                     prefix: str = DEFAULT_PREFIX) -> int:
-    """Simulate as fast as possible into one MCAP file; returns the number of blocks."""
-    n = 0
+def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Path, prefix: str = DEFAULT_PREFIX,
+                     progress: Callable[[float, float, str], None] | None = None) -> int:
+    """Simulate as fast as possible into one MCAP file; returns the number of blocks.
+    ``progress(screen-seconds written, screen-seconds in all, file name)`` every 50 blocks and at the end."""
+    n, done, total = 0, 0.0, sum(sc.duration_s for sc in scenarios)
     with Recorder(out, atomic=True) as rec:  # a crash never leaves a half file under the name
         for sc in scenarios:
             rec.metadata("scenario", sc.metadata())
         for b in simulate_fleet(model, list(scenarios)):
             rec.write(key(prefix, b.screen_id, leaf_of(b)), b.t0, encode(b), sequence=b.seq)
-            n += 1
+            n, done = n + 1, done + b.n / b.fs
+            if progress is not None and n % 50 == 0:
+                progress(done, total, out.name)
+    if progress is not None:
+        progress(total, total, out.name)
     return n
 
 

@@ -79,7 +79,7 @@ class ReplayResult:
 
 OnBlock = Callable[[str, CentroidBlock, bytes], None]
 OnOutputs = Callable[[list[Output]], None]
-Progress = Callable[[int, int], None]
+Progress = Callable[[int, int, str], None]  # (bytes read, bytes of all the files, the file's name)
 
 
 def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_block: OnBlock | None = None,
@@ -88,17 +88,24 @@ def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_
     """Run recordings through a fresh pipeline; outputs are collected and passed to ``on_outputs``.
 
     ``on_block(topic, block, payload)`` sees every accepted block; ``progress(bytes read,
-    file size)`` is called every 200 messages of a file; ``baselines``: commissioned
-    screens' learned baselines (with ``baseline = "learn"``).
+    bytes of all the files, file name)`` is called every 200 messages and at the end of each
+    file; ``baselines``: commissioned screens' learned baselines (with ``baseline = "learn"``).
     """
     result = ReplayResult(Pipeline(config, baselines=baselines))
-    for path in paths:
-        result.files.append(_replay_file(result, Path(path), on_block, on_outputs, progress))
+    sizes = [Path(p).stat().st_size for p in paths] if progress is not None else [0] * len(paths)
+    for i, path in enumerate(paths):
+        shown = None if progress is None else _overall(progress, sum(sizes[:i]), sum(sizes), Path(path).name)
+        result.files.append(_replay_file(result, Path(path), on_block, on_outputs, shown))
     return result
 
 
+def _overall(progress: Progress, before: int, total: int, name: str) -> Callable[[int, int], None]:
+    """A file's progress (bytes read, its size) as progress through all the files."""
+    return lambda done, size: progress(before + min(done, size), max(total, before + size), name)
+
+
 def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_outputs: OnOutputs | None,
-                 progress: Progress | None) -> FileReport:
+                 progress: Callable[[int, int], None] | None) -> FileReport:
     reader = RecordingReader(path)
     rep = FileReport(path)
     for i, msg in enumerate(reader):
@@ -124,6 +131,8 @@ def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_
             on_outputs(outputs)
         if progress is not None and i % 200 == 0:
             progress(reader.bytes_used, reader.file_size)
+    if progress is not None:
+        progress(reader.file_size, reader.file_size)
     rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error
     rep.loss = reader.loss()
     rep.scenarios = [values for name, values in reader.metadata if name == "scenario"]
