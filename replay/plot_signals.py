@@ -38,7 +38,8 @@ def signals_figure(sid: str, blocks: list[CentroidBlock], end: float, what: str,
     smooth = res.run(data, None)[0].real[:, start:]  # the pipeline's Kalman smoothing, warmed up before the span
     t, data = t[start:] - t_first, data[:, start:]
     fig = Figure(figsize=(13, 9), layout="constrained")
-    left, right = fig.subfigures(1, 2, width_ratios=(2.3, 1))  # each lays out its own panels
+    grid = fig.add_gridspec(1, 2, width_ratios=(2.3, 1))
+    left, right = fig.add_subfigure(grid[0]), fig.add_subfigure(grid[1])  # each lays out its own panels
     axes = left.subplots(6, 1, sharex=True)
     for ax, ch, raw, sm in zip(axes, CHANNELS, data, smooth):
         ax.plot(t, 1e3 * raw, lw=0.7, color="0.65", label="raw samples")
