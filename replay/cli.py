@@ -13,8 +13,11 @@ from pathlib import Path
 from monitor.apps.argtypes import (Parser, check_folder, check_inputs, check_output, integer, number, screen_id,
                                    write_atomic)
 from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
+from monitor.apps.dashboard_cli import add_http_option, open_dashboard
 from monitor.errors import MonitorError
 from monitor.pipeline.config import MonitorConfig
+
+from .dashboard import fan_out, serve_until_interrupted
 
 __all__ = ["main", "replay_parser", "tune_parser", "commission_parser", "EXIT_NOTHING"]
 
@@ -38,6 +41,7 @@ def replay_parser() -> argparse.ArgumentParser:
     p.add_argument("--publish", action="store_true", help="re-publish the blocks over Zenoh instead")
     p.add_argument("--speed", type=number(lo=0), default=1.0, help="with --publish: x real time (0: at once)")
     add_zenoh_options(p)
+    add_http_option(p)
     return p
 
 
@@ -107,14 +111,17 @@ def run_replay(args: argparse.Namespace) -> int:
     if args.plot:
         check_plots(args.plot, args.force)
     if args.publish:
+        if args.http:
+            raise MonitorError("--http shows replay's own analysis, not --publish (run the monitor with --http)")
         return run_publish(args)
     cfg = MonitorConfig.load(args.config)
-    on_block = on_outputs = capture = None
+    capture = None
     if args.plot:
         from .plots import SignalCapture
 
         capture = SignalCapture()
-        on_block, on_outputs = capture.on_block, capture.on_outputs
+    dash = open_dashboard(args.http, cfg, live=False) if args.http else None
+    on_block, on_outputs = fan_out([s for s in (capture, dash) if s is not None])
     big = sum(Path(f).stat().st_size for f in args.files if Path(f).exists()) > 4 << 20
     show = progress_bar("replay") if big and not args.quiet and sys.stderr.isatty() else None
     store = None
@@ -145,6 +152,8 @@ def run_replay(args: argparse.Namespace) -> int:
 
         for path in write_plots(result, capture, args.plot):
             print(f"wrote {path}", file=sys.stderr)
+    if dash is not None:
+        serve_until_interrupted(dash)
     return 0
 
 

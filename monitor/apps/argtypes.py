@@ -14,6 +14,7 @@ argparse.ArgumentTypeError: must be a finite number > 0, got 'nan'
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import math
 import os
 from collections.abc import Callable, Iterable
@@ -23,7 +24,7 @@ from typing import NoReturn
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "check_output", "check_inputs", "check_folder", "write_atomic",
+__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "http_address", "check_output", "check_inputs", "check_folder", "write_atomic",
            "LOG_LEVELS"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
@@ -95,6 +96,29 @@ def screen_id(text: str) -> str:
     if not valid_screen_id(text):
         raise argparse.ArgumentTypeError(f"a screen id is 1-64 of A-Z a-z 0-9 _ -, got {text!r}")
     return text
+
+
+def http_address(text: str) -> tuple[str, int]:
+    """HOST:PORT to serve on: an IP address or ``localhost`` (IPv6 in brackets), port 1-65535.
+
+    >>> http_address("127.0.0.1:8080"), http_address("[::1]:80"), http_address("localhost:9000")
+    (('127.0.0.1', 8080), ('::1', 80), ('localhost', 9000))
+    >>> http_address("8080")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be HOST:PORT, e.g. 127.0.0.1:8080 (an IP address or localhost, port 1-65535), got '8080'
+    """
+    host, sep, port = text.rpartition(":")
+    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host
+    try:
+        ok = sep == ":" and port.isdigit() and 1 <= int(port) <= 65535 and (
+            host == "localhost" or bool(ipaddress.ip_address(host)))
+    except ValueError:
+        ok = False
+    if not ok:
+        raise argparse.ArgumentTypeError(f"must be HOST:PORT, e.g. 127.0.0.1:8080 (an IP address or localhost, "
+                                         f"port 1-65535), got {text!r}")
+    return host, int(port)
 
 
 def check_inputs(paths: Iterable[str | Path], option: str = "files") -> list[Path]:

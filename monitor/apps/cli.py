@@ -23,6 +23,7 @@ from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from ..errors import MonitorError
 from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
 from .cli_checks import add_checks
+from .dashboard_cli import add_http_option, open_dashboard
 from .security_config import add_security_config
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 
@@ -139,7 +140,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration)
+    dash = open_dashboard(args.http, cfg, live=True) if args.http else None
+    try:
+        mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration,
+                    views=[lambda _mon: dash] if dash else [])
+    finally:
+        if dash:
+            dash.close()
     for line in mon.summary_lines():
         print(line)
     return 0
@@ -218,6 +225,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--max-queue-mb", type=float, default=256.0,
                    help="payload MB queued at most (default 256)")
     p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
+    add_http_option(p)
     p.set_defaults(func=cmd_run)
 
 
