@@ -72,7 +72,7 @@ class FleetView:
     def _screen(self, sid: str) -> _Screen | None:
         s = self._screens.get(sid)
         if s is None and len(self._screens) < self.max_screens:
-            s = self._screens[sid] = _Screen()
+            s = self._screens[sid] = _Screen(arrival=time.monotonic())
         return s
 
     def on_block(self, topic: str, block: CentroidBlock, payload: bytes) -> None:

@@ -5,7 +5,7 @@
   const summary = document.getElementById("summary");
   const empty = document.getElementById("empty");
   const monitorBox = document.getElementById("monitor-alerts");
-  const COLS = ["screen", "alert", "state", "location", "health (model ± σ)", "paper Eq. 13", "material load", "last data"];
+  const COLS = ["screen", "alert", "state", "location", "health (model ± σ)", "paper Eq. 13", "load (× nominal)", "last data"];
   let connected = false;
 
   function cell(tr, i, content, cls) {
@@ -29,7 +29,7 @@
     cell(tr, 3, VS.where(r.location, r.side));
     cell(tr, 4, VS.health(r), "num");
     cell(tr, 5, VS.pct(r.health_paper) + (r.location_paper ? " " + r.location_paper : ""), "num");
-    cell(tr, 6, r.mass_factor === null ? "–" : VS.num(r.mass_factor, 2) + " × nominal", "num");
+    cell(tr, 6, r.mass_factor === null ? "–" : VS.num(r.mass_factor, 2), "num");
     cell(tr, 7, VS.utc(r.last_data) + (live && r.age_s !== null ? " (" + VS.age(r.age_s) + ")" : ""), "num");
     return tr;
   }
