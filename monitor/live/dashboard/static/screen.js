@@ -19,13 +19,13 @@
   function makeCharts() {
     const tEl = $("trend");
     charts.trend = new uPlot({
-      width: width(tEl), height: 260, legend: { live: false }, scales: { x: { time: true }, h: { range: [0, 110] }, m: { range: [0, 2] } },
+      width: width(tEl), height: 260, legend: { live: false }, tzDate: (ts) => uPlot.tzDate(new Date(ts * 1e3), "Etc/UTC"), scales: { x: { time: true }, h: { range: [0, 110] }, m: { range: [0, 2] } },
       series: [{}, line("health %", COLORS.health, { scale: "h", width: 2 }),
         line("−2σ", COLORS.band, { scale: "h", width: 1 }), line("+2σ", COLORS.band, { scale: "h", width: 1 }),
         line("paper Eq. 13 %", COLORS.paper, { scale: "h" }), line("material load ×", COLORS.mass, { scale: "m" }),
         line("warning", COLORS.warning, { scale: "h", width: 1, dash: [6, 4] }),
         line("alarm", COLORS.alarm, { scale: "h", width: 1, dash: [6, 4] })],
-      axes: [{}, { scale: "h", label: "health %" }, { scale: "m", side: 1, label: "load ×", grid: { show: false } }],
+      axes: [{ label: "time (UTC)", space: 90, values: (u, ticks) => ticks.map((t) => new Date(t * 1e3).toISOString().slice(11, 19)) }, { scale: "h", label: "health %" }, { scale: "m", side: 1, label: "load ×", grid: { show: false } }],
     }, [[], [], [], [], [], [], [], []], tEl);
     for (const [key, chans, unit] of [["lin", ["x", "y", "z"], "mm"], ["rot", ["theta_x", "theta_y", "theta_z"], "mrad"]]) {
       const el = $("signals-" + key);
