@@ -157,3 +157,34 @@ def test_http_port_in_use_is_one_line(tmp_path):
         assert res.returncode == 2, res.stderr
         assert res.stderr.strip().splitlines()[-1] == f"error: --http 127.0.0.1:{port}: cannot listen there " \
                                                       "(Address already in use)"
+
+
+def test_text_from_data_is_shown_as_text(browser, model):  # noqa: F811
+    """An alert message and a reason full of markup appear literally; no element is made of them."""
+    from dataclasses import replace
+
+    from monitor.live.dashboard import start_dashboard
+    from monitor.pipeline.core import Pipeline
+    from monitor.physics.simulator import simulate
+    from monitor.records import Alert, Features
+
+    hostile = '<img src=x onerror="document.title=1"><script>document.title=2</script>'
+    server = start_dashboard(("127.0.0.1", 0))
+    try:
+        p = Pipeline(model=model)
+        for b in simulate(model, Scenario(screen_id="h", duration_s=24)):
+            server.on_block("screens/h/centroid", b, b"")
+            outs = p.update(b)
+            server.on_outputs([replace(o, reason=hostile) if isinstance(o, Features) else o for o in outs])
+        server.on_outputs([Alert("h", b.t_end, "spring_fault", "warning", True, "A", "feed", 0.85, hostile)])
+        tab = Page(browser)
+        tab.page.goto(f"{server.url}screen?id=h")
+        tab.page.wait_for_function(CHARTS_DRAWN, timeout=20_000)
+        assert hostile in tab.page.inner_text("#alerts") and hostile in tab.page.inner_text("#cards")
+        assert tab.page.query_selector("main img") is None and tab.page.query_selector("main script") is None
+        assert tab.page.title() == "h · vibscreen"
+        tab.page.goto(server.url)
+        tab.page.wait_for_selector('tr[data-screen="h"][data-level="warning"]')
+        assert not tab.errors, tab.errors
+    finally:
+        server.close()
