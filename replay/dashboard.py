@@ -9,19 +9,16 @@ from __future__ import annotations
 
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Protocol
 
+from monitor.io.replay import OnBlock, OnOutputs
 from monitor.records import CentroidBlock, Output
 
 if TYPE_CHECKING:
     from monitor.live.dashboard import DashboardServer
 
 __all__ = ["fan_out", "serve_until_interrupted"]
-
-OnBlock = Callable[[str, CentroidBlock, bytes], None]
-OnOutputs = Callable[[list[Output]], None]
-
 
 class _Hears(Protocol):
     def on_block(self, topic: str, block: CentroidBlock, payload: bytes) -> None: ...

@@ -1,6 +1,6 @@
 """What the dashboard knows of the fleet, kept from the daemon's (or replay's) blocks and outputs.
 
-:class:`FleetView` is a :class:`~monitor.live.sinks.Sink`: per block it stores a
+:class:`FleetView` hears what a :class:`~monitor.live.sinks.Sink` hears: per block it stores a
 reference and two numbers, per output a few fields, under a lock held for
 microseconds. The pages read :meth:`FleetView.rows` (every screen, worst first)
 and :meth:`FleetView.detail` (one screen) from the server's own thread.
@@ -27,12 +27,12 @@ from ...constants import LEVELS
 from ...physics.model import ScreenModel
 from ...pipeline.config import MonitorConfig
 from ...records import Alert, CentroidBlock, Features, Output
+from ..supervise import MONITOR_ID
 from .history import Trend
 from .signals import SignalTail, ellipses, smoothed
 
-__all__ = ["FleetView", "severity", "MONITOR_ID"]
+__all__ = ["FleetView", "severity"]
 
-MONITOR_ID = "_monitor"  # the daemon's own alerts (recorder_failed)
 ALERTS_KEPT = 50  # alert history per screen
 STATES = ("faulty", "unknown", "healthy")  # worst first
 
@@ -104,9 +104,6 @@ class FleetView:
             active[str(a.kind)] = a
         else:
             active.pop(str(a.kind), None)
-
-    def close(self) -> None:
-        """Nothing to release: the server that shows this view closes itself."""
 
     # --- the server's thread --------------------------------------------------
     def _row(self, sid: str, s: _Screen, now: float) -> dict[str, Any]:
