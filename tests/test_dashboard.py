@@ -188,3 +188,34 @@ def test_text_from_data_is_shown_as_text(browser, model):  # noqa: F811
         assert not tab.errors, tab.errors
     finally:
         server.close()
+
+
+def test_fleet_page_of_300_screens(browser, model):  # noqa: F811
+    """Hundreds of screens on one page: every row there, the faulty ones first, no console error."""
+    from dataclasses import replace
+
+    from monitor.live.dashboard import start_dashboard
+    from monitor.pipeline.core import Pipeline
+    from monitor.physics.simulator import simulate
+
+    runs = {}
+    for name, sc in (("ok", Scenario(duration_s=24)), ("bad", Scenario(duration_s=24, fault_group="C",
+                                                                        fault_health=0.5))):
+        p = Pipeline(model=model)
+        runs[name] = [(b, p.update(b)) for b in simulate(model, sc)]
+    server = start_dashboard(("127.0.0.1", 0))
+    try:
+        for i in range(300):
+            sid = f"screen-{i:03d}"
+            for b, outs in runs["bad" if i % 100 == 42 else "ok"]:
+                server.on_block("screens/x/centroid", replace(b, screen_id=sid), b"")
+                server.on_outputs([replace(o, screen_id=sid) for o in outs])
+        tab = Page(browser)
+        tab.page.goto(server.url)
+        tab.page.wait_for_function("() => document.querySelectorAll('#fleet tbody tr').length === 300")
+        order = tab.page.eval_on_selector_all("#fleet tbody tr", "rows => rows.map(r => r.dataset.screen)")
+        assert order[:3] == ["screen-042", "screen-142", "screen-242"] and len(set(order)) == 300
+        assert "3 in alarm" in tab.page.inner_text("#summary")
+        assert not tab.errors, tab.errors
+    finally:
+        server.close()
