@@ -140,7 +140,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    dash = open_dashboard(args.http, cfg, live=True) if args.http else None
+    dash = open_dashboard(args.http, cfg, True, opts.evict_after_s) if args.http else None
     try:
         mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration,
                     views=[lambda _mon: dash] if dash else [])

@@ -33,11 +33,12 @@ def _loopback(host: str) -> bool:
     return host == "localhost" or ipaddress.ip_address(host).is_loopback
 
 
-def open_dashboard(address: tuple[str, int], config: MonitorConfig, live: bool) -> DashboardServer:
+def open_dashboard(address: tuple[str, int], config: MonitorConfig, live: bool,
+                   forget_after_s: float = 3600.0) -> DashboardServer:
     """Start the dashboard now (a port in use: one line, exit 2) and say where it is, on standard error."""
     from ..live.dashboard import start_dashboard
 
-    server = start_dashboard(address, config, live)
+    server = start_dashboard(address, config, live, forget_after_s=forget_after_s)
     print(f"dashboard: {server.url}", file=sys.stderr, flush=True)
     if not _loopback(address[0]):
         print(f"warning: the dashboard on {address[0]} is reachable from other machines and has no login",

@@ -16,7 +16,9 @@ __all__ = ["FleetView", "DashboardServer", "start_dashboard"]
 
 
 def start_dashboard(address: tuple[str, int], config: MonitorConfig | None = None, live: bool = True,
-                    period_s: float = 1.0) -> DashboardServer:
+                    period_s: float = 1.0, forget_after_s: float = 3600.0) -> DashboardServer:
     """Listen on ``address`` (host, port) now (a port in use is a one-line MonitorError) and serve a
-    fresh :class:`FleetView` of ``config``'s screens; feed it as a Sink, close it when done."""
-    return DashboardServer(FleetView(config, live=live), address[0], address[1], period_s)
+    fresh :class:`FleetView` of ``config``'s screens (live: a screen silent for ``forget_after_s`` is
+    dropped, as the daemon evicts it); feed it as a Sink, close it when done."""
+    view = FleetView(config, live=live, forget_after_s=forget_after_s)
+    return DashboardServer(view, address[0], address[1], period_s)

@@ -45,6 +45,11 @@ def severity(row: dict[str, Any]) -> tuple[int, int, float, str]:
     return level, state, health, row["id"]
 
 
+def _r(v: float | None) -> float | None:
+    """A fraction to 5 decimals (0.001 %): the fleet's snapshot stays small for hundreds of screens."""
+    return None if v is None else round(v, 5)
+
+
 @dataclass
 class _Screen:
     trend: Trend = field(default_factory=Trend)
@@ -93,7 +98,7 @@ class FleetView:
                     continue
                 if isinstance(o, Features):
                     s.latest = o
-                    s.trend.add((o.time, o.health, o.health_sigma, o.health_paper, o.mass_factor))
+                    s.trend.add((o.time, _r(o.health), _r(o.health_sigma), _r(o.health_paper), _r(o.mass_factor)))
                 else:
                     s.alerts.append(o)
                     self._note(s.active, o)
@@ -112,9 +117,9 @@ class FleetView:
         row: dict[str, Any] = {
             "id": sid, "state": str(f.state) if f else "no data", "reason": f.reason if f else "",
             "location": f.location if f else None, "side": str(f.side) if f and f.side else None,
-            "health": f.health if f else None, "health_sigma": f.health_sigma if f else None,
-            "health_paper": f.health_paper if f else None, "location_paper": f.location_paper if f else None,
-            "mass_factor": f.mass_factor if f else None, "time": f.time if f else None,
+            "health": _r(f.health) if f else None, "health_sigma": _r(f.health_sigma) if f else None,
+            "health_paper": _r(f.health_paper) if f else None, "location_paper": f.location_paper if f else None,
+            "mass_factor": _r(f.mass_factor) if f else None, "time": f.time if f else None,
             "level": max(levels, key=LEVELS.index) if levels else None, "alerts": sorted(s.active),
             "last_data": s.last_data, "age_s": round(now - s.arrival, 1) if self.live else None}
         return row

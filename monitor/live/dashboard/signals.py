@@ -73,9 +73,9 @@ def smoothed(blocks: Sequence[CentroidBlock], drive_hz: float, bandwidth_hz: flo
     start = max(settle, data.shape[1] - int(show_s * fs))
     step = max(1, (data.shape[1] - start) // points)
     idx = np.arange(data.shape[1] - 1, start - 1, -step)[::-1]
-    out = {"t": [round(float(v), 4) for v in (idx - (data.shape[1] - 1)) / fs]}
+    out = {"t": np.round((idx - (data.shape[1] - 1)) / fs, 4).tolist()}
     for ch, row in zip(CHANNELS, z.real):
-        out[ch] = [float(v) for v in SCALE[ch] * row[idx]]
+        out[ch] = np.round(SCALE[ch] * row[idx], 6).tolist()  # to 1 nm, 1 nrad: what a page can show
     return out
 
 
@@ -83,7 +83,7 @@ def _ring(zh: complex, zv: complex, n: int) -> list[list[float]]:
     """The ellipse (Re(zh e^{iφ}), Re(zv e^{iφ})) in µrad, closed."""
     phi = np.linspace(0.0, 2 * np.pi, n)
     rot = np.exp(1j * phi)
-    return [[float(v) for v in 1e6 * (zh * rot).real], [float(v) for v in 1e6 * (zv * rot).real]]
+    return [np.round(1e6 * (zh * rot).real, 4).tolist(), np.round(1e6 * (zv * rot).real, 4).tolist()]
 
 
 def ellipses(f: Features | None, healthy: np.ndarray, n: int = 73) -> dict[str, Any]:
