@@ -60,17 +60,13 @@ def dataclass_schema(cls: type, title: str, required: list[str] | None = None,
 
 _ARRAY = {"type": "array", "items": {"type": "number"}}
 
+_HEADER = {"screen_id": {"type": "string"}, "seq": {"type": "integer"}, "t0": {"type": "number"},
+           "fs": {"type": "number"}}  # what every sensor block starts with
 CENTROID_BLOCK: dict[str, Any] = {
     "title": "vibscreen.CentroidBlock",
     "description": "Samples of the six centroid DOF; sample i at t0 + i/fs. m and rad.",
     "type": "object",
-    "properties": {
-        "screen_id": {"type": "string"},
-        "seq": {"type": "integer"},
-        "t0": {"type": "number"},
-        "fs": {"type": "number"},
-        **{ch: _ARRAY for ch in CHANNELS},
-    },
+    "properties": {**_HEADER, **{ch: _ARRAY for ch in CHANNELS}},
     "required": ["screen_id", "seq", "t0", "fs", *CHANNELS],
 }
 
@@ -80,10 +76,7 @@ ACCEL_BLOCK: dict[str, Any] = {
     "description": "Triaxial accelerometers as mounted; sample i at t0 + i/fs. Positions m, accelerations m/s².",
     "type": "object",
     "properties": {
-        "screen_id": {"type": "string"},
-        "seq": {"type": "integer"},
-        "t0": {"type": "number"},
-        "fs": {"type": "number"},
+        **_HEADER,
         "sensors": {"type": "array", "items": {
             "type": "object",
             "properties": {"name": {"type": "string"}, "position": {**_ARRAY, "minItems": 3, "maxItems": 3}, **_AXES},
