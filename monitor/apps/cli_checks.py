@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 import time
+from typing import Any
 
 from ..physics.scenario import DEFAULT_NOISE_UM
 from .argtypes import integer, number
@@ -41,6 +42,8 @@ def _evaluate_as_built(args: argparse.Namespace) -> int:
               fault_s=30.0, healthy_s=60.0) if args.quick else dict(seeds=args.seeds)
     shown = terminal_progress("evaluate --as-built: screens")
     outcomes = evaluate_as_built(jobs=args.jobs, noise_um=args.noise, progress=shown, **kw)
+    if args.accel:
+        return _as_built_accel(args, outcomes, kw)
     result = score_as_built(outcomes)
     result["grid"] = {"seeds": kw["seeds"], "quick": args.quick, "noise_um": args.noise,
                       "wall_s": round(time.monotonic() - started, 1)}
@@ -52,6 +55,20 @@ def _evaluate_as_built(args: argparse.Namespace) -> int:
     print(format_as_built(result))
     for m in result["misses"][:10]:
         print(f"  over 3 pp or mislocated: {m}")
+    return 0
+
+
+def _as_built_accel(args: argparse.Namespace, centroid: list[Any], kw: dict[str, Any]) -> int:
+    """``--as-built --accel``: the same screens through commissioned accelerometers, beside the centroid path."""
+    from ..physics.accelerometers import default_layout
+    from .evaluate_accel import compare_as_built, format_compare
+    from .evaluate_asbuilt import evaluate_as_built
+
+    layout = default_layout(sensitivity_error=args.sensitivity_error)
+    accel = evaluate_as_built(jobs=args.jobs, noise_um=args.noise, layout=layout,
+                              progress=terminal_progress("evaluate --as-built --accel: screens"), **kw)
+    result = compare_as_built(centroid, accel)
+    print(json.dumps(result, indent=2) if args.json else format_compare(result, args.sensitivity_error))
     return 0
 
 

@@ -32,7 +32,7 @@ from ..pipeline.core import Pipeline
 from ..records import Alert
 from .evaluate import Case, Outcome, grid, run_case
 
-__all__ = ["evaluate_accel", "SENSOR_FAULTS", "run_sensor_fault", "format_accel"]
+__all__ = ["evaluate_accel", "SENSOR_FAULTS", "run_sensor_fault", "format_accel", "compare_as_built", "format_compare"]
 
 ONSET_S = 15.0
 SENSOR_FAULTS = (("dead", "feed-left"), ("flip:x", "feed-right"), ("flip:y", "discharge-left"),
@@ -136,4 +136,29 @@ def format_accel(result: dict[str, Any]) -> str:
         lines.append(f"  {r['fault']:>9} on {r['sensor']:<26} {screen:<16} {named:<18} other sensors named "
                      f"{r['wrong_sensors']}, spring alerts {r['spring_alerts']}, ends {verdict}"
                      + (f" ({r['reason']})" if r["state"] == "unknown" else ""))
+    return "\n".join(lines)
+
+
+def compare_as_built(centroid: list[Any], accel: list[Any]) -> dict[str, Any]:
+    """The same commissioned as-built cases on both paths (:func:`~monitor.apps.evaluate_asbuilt.run_screen`)."""
+    pairs = [(c, a) for c, a in zip(centroid, accel) if c.case.group is not None]
+    rows = []
+    for h in sorted({c.case.health for c, _ in pairs}):
+        d = [100 * abs((a.health or 1.0) - (c.health or 1.0)) for c, a in pairs if c.case.health == h]
+        rows.append({"health": h, "cases": len(d), "diff_mean_pp": _mean(d), "diff_max_pp": max(d),
+                     "within_1pp": _mean(x <= 1.0 for x in d)})
+    healthy = [a for a in accel if a.case.group is None]
+    return {"rows": rows, "same_location": _mean(a.location == c.location and a.state == c.state for c, a in pairs),
+            "healthy_alerts": sum(a.alerts for a in healthy), "healthy_screens": len(healthy),
+            "commissioned": sum(a.commissioned for a in healthy)}
+
+
+def format_compare(result: dict[str, Any], err: float) -> str:
+    lines = [f"accelerometer path (four corners, sensitivities within ±{100 * err:g} % per axis, commissioned) "
+             "beside the centroid path, same cases:",
+             f"  same verdict: {result['same_location']:.1%}; healthy screens: {result['healthy_alerts']} spring "
+             f"alerts on {result['healthy_screens']} ({result['commissioned']} commissioned)",
+             f"  {'health':>7} {'cases':>5}  {'mean diff':>9} {'worst':>7} {'within 1 pp':>11}"]
+    lines += [f"  {r['health']:7.2f} {r['cases']:5d}  {r['diff_mean_pp']:7.2f}pp {r['diff_max_pp']:5.2f}pp "
+              f"{r['within_1pp']:11.1%}" for r in result["rows"]]
     return "\n".join(lines)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..constants import GROUPS, AlertKind, State
+from ..physics.accelerometers import Layout
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from ..physics.simulator import simulate
 from ..pipeline.config import MonitorConfig, PipelineSettings
@@ -76,12 +77,14 @@ def _faulty(outputs: list[Output]) -> int:
 
 def run_screen(seed: int, load: float, healths: Sequence[float] = HEALTHS, commissioning_s: float = 300.0,
                fault_s: float = 40.0, healthy_s: float = 200.0, noise_um: float = DEFAULT_NOISE_UM,
-               groups: Sequence[str] = GROUPS) -> list[AsBuiltOutcome]:
-    """Commission one as-built screen at one load, then run every fault and a healthy continuation."""
+               groups: Sequence[str] = GROUPS, layout: Layout | None = None) -> list[AsBuiltOutcome]:
+    """Commission one as-built screen at one load, then run every fault and a healthy continuation;
+    ``layout``: seen through those accelerometers (their sensitivity errors drawn from ``seed``)."""
     cfg = MonitorConfig(pipeline=PipelineSettings(baseline="learn", commissioning_s=commissioning_s))
     p = Pipeline(cfg)
     base = Scenario(screen_id=SID, as_built=seed, mass=load, load_drift=LOAD_DRIFT, speed_wander=SPEED_WANDER,
-                    noise_um=noise_um, seed=seed, duration_s=commissioning_s + 30.0)
+                    noise_um=noise_um, seed=seed, duration_s=commissioning_s + 30.0,
+                    accel=None if layout is None else layout.realised(seed))
     before = _feed(p, simulate(p.model, base))
     commissioned = p.snapshot(SID).baseline.calibration is not None
     t_next = base.t0 + round(base.duration_s * base.fs) / base.fs
