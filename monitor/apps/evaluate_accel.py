@@ -6,7 +6,7 @@ four corner sensors (±2.2, 0.2, ±1.5) m whose sensitivities are drawn within
 ``±sensitivity_error`` per axis (a new draw per case). The figures compare the
 two end-of-run summaries. Then each kind of sensor fault is injected into one
 sensor of a healthy screen (and of a screen whose group B is at 65 %) ``ONSET_S``
-into the run: it must be named in a ``sensor_fault`` alert, with no
+into a 60 s run: it must be named in a ``sensor_fault`` alert, with no
 ``spring_fault`` on the healthy screen; two dead sensors of one end leave the
 other two on one line: the screen must end ``unknown``.
 """
@@ -57,7 +57,7 @@ class SensorFaultRun:
     reason: str
 
 
-def run_sensor_fault(fault: str, sensors: tuple[str, ...], group: str | None, duration_s: float = 45.0,
+def run_sensor_fault(fault: str, sensors: tuple[str, ...], group: str | None, duration_s: float = 60.0,
                      seed: int = 0) -> SensorFaultRun:
     """One screen whose sensors ``sensors`` get ``fault`` at ``ONSET_S``."""
     base = default_layout(sensitivity_error=0.003)

@@ -44,8 +44,8 @@ class SensorSettings:
 
     highpass_hz: float = 1.0  # gravity and offsets are removed below this, Hz
     judge_s: float = 1.0  # s of samples per verdict
-    max_disagreement: float = 0.15  # relative RMS miss beyond which a sensor is left out
-    agree_again: float = 0.08  # ... and below which it counts toward being taken back
+    max_disagreement: float = 0.10  # relative RMS miss beyond which a sensor is left out (±5 % sensors: < 0.08)
+    agree_again: float = 0.05  # ... and below which it counts toward being taken back
     agree_intervals: int = 5  # verdicts in a row below agree_again to take a sensor back
     settle_s: float = 1.0  # after a (re)start, s before the first verdict (filters settle)
     min_motion: float = 0.5  # m/s² RMS: a screen moving less (stopped) is not judged

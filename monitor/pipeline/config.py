@@ -22,7 +22,7 @@
     stale_after_s = 5.0
 
     [sensors]                # accelerometer input (AccelBlocks): DC removal, the sensor check
-    max_disagreement = 0.15
+    max_disagreement = 0.10
 
     [mounting."*".feed-left] # per screen (or "*") and sensor: calibration and orientation
     sensitivity = [1.004, 0.998, 1.0]
