@@ -15,21 +15,19 @@ from pathlib import Path
 from typing import cast
 
 from ..io.contract import DEFAULT_PREFIX
-from ..physics.accelerometers import Layout, default_layout, parse_layout
-from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
-from ..errors import MonitorError
 from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option, open_dashboard
 from .security_config import add_security_config
+from .sim_args import check_drive, scenarios_from_args
 from .progress import terminal_progress
 from .status import add_status
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 
-__all__ = ["main", "build_parser", "scenarios_from_args"]
+__all__ = ["main", "build_parser"]
 
 
 def _model(args: argparse.Namespace) -> ScreenModel:
@@ -45,55 +43,13 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
-def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
-    """The simulated screens: a fleet file, or one scenario per ``--screen``; ``--accel``: all of them
-    seen through that accelerometer layout."""
-    scenarios = _scenarios(args)
-    layout = _layout(args.accel) if getattr(args, "accel", None) else None
-    return [replace(sc, accel=layout) for sc in scenarios] if layout else scenarios
-
-
-def _scenarios(args: argparse.Namespace) -> list[Scenario]:
-    if args.fleet:
-        try:
-            text = Path(args.fleet).read_text(encoding="utf-8")
-        except UnicodeDecodeError:
-            raise MonitorError(f"--fleet {args.fleet}: not UTF-8 text") from None
-        return parse_fleet(text, args.fleet)
-    base = {"duration_s": args.duration, "fs": args.fs, "block": args.block, "mass": args.mass,
-            "load_drift": args.load_drift, "force": args.force, "ramp_s": args.ramp,
-            "noise_um": args.noise, "onset_s": args.onset, "drive_hz": args.drive_hz}
-    optional = {"fault": args.fault, "degrade": args.degrade, "clear_s": args.clear, "t0": args.t0,
-                "speed_wander": args.speed_wander}
-    base.update({k: v for k, v in optional.items() if v is not None and v != ""})
-    ids = args.screen or ["s1"]
-    dup = sorted({sid for sid in ids if ids.count(sid) > 1})
-    if dup:
-        raise MonitorError(f"--screen {dup[0]} is given twice: each screen needs its own id")
-    as_built = {} if args.as_built is None else {"as_built": args.as_built}
-    return [scenario_from({**base, "screen_id": sid, "seed": args.seed + i,
-                           **{k: v + i for k, v in as_built.items()}}) for i, sid in enumerate(ids)]
-
-
-def _layout(path: str) -> Layout:
-    """``--accel``: ``corners`` (four sensors at (±2.2, 0.2, ±1.5) m) or a layout TOML file."""
-    if path == "corners":
-        return default_layout()
-    try:
-        return parse_layout(Path(path).read_text(encoding="utf-8"), path)
-    except OSError as exc:
-        raise MonitorError(f"--accel {path}: cannot read it ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise MonitorError(f"--accel {path}: not UTF-8 text") from None
-
-
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .simulate import publish_live, write_simulation
 
     out = check_output(args.out, "--out", force=args.overwrite, force_flag="--overwrite") if args.out else None
     scenarios = scenarios_from_args(args)
     model = _model(args)
-    _check_drive(scenarios, model, "--drive-hz" if not args.fleet else f"drive_hz in {args.fleet}")
+    check_drive(scenarios, model, "--drive-hz" if not args.fleet else f"drive_hz in {args.fleet}")
     if args.t0 is None:  # screens that do not set their own t0 start now
         now = round(time.time(), 3)
         scenarios = [replace(s, t0=now) if s.t0 == Scenario.t0 else s for s in scenarios]
@@ -106,15 +62,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     n = publish_live(session_from_args(args), model, scenarios, args.prefix, args.speed)
     print(f"published {n.describe()}", file=sys.stderr)  # e.g. "20 blocks, no subscriber was listening"
     return 1 if n.nobody else 0
-
-
-def _check_drive(scenarios: list[Scenario], model: ScreenModel, option: str) -> None:
-    """An exciter speed within +-50 % of the screen's nominal (beyond it the model does not hold)."""
-    nominal = model.params.drive_hz
-    for sc in scenarios:
-        if sc.drive_hz is not None and not 0.5 * nominal <= sc.drive_hz <= 1.5 * nominal:
-            raise MonitorError(f"{option} {sc.drive_hz:g} is more than 50 % from the screen's nominal "
-                               f"{nominal:.3f} Hz")
 
 
 def cmd_run(args: argparse.Namespace) -> int:

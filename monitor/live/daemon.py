@@ -34,7 +34,7 @@ from ..records import Alert, Features, Output
 from .commission import answer_commission
 from .options import Counters, DaemonOptions
 from .sinks import Sink
-from .supervise import MONITOR_ID, RecorderWatch, data_age, discard_backlog, health, watchdog
+from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, watchdog
 from .ingest import AlertBudget, ByteQueue, check_limits, ingest, payload_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
@@ -106,12 +106,7 @@ class Monitor:
         Safe from any thread."""
         with self._lock:
             ids = [i for i in (self.pipeline.screen_ids if screen_ids is None else screen_ids) if i in self.pipeline]
-            c = self.counters
-            daemon = {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
-                      "callback_errors": c.callback_errors, "worker_errors": c.worker_errors,
-                      "sink_errors": c.sink_errors, "published": dict(c.published),
-                      "rejected": dict(self.pipeline.rejected)}
-            daemon.update(health(c.worker_last_run, c.worker_restarts, self.recorder))
+            daemon = counters_reply(self.counters, self.pipeline.rejected, self.recorder)
             return [{**self.pipeline.status(i), **data_age(self._last_arrival, i), "monitor": daemon} for i in ids]
 
     def _to_sinks(self, method: str, *args: Any) -> None:

@@ -6,14 +6,15 @@ import logging
 import queue
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from ..constants import AlertKind, Level
 from ..io.rotating import RotatingRecorder
 from ..records import Alert
+from .options import Counters
 
-__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "health", "data_age"]
+__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "data_age"]
 
 log = logging.getLogger("monitor.daemon")
 MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
@@ -56,9 +57,12 @@ def discard_backlog(q: queue.Queue[Any]) -> int:
         q.task_done()
 
 
-def health(worker_last_run: float, worker_restarts: int, rec: RotatingRecorder | None) -> dict[str, object]:
-    """The worker's and the recorder's part of the status reply's ``monitor`` object."""
-    return {"worker_last_run": round(worker_last_run, 3), "worker_restarts": worker_restarts,
+def counters_reply(c: Counters, rejected: Mapping[str, int], rec: RotatingRecorder | None) -> dict[str, object]:
+    """The status reply's ``monitor`` object: the daemon's counters, its worker's and recorder's health."""
+    return {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
+            "callback_errors": c.callback_errors, "worker_errors": c.worker_errors, "sink_errors": c.sink_errors,
+            "published": dict(c.published), "rejected": dict(rejected),
+            "worker_last_run": round(c.worker_last_run, 3), "worker_restarts": c.worker_restarts,
             "recording": bool(rec and rec.recording), "recorder_errors": rec.errors if rec else 0,
             "recorder_dropped": rec.dropped if rec else 0}
 
