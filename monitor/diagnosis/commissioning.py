@@ -54,9 +54,13 @@ class Commissioning:
         """Steady healthy running collected so far, s."""
         return len(self.windows) * self.hop_s
 
-    def update(self, state: str, window: Window | None, fault_note: str = "") -> bool:
-        """Feed one hop (``window`` None when it was not steady); True once enough is in."""
-        if self.refused or state == State.UNKNOWN:
+    def update(self, state: str, window: Window | None, fault_note: str = "", unexplained: bool = False) -> bool:
+        """Feed one hop (``window`` None when it was not steady); True once enough is in.
+
+        ``unexplained``: the hop is unknown only because the nominal model does not fit it (steady
+        running of a screen far from its drawing, or seen through miscalibrated sensors): learned too.
+        """
+        if self.refused or (state == State.UNKNOWN and not unexplained):
             return False
         if state == State.FAULTY:
             self.refused = f"the screen looked faulty against the model ({fault_note})"

@@ -60,6 +60,7 @@ class Decision:
     side: Side | None
     health: float | None
     reason: str  # why unknown, or "" otherwise
+    unexplained: bool = False  # unknown only because no hypothesis fits: steady, what commissioning learns
 
 
 def unknown(reason: str) -> Decision:
@@ -90,7 +91,8 @@ def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Deci
     if est.force_scale < s.min_force_scale:
         return unknown("exciter force too low: stopped or starting")
     if est.misfit > s.max_misfit:
-        return unknown(f"motion does not fit the model ({est.misfit:.0%} unexplained)")
+        return Decision(State.UNKNOWN, None, None, None, f"motion does not fit the model ({est.misfit:.0%} unexplained)",
+                        unexplained=True)
     # the evidence counts against what the model cannot explain anyway (Birge ratio, ≥ 1), and a
     # fault must be deep enough to matter: as-built asymmetry is not a fault
     if (est.chi2_healthy - fit.chi2) / est.scale < s.fault_evidence:

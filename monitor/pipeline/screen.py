@@ -164,7 +164,7 @@ class ScreenPipeline:
             1.0 - est.chi2_fault / est.chi2_healthy if est.chi2_healthy > 0 else 0.0)
         note = f"group {dec.location} at {dec.health:.0%}" if dec.location and dec.health is not None else ""
         was_refused = bool(self.learner.refused)
-        if not self.learner.update(dec.state, window, note):
+        if not self.learner.update(dec.state, window, note, dec.unexplained):
             if self.learner.refused and not was_refused:
                 log.warning("%s: commissioning refused: %s", self.screen_id, self.learner.refused)
             return
