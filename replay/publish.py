@@ -7,6 +7,7 @@ from pathlib import Path
 
 import zenoh
 
+from monitor.io.codec import block_encoding
 from monitor.io.reader import RecordingReader
 from monitor.live.publisher import Delivery, PacedPublisher
 
@@ -14,10 +15,11 @@ __all__ = ["republish"]
 
 
 def republish(session: zenoh.Session, paths: Sequence[str | Path], speed: float = 1.0) -> Delivery:
-    """Put every recorded CentroidBlock on its recorded key; ``speed`` × real time (0: at once)."""
+    """Put every recorded sensor block on its recorded key, in its channel's encoding (JSON or protobuf);
+    ``speed`` × real time (0: at once)."""
     with PacedPublisher(session, speed) as out:
         for path in paths:
             for msg in RecordingReader(path):
                 if msg.topic.endswith(("/centroid", "/accel")):  # what sensors publish
-                    out.put(msg.topic, msg.log_time_ns / 1e9, msg.data)
+                    out.put(msg.topic, msg.log_time_ns / 1e9, msg.data, block_encoding(msg.encoding))
     return out.delivery

@@ -14,6 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import cast
 
+from ..io.codec import ENCODINGS
 from ..io.contract import DEFAULT_PREFIX
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
@@ -53,13 +54,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.t0 is None:  # screens that do not set their own t0 start now
         now = round(time.time(), 3)
         scenarios = [replace(s, t0=now) if s.t0 == Scenario.t0 else s for s in scenarios]
+    if args.encoding != "json" and any(sc.accel is not None for sc in scenarios):
+        raise MonitorError(f"--encoding {args.encoding}: AccelBlocks (--accel) are json only")
     if out is not None:
-        n = write_simulation(model, scenarios, out, args.prefix, terminal_progress("simulate"))
+        n = write_simulation(model, scenarios, out, args.prefix, terminal_progress("simulate"), args.encoding)
         print(f"wrote {n} blocks of {len(scenarios)} screen(s) to {args.out}", file=sys.stderr)
         return 0
     ids = ", ".join(sc.screen_id for sc in scenarios)
-    print(f"publishing {ids} on {args.prefix}/<id>/centroid at {args.speed:g}x real time", file=sys.stderr)
-    n = publish_live(session_from_args(args), model, scenarios, args.prefix, args.speed)
+    print(f"publishing {ids} on {args.prefix}/<id>/centroid at {args.speed:g}x real time ({args.encoding})",
+          file=sys.stderr)
+    n = publish_live(session_from_args(args), model, scenarios, args.prefix, args.speed, args.encoding)
     print(f"published {n.describe()}", file=sys.stderr)  # e.g. "20 blocks, no subscriber was listening"
     return 1 if n.nobody else 0
 
@@ -203,6 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="with --out: replace an existing file")
     p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
     p.add_argument("--speed", type=number(lo=0), default=1.0, help="live: x real time (default 1; 0: no pacing)")
+    p.add_argument("--encoding", choices=ENCODINGS, default="json",
+                   help="CentroidBlock encoding, live and --out (default json, the contract's; protobuf: "
+                        "vibscreen.CentroidBlock, README: Encodings)")
     add_zenoh_options(p)
     p.set_defaults(func=cmd_simulate)
 

@@ -22,15 +22,15 @@ __all__ = ["write_simulation", "publish_live"]
 
 
 def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Path, prefix: str = DEFAULT_PREFIX,
-                     progress: Callable[[float, float, str], None] | None = None) -> int:
-    """Simulate as fast as possible into one MCAP file; returns the number of blocks.
+                     progress: Callable[[float, float, str], None] | None = None, encoding: str = "json") -> int:
+    """Simulate as fast as possible into one MCAP file, blocks in ``encoding``; returns the number of blocks.
     ``progress(screen-seconds written, screen-seconds in all, file name)`` every 50 blocks and at the end."""
     n, done, total = 0, 0.0, sum(sc.duration_s for sc in scenarios)
     with Recorder(out, atomic=True) as rec:  # a crash never leaves a half file under the name
         for sc in scenarios:
             rec.metadata("scenario", sc.metadata())
         for b in simulate_fleet(model, list(scenarios)):
-            rec.write(key(prefix, b.screen_id, leaf_of(b)), b.t0, encode(b), sequence=b.seq)
+            rec.write(key(prefix, b.screen_id, leaf_of(b)), b.t0, encode(b, encoding), sequence=b.seq, encoding=encoding)
             n, done = n + 1, done + b.n / b.fs
             if progress is not None and n % 50 == 0:
                 progress(done, total, out.name)
@@ -40,10 +40,11 @@ def write_simulation(model: ScreenModel, scenarios: Sequence[Scenario], out: Pat
 
 
 def publish_live(conf: zenoh.Config, model: ScreenModel, scenarios: Sequence[Scenario],
-                 prefix: str = DEFAULT_PREFIX, speed: float = 1.0) -> Delivery:
-    """Stream the scenarios over a Zenoh session of ``conf``, paced; returns the blocks published."""
+                 prefix: str = DEFAULT_PREFIX, speed: float = 1.0, encoding: str = "json") -> Delivery:
+    """Stream the scenarios over a Zenoh session of ``conf``, paced, in ``encoding``; returns the blocks
+    published."""
     from ..live.publisher import stream
     from ..live.transport import open_session
 
     with open_session(conf) as session:
-        return stream(session, model, scenarios, prefix, speed)
+        return stream(session, model, scenarios, prefix, speed, encoding=encoding)

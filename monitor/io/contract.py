@@ -12,6 +12,7 @@ monitor.errors.InvalidBlock: bad_screen_id: screen_id must be 1-64 of A-Z a-z 0-
 
 from __future__ import annotations
 
+from collections.abc import Sequence, Sized
 from typing import Any, TypeGuard
 
 import numpy as np
@@ -23,7 +24,8 @@ from ..records import CentroidBlock
 
 __all__ = ["parse_block", "encode_block", "key", "screen_of_key", "valid_screen_id", "InvalidBlock",
            "CentroidBlock", "SCREEN_ID", "MAX_SAMPLES", "FS_RANGE", "DEFAULT_PREFIX", "LEVELS", "T0_RANGE",
-           "MAX_SEQ", "MAX_PAYLOAD_BYTES", "MAX_ABS_SAMPLE", "parse_header", "sample_array"]
+           "MAX_SEQ", "MAX_PAYLOAD_BYTES", "MAX_ABS_SAMPLE", "parse_header", "check_header", "check_lengths",
+           "check_size", "sample_array"]
 
 MAX_SAMPLES = 10_000
 T0_RANGE = (946684800.0, 4102444800.0)  # UNIX s: 2000-01-01 .. 2100-01-01, the contract's range
@@ -53,31 +55,43 @@ def screen_of_key(prefix: str, k: str, leaf: str) -> str | None:
 def parse_block(payload: bytes | str) -> CentroidBlock:
     """Decode and validate one CentroidBlock; raises :class:`InvalidBlock`."""
     obj, sid, seq, t0, fs = parse_header(payload)
-    rows = []
-    for ch in CHANNELS:
-        v = obj.get(ch)
-        if not isinstance(v, list) or not 1 <= len(v) <= MAX_SAMPLES:
-            raise InvalidBlock("bad_length", f"{ch} must be a list of 1..{MAX_SAMPLES} numbers")
-        rows.append(v)
-    if len({len(r) for r in rows}) != 1:
-        raise InvalidBlock("bad_length", "the six arrays differ in length")
+    rows = [obj.get(ch) for ch in CHANNELS]
+    check_lengths([r if isinstance(r, list) else None for r in rows])
     return CentroidBlock(sid, seq, t0, fs, sample_array(rows, "m, rad"))
+
+
+def check_lengths(rows: Sequence[Sized | None]) -> None:
+    """The six channels (None: missing or not an array) each of 1..MAX_SAMPLES samples, all of one length."""
+    for ch, v in zip(CHANNELS, rows):
+        if v is None or not 1 <= len(v) <= MAX_SAMPLES:
+            raise InvalidBlock("bad_length", f"{ch} must be a list of 1..{MAX_SAMPLES} numbers")
+    if len({len(r) for r in rows if r is not None}) != 1:
+        raise InvalidBlock("bad_length", "the six arrays differ in length")
 
 
 def parse_header(payload: bytes | str) -> tuple[dict[str, Any], str, int, float, float]:
     """Decode a block's JSON and check the fields every block has: (object, screen_id, seq, t0, fs)."""
-    if len(payload) > MAX_PAYLOAD_BYTES:
-        raise InvalidBlock("too_large", f"{len(payload)} bytes, over the {MAX_PAYLOAD_BYTES >> 20} MB limit")
+    check_size(payload)
     try:
         obj = orjson.loads(payload)  # 5x the standard library's speed; strict JSON (no NaN literals)
     except orjson.JSONDecodeError as exc:
         raise InvalidBlock("bad_json", str(exc)[:80]) from None
     if not isinstance(obj, dict):
         raise InvalidBlock("bad_json", "not a JSON object")
-    sid = obj.get("screen_id")
+    sid, seq, t0, fs = check_header(obj.get("screen_id"), obj.get("seq"), obj.get("t0"), obj.get("fs"))
+    return obj, sid, seq, t0, fs
+
+
+def check_size(payload: bytes | str) -> None:
+    """A payload over MAX_PAYLOAD_BYTES is never decoded."""
+    if len(payload) > MAX_PAYLOAD_BYTES:
+        raise InvalidBlock("too_large", f"{len(payload)} bytes, over the {MAX_PAYLOAD_BYTES >> 20} MB limit")
+
+
+def check_header(sid: object, seq: object, t0: object, fs: object) -> tuple[str, int, float, float]:
+    """The fields every block has, checked whatever its encoding: (screen_id, seq, t0, fs)."""
     if not valid_screen_id(sid):
         raise InvalidBlock("bad_screen_id", "screen_id must be 1-64 of A-Z a-z 0-9 _ -")
-    seq, t0, fs = obj.get("seq"), obj.get("t0"), obj.get("fs")
     if not isinstance(seq, int) or isinstance(seq, bool) or not 0 <= seq < MAX_SEQ:
         raise InvalidBlock("bad_seq", f"seq must be an integer in 0..2^63-1, got {str(seq)[:40]}")
     if not _is_number(t0) or not T0_RANGE[0] <= t0 <= T0_RANGE[1]:  # NaN fails too
@@ -85,7 +99,7 @@ def parse_header(payload: bytes | str) -> tuple[dict[str, Any], str, int, float,
                                      f"got {str(t0)[:40]}")
     if not _is_number(fs) or not FS_RANGE[0] <= fs <= FS_RANGE[1]:
         raise InvalidBlock("bad_fs", f"fs must be in {FS_RANGE[0]:g}..{FS_RANGE[1]:g} Hz, got {fs!r}")
-    return obj, sid, seq, float(t0), float(fs)
+    return sid, seq, float(t0), float(fs)
 
 
 def sample_array(rows: list[Any], units: str) -> np.ndarray:

@@ -22,9 +22,10 @@ OnReject = Callable[[str, Block | None], None]  # (reason, the parsed block if i
 
 def feed(pipeline: Pipeline, payload: bytes | str, key_screen: str | None = None,
          not_after: float | None = None, on_reject: OnReject | None = None,
-         leaf: str = "centroid") -> tuple[Block | None, list[Output]]:
+         leaf: str = "centroid", encoding: str = "json") -> tuple[Block | None, list[Output]]:
     """Parse and process one payload that came on a key ending in ``leaf`` (``centroid``,
-    ``accel``, or a daemon's ``rejected``/``rejected_accel``): (the accepted block or None, outputs).
+    ``accel``, or a daemon's ``rejected``/``rejected_accel``) in ``encoding`` (``json`` or
+    ``protobuf``: :mod:`monitor.io.codec`): (the accepted block or None, outputs).
 
     ``key_screen`` is the screen id of the key the payload came on; the payload must
     name the same. ``not_after``: a live monitor's limit on t0 (UNIX s; later is
@@ -34,7 +35,7 @@ def feed(pipeline: Pipeline, payload: bytes | str, key_screen: str | None = None
     """
     block = None
     try:
-        block = parse(leaf, payload)
+        block = parse(leaf, payload, encoding)
         if key_screen is not None and block.screen_id != key_screen:
             raise InvalidBlock("id_mismatch", f"payload says {block.screen_id!r}, key says {key_screen!r}")
         if not_after is not None and block.t0 > not_after:

@@ -31,6 +31,7 @@ class RecordedMessage:
     schema: str  # schema name, "" when the channel has none
     log_time_ns: int
     data: bytes
+    encoding: str = "json"  # the channel's message_encoding
 
 
 class RecordingReader:
@@ -62,18 +63,18 @@ class RecordingReader:
         return f"the data after {after} could not be read (never written, or not finished){tail}"
 
     def __iter__(self) -> Iterator[RecordedMessage]:
-        channels: dict[int, tuple[str, int]] = {}
+        channels: dict[int, tuple[str, int, str]] = {}  # id: (topic, schema id, message encoding)
         schemas: dict[int, str] = {}
         with open(self.path, "rb") as f:
             records = StreamReader(f, record_size_limit=1 << 30).records
             try:
                 for rec in records:
                     if isinstance(rec, Message):
-                        topic, sid = channels.get(rec.channel_id, ("", 0))
+                        topic, sid, encoding = channels.get(rec.channel_id, ("", 0, ""))
                         self.last_time_ns = max(rec.log_time, self.last_time_ns or 0)
-                        yield RecordedMessage(topic, schemas.get(sid, ""), rec.log_time, rec.data)
+                        yield RecordedMessage(topic, schemas.get(sid, ""), rec.log_time, rec.data, encoding)
                     elif isinstance(rec, Channel):
-                        channels[rec.id] = (rec.topic, rec.schema_id)
+                        channels[rec.id] = (rec.topic, rec.schema_id, rec.message_encoding)
                     elif isinstance(rec, Schema):
                         schemas[rec.id] = rec.name
                     elif isinstance(rec, Metadata):

@@ -1,7 +1,8 @@
 """MCAP recording: one writer for the simulator, the daemon and replay.
 
 Every stream keeps its Zenoh key as topic, ``json`` messages and a
-``jsonschema`` schema; zstd chunks. Alerts are also written as ``foxglove.Log``
+``jsonschema`` schema, or for protobuf CentroidBlocks ``protobuf`` messages and
+a ``protobuf`` schema (a FileDescriptorSet, as Foxglove reads it); zstd chunks. Alerts are also written as ``foxglove.Log``
 on the ``monitor/log`` channel so they show in Foxglove's log panel.
 :class:`~monitor.io.rotating.RotatingRecorder` (the daemon's) starts a new file
 by size or age, flushes on a timer and survives a failing disk.
@@ -20,7 +21,7 @@ from mcap.writer import CompressionType, Writer
 
 from ..records import Alert, CentroidBlock, Output
 from .contract import encode_block
-from .schemas import BY_LEAF
+from .schemas import BY_LEAF, PROTOBUF_BY_LEAF, SCHEMA_ENCODING, schema_data
 
 __all__ = ["Recorder", "Writes", "record_outputs", "record_fused", "LOG_TOPIC", "ns"]
 
@@ -44,7 +45,7 @@ def _log_time(t: float) -> int:
 class Writes(Protocol):
     """What :func:`record_outputs` needs: a :class:`Recorder` or a rotating one."""
 
-    def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0) -> None: ...
+    def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0, encoding: str = "json") -> None: ...
 
     def write_alert(self, topic: str, alert: Alert) -> None: ...
 
@@ -64,8 +65,8 @@ class Recorder:
         self._stream: BinaryIO = open(self._tmp or self.path, "wb")
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(library=LIBRARY)
-        self._schemas: dict[str, int] = {}
-        self._channels: dict[str, int] = {}
+        self._schemas: dict[tuple[str, str], int] = {}  # (name, encoding): schema id
+        self._channels: dict[tuple[str, str], int] = {}  # (topic, message encoding): channel id
 
     def __enter__(self) -> "Recorder":
         return self
@@ -81,23 +82,24 @@ class Recorder:
         """Bytes written to the file so far."""
         return self._stream.tell()
 
-    def _channel(self, topic: str, leaf: str) -> int:
-        cid = self._channels.get(topic)
+    def _channel(self, topic: str, leaf: str, encoding: str = "json") -> int:
+        cid = self._channels.get((topic, encoding))
         if cid is None:
-            name, schema = BY_LEAF[leaf]
-            sid = self._schemas.get(name)
+            name, schema = BY_LEAF[leaf] if encoding == "json" else PROTOBUF_BY_LEAF[leaf]
+            sid = self._schemas.get((name, encoding))
             if sid is None:
-                sid = self._schemas[name] = self._writer.register_schema(
-                    name=name, encoding="jsonschema", data=json.dumps(schema).encode())
-            cid = self._channels[topic] = self._writer.register_channel(
-                topic=topic, message_encoding="json", schema_id=sid)
+                sid = self._schemas[(name, encoding)] = self._writer.register_schema(
+                    name=name, encoding=SCHEMA_ENCODING[encoding], data=schema_data(schema))
+            cid = self._channels[(topic, encoding)] = self._writer.register_channel(
+                topic=topic, message_encoding=encoding, schema_id=sid)
         return cid
 
-    def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0) -> None:
-        """Add one JSON message; the channel's schema follows the topic's last segment."""
+    def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0, encoding: str = "json") -> None:
+        """Add one message (``encoding``: ``json``, or ``protobuf`` for a CentroidBlock); the channel's
+        schema follows the topic's last segment and the encoding (a topic can have one channel of each)."""
         leaf = topic.rsplit("/", 1)[-1]
         t = _log_time(time_s)
-        self._writer.add_message(self._channel(topic, leaf), log_time=t, publish_time=t,
+        self._writer.add_message(self._channel(topic, leaf, encoding), log_time=t, publish_time=t,
                                  data=data, sequence=sequence & 0xFFFFFFFF)  # MCAP's is uint32; payloads keep seq
 
     def write_alert(self, topic: str, alert: Alert) -> None:

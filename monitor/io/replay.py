@@ -1,7 +1,8 @@
 """Offline replay: MCAP recordings through the daemon's own pipeline, as fast as the CPU allows.
 
 Any recording works whose channels end in ``/centroid`` and carry CentroidBlocks
-(JSON), or end in ``/accel`` and carry AccelBlocks, whoever wrote it; an
+(JSON, or protobuf on a channel of message encoding ``protobuf``), or end in ``/accel`` and
+carry AccelBlocks (JSON), whoever wrote it; an
 AccelBlock goes through the same fusion and sensor check as in the daemon, and
 ``on_block`` sees its fusion (a daemon's ``/fused`` channel is never read back). Several files are one stream, in the order given
 (rotated files of a daemon). The screen id comes from the topic
@@ -24,6 +25,7 @@ from ..pipeline.core import Pipeline
 from ..pipeline.stage import BaselineStore
 from ..pipeline.snapshot import ScreenSnapshot
 from ..records import Alert, CentroidBlock, Features, Output
+from .codec import block_encoding
 from .feed import analysed, feed
 from .reader import RecordingReader
 
@@ -115,7 +117,7 @@ def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_
         sid = parts[-2] if len(parts) == 3 else None
         if len(parts) == 3:
             result.prefix = parts[0]
-        block, outputs = feed(result.pipeline, msg.data, sid, leaf=parts[-1])
+        block, outputs = feed(result.pipeline, msg.data, sid, leaf=parts[-1], encoding=block_encoding(msg.encoding))
         if block is None:
             continue
         rep.blocks += 1

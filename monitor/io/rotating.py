@@ -90,8 +90,8 @@ class RotatingRecorder:
         if rec is not None and not rec.abandon():
             self.files.remove(rec.path)
 
-    def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0) -> None:
-        self._do(lambda r: r.write(topic, time_s, data, sequence))
+    def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0, encoding: str = "json") -> None:
+        self._do(lambda r: r.write(topic, time_s, data, sequence, encoding))
 
     def write_alert(self, topic: str, alert: Alert) -> None:
         self._do(lambda r: r.write_alert(topic, alert), 2)

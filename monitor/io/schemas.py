@@ -1,4 +1,5 @@
-"""JSON schemas of the recorded channels (MCAP ``jsonschema`` encoding, Foxglove-readable).
+"""Schemas of the recorded channels: JSON schemas (MCAP ``jsonschema`` encoding, Foxglove-readable),
+and for protobuf CentroidBlocks the ``protobuf`` schema (a serialized FileDescriptorSet).
 
 The Features and Alert schemas are derived from the dataclasses of
 :mod:`monitor.records`, so a field added there is in the schema too.
@@ -12,6 +13,7 @@ The Features and Alert schemas are derived from the dataclasses of
 from __future__ import annotations
 
 import dataclasses
+import json
 import enum
 import types
 import typing
@@ -19,8 +21,10 @@ from typing import Any
 
 from ..constants import CHANNELS
 from ..records import Alert, Features
+from .protobuf_codec import FILE_DESCRIPTOR_SET, MESSAGE_NAME
 
-__all__ = ["CENTROID_BLOCK", "ALERT", "FEATURES", "FOXGLOVE_LOG", "BY_LEAF", "schema_of", "dataclass_schema"]
+__all__ = ["CENTROID_BLOCK", "ALERT", "FEATURES", "FOXGLOVE_LOG", "BY_LEAF", "PROTOBUF_BY_LEAF", "SCHEMA_ENCODING",
+           "schema_data", "schema_of", "dataclass_schema"]
 
 _SCALARS: dict[Any, str] = {str: "string", int: "integer", float: "number", bool: "boolean"}
 
@@ -115,3 +119,12 @@ BY_LEAF: dict[str, tuple[str, dict[str, Any]]] = {
     "alerts": ("vibscreen.Alert", ALERT),
     "log": ("foxglove.Log", FOXGLOVE_LOG),
 }
+
+PROTOBUF_BY_LEAF: dict[str, tuple[str, bytes]] = {  # the leaves a protobuf CentroidBlock is recorded on
+    leaf: (MESSAGE_NAME, FILE_DESCRIPTOR_SET) for leaf in ("centroid", "rejected")}
+SCHEMA_ENCODING = {"json": "jsonschema", "protobuf": "protobuf"}  # a channel's message encoding: its schema's
+
+
+def schema_data(schema: dict[str, Any] | bytes) -> bytes:
+    """The bytes of an MCAP schema record: a JSON schema as JSON, a FileDescriptorSet as it is."""
+    return schema if isinstance(schema, bytes) else json.dumps(schema).encode()

@@ -1,7 +1,8 @@
 """The live monitor: Zenoh in, pipeline, Zenoh and MCAP out.
 
-The Zenoh subscriber callback only copies the key and payload into a bounded
-queue (counted when full); one worker thread runs the pipeline, publishes
+The Zenoh subscriber callback only copies the key, the payload and its encoding
+(JSON or protobuf, from the sample's Zenoh encoding) into a bounded queue
+(counted when full); one worker thread runs the pipeline, publishes
 features and alerts, records, answers status queries and watches for silent
 sensors; a watchdog restarts it should it ever die. A failing recorder is an
 alert (``recorder_failed`` on ``<prefix>/_monitor/alerts``), never a stop.
@@ -35,7 +36,7 @@ from .commission import answer_commission
 from .options import Counters, DaemonOptions
 from .sinks import Sink
 from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, watchdog
-from .ingest import AlertBudget, ByteQueue, check_limits, ingest, payload_of
+from .ingest import AlertBudget, ByteQueue, check_limits, ingest, item_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
 
@@ -84,7 +85,7 @@ class Monitor:
     # --- zenoh threads: keep these tiny -----------------------------------
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
-            self._queue.put_nowait((str(sample.key_expr), payload_of(sample), time.monotonic()))
+            self._queue.put_nowait(item_of(sample))
         except queue.Full:
             self.counters.dropped_queue_full += 1
         except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead
@@ -151,19 +152,19 @@ class Monitor:
                 if item is not None:
                     self._queue.task_done()
 
-    def _handle(self, k: str, payload: bytes, arrival: float) -> None:
+    def _handle(self, k: str, payload: bytes, arrival: float, encoding: str) -> None:
         self.counters.received += 1
         with self._lock:
-            got = ingest(self.pipeline, self.opts.prefix, k, payload, self.opts.max_ahead_s)
+            got = ingest(self.pipeline, self.opts.prefix, k, payload, self.opts.max_ahead_s, encoding)
         if self.recorder and (b := got.behind) is not None:  # replay feeds these to its sequencer too
-            self.recorder.write(k.rsplit("/", 1)[0] + "/" + REJECTED[got.leaf], b.t0, payload, b.seq)
+            self.recorder.write(k.rsplit("/", 1)[0] + "/" + REJECTED[got.leaf], b.t0, payload, b.seq, encoding)
         if got.block is None or got.screen_id is None:
             return
         self.counters.accepted += 1
         self._last_arrival[got.screen_id] = arrival
         try:
             if self.recorder:  # the recorder fits seq into MCAP's uint32 sequence field
-                self.recorder.write(k, got.block.t0, payload, sequence=got.block.seq)
+                self.recorder.write(k, got.block.t0, payload, sequence=got.block.seq, encoding=encoding)
                 if got.analysed is not None and got.analysed is not got.block:
                     record_fused(self.recorder, self.opts.prefix, got.analysed)
         finally:  # outputs are published whatever the recorder does

@@ -29,12 +29,12 @@ import zenoh
 
 from ..errors import ConfigError
 from ..io.contract import MAX_PAYLOAD_BYTES, screen_of_key
-from ..io.codec import LEAVES
+from ..io.codec import LEAVES, encoding_of
 from ..io.feed import analysed, feed
 from ..pipeline.core import Pipeline
 from ..records import Alert, Block, CentroidBlock, Output
 
-__all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of", "check_limits"]
+__all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of", "item_of", "check_limits"]
 
 T = TypeVar("T")
 LIMITS = {"max_queue_bytes": "--max-queue-mb", "max_ahead_s": "", "evict_after_s": "--evict-after",
@@ -77,8 +77,10 @@ class Ingested:
     behind: Block | None = None  # refused as out of order: counts toward a resync
 
 
-def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s: float) -> Ingested:
-    """One payload from key ``k`` through the pipeline (the caller holds its lock); never raises."""
+def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s: float,
+           encoding: str = "json") -> Ingested:
+    """One payload from key ``k`` in ``encoding`` (:func:`~monitor.io.codec.encoding_of` the sample's)
+    through the pipeline (the caller holds its lock); never raises."""
     leaf = k.rsplit("/", 1)[-1]
     got = Ingested(screen_of_key(prefix, k, leaf) if leaf in LEAVES else None, leaf)
     sid = got.screen_id
@@ -94,7 +96,7 @@ def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s:
             got.behind = block
 
     try:
-        got.block, got.outputs = feed(pipeline, payload, sid, time.time() + max_ahead_s, on_reject, leaf)
+        got.block, got.outputs = feed(pipeline, payload, sid, time.time() + max_ahead_s, on_reject, leaf, encoding)
         got.analysed = None if got.block is None else analysed(pipeline, got.block)
     except Exception:  # noqa: BLE001 - a bug must not take the daemon down
         pipeline.reject("internal_error", "pipeline failed on this block", sid)
@@ -141,11 +143,16 @@ def payload_of(sample: zenoh.Sample) -> bytes:
     return Oversized(size) if size > MAX_PAYLOAD_BYTES else sample.payload.to_bytes()
 
 
-Item = tuple[str, bytes, float]  # key, payload, arrival (monotonic s)
+def item_of(sample: zenoh.Sample) -> Item:
+    """What the subscriber callback queues: (key, payload, arrival, the block encoding its Zenoh encoding names)."""
+    return str(sample.key_expr), payload_of(sample), time.monotonic(), encoding_of(str(sample.encoding))
+
+
+Item = tuple[str, bytes, float, str]  # key, payload, arrival (monotonic s), block encoding (json, protobuf)
 
 
 class ByteQueue(queue.Queue[Item]):
-    """A queue of (key, payload, arrival) bounded in items and in payload bytes (``queue.Full`` beyond);
+    """A queue of (key, payload, arrival, encoding) bounded in items and in payload bytes (``queue.Full`` beyond);
     one key holds at most a quarter of either, so a flood on one key leaves room for the others."""
 
     def __init__(self, maxsize: int, max_bytes: float):

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 import zenoh
 
-from ..io.codec import encode, leaf_of
+from ..io.codec import encode, leaf_of, zenoh_encoding
 from ..io.contract import DEFAULT_PREFIX, key
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
@@ -63,8 +63,9 @@ class PacedPublisher:
         self.sent = 0
         self.unmatched = 0  # put while no subscriber matched the key
 
-    def put(self, k: str, due: float, payload: bytes) -> None:
-        """Publish ``payload`` on ``k`` once data time ``due`` (s) has come."""
+    def put(self, k: str, due: float, payload: bytes, encoding: str = "json") -> None:
+        """Publish ``payload`` on ``k`` once data time ``due`` (s) has come, with the Zenoh encoding
+        of its block ``encoding`` (``json``: ``application/json``, ``protobuf``)."""
         if self._start is None:
             self._start = (time.monotonic(), due)
         if self.speed > 0:
@@ -78,7 +79,7 @@ class PacedPublisher:
         status = pub.matching_status  # a MatchingStatus (the stubs say bool)
         if not getattr(status, "matching", status):
             self.unmatched += 1
-        pub.put(payload)
+        pub.put(payload, encoding=None if encoding == "json" else zenoh_encoding(encoding))
         self.sent += 1
 
     @property
@@ -99,11 +100,12 @@ class PacedPublisher:
 
 
 def stream(session: zenoh.Session, model: ScreenModel, scenarios: Sequence[Scenario], prefix: str = DEFAULT_PREFIX,
-           speed: float = 1.0, stop: threading.Event | None = None) -> Delivery:
-    """Publish every block when its last sample is due; returns the number of blocks published."""
+           speed: float = 1.0, stop: threading.Event | None = None, encoding: str = "json") -> Delivery:
+    """Publish every block when its last sample is due, in ``encoding`` (``json`` or ``protobuf``);
+    returns the number of blocks published."""
     with PacedPublisher(session, speed) as out:
         for b in simulate_fleet(model, list(scenarios)):
             if stop is not None and stop.is_set():
                 break
-            out.put(key(prefix, b.screen_id, leaf_of(b)), b.t_end, encode(b))
+            out.put(key(prefix, b.screen_id, leaf_of(b)), b.t_end, encode(b, encoding), encoding)
     return out.delivery
