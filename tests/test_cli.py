@@ -73,6 +73,7 @@ def test_bench_prints_figures():
     out = subprocess.run([sys.executable, "-m", "monitor", "bench", "--seconds", "5", "--screens", "2"],
                          capture_output=True, text=True, timeout=600, check=True).stdout
     assert "x real time" in out and "% of a core per screen" in out
+    assert "protobuf vs json:" in out and "x faster by wall time" in out
 
 
 def test_zenoh_config_file_is_used(tmp_path):

@@ -4,7 +4,9 @@
 - the daemon: CPU of a live monitor (Zenoh receive, validation, pipeline,
   publishing, MCAP recording) per screen streaming at 1 kHz, with the sensors in
   another process;
-- replay: screen-seconds replayed per second, i.e. × real time per screen.
+- replay: screen-seconds replayed per second, i.e. × real time per screen;
+- the encodings: decoding a block, and replay as a whole process, JSON beside protobuf
+  (:mod:`monitor.apps.bench_encoding`).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from ..io.replay import replay
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate
+from .bench_encoding import EncodingReport, bench_encodings, format_encodings
 
 __all__ = ["bench", "format_bench", "BenchReport", "bench_simulator", "bench_daemon", "bench_replay", "cpu"]
 
@@ -87,6 +90,7 @@ class BenchReport:
     recordings: str  # the folder replayed
     replay: tuple[float, float, float] | None  # (wall s, CPU s, screen-seconds); None: no recordings
     replayed: list[Path] = field(default_factory=list)
+    encodings: EncodingReport | None = None
 
 
 def bench(seconds: float = 60.0, screens: int = 10, recordings: str | Path = "recordings") -> BenchReport:
@@ -94,7 +98,9 @@ def bench(seconds: float = 60.0, screens: int = 10, recordings: str | Path = "re
     sim = bench_simulator(ScreenModel(), seconds)
     daemon = bench_daemon(screens, seconds)
     paths = sorted(Path(recordings).glob("*.mcap"))
-    return BenchReport(seconds, screens, sim, daemon, str(recordings), bench_replay(paths) if paths else None, paths)
+    replayed = bench_replay(paths) if paths else None
+    encodings = bench_encodings(ScreenModel(), screens, seconds)
+    return BenchReport(seconds, screens, sim, daemon, str(recordings), replayed, paths, encodings)
 
 
 def format_bench(r: BenchReport) -> str:
@@ -108,4 +114,6 @@ def format_bench(r: BenchReport) -> str:
         wall, used, data = r.replay
         lines.append(f"\nreplay: {len(r.replayed)} recordings in {r.recordings}, {data:.0f} screen-seconds")
         lines.append(f"  {wall:.2f} s wall, {used:.2f} s CPU = {data / wall:.0f}x real time per screen")
+    if r.encodings is not None:
+        lines += format_encodings(r.encodings)
     return "\n".join(lines)

@@ -1,0 +1,89 @@
+"""``monitor bench``'s encoding figures: JSON beside protobuf, measured in the same run.
+
+- decoding one block into numpy (the codec's own parse, validation included);
+- replay as a user runs it: ``python -m replay FILE --quiet`` as a subprocess (start-up, imports,
+  reading, decoding, the pipeline), on the same simulated data written in each encoding; wall and
+  CPU time, best of ``repeats`` runs taken in turn.
+"""
+
+from __future__ import annotations
+
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..io.codec import ENCODINGS, encode, parse
+from ..physics.model import ScreenModel
+from ..physics.scenario import Scenario
+from ..physics.simulator import simulate
+from .simulate import write_simulation
+
+__all__ = ["EncodingReport", "bench_encodings", "decode_costs", "replay_processes", "format_encodings"]
+
+
+@dataclass
+class EncodingReport:
+    block: int  # samples per channel of the decoded block
+    decode: dict[str, tuple[int, float]]  # encoding: (payload bytes, s per decode)
+    screens: int
+    seconds: float
+    replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes)
+
+
+def decode_costs(model: ScreenModel, n: int = 100, repeats: int = 2000) -> dict[str, tuple[int, float]]:
+    """(bytes, s per decode into numpy) of one simulated n-sample block in each encoding."""
+    block = next(iter(simulate(model, Scenario(duration_s=n / 1000.0, block=n, t0=1765000000.0))))
+    out = {}
+    for enc in ENCODINGS:
+        payload = encode(block, enc)
+        parse("centroid", payload, enc)
+        t = time.perf_counter()
+        for _ in range(repeats):
+            parse("centroid", payload, enc)
+        out[enc] = (len(payload), (time.perf_counter() - t) / repeats)
+    return out
+
+
+def replay_processes(paths: dict[str, Path], repeats: int) -> dict[str, tuple[float, float, int]]:
+    """(best wall s, its CPU s, file bytes) of ``python -m replay PATH --quiet`` for each encoding's file."""
+    best: dict[str, tuple[float, float, int]] = {}
+    for _ in range(repeats):
+        for enc, path in paths.items():
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "replay", str(path), "--quiet"], check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            wall = time.perf_counter() - t
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            used = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+            if enc not in best or wall < best[enc][0]:
+                best[enc] = (wall, used, path.stat().st_size)
+    return best
+
+
+def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: int = 2) -> EncodingReport:
+    """Both figures; the replayed data: ``screens`` simulated screens of ``seconds`` each."""
+    scenarios = [Scenario(screen_id=f"e{i}", duration_s=seconds, seed=i, t0=1765000000.0, fault_group="B",
+                          fault_health=0.65, onset_s=seconds / 2) for i in range(screens)]
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = {enc: Path(tmp) / f"{enc}.mcap" for enc in ENCODINGS}
+        for enc, path in paths.items():
+            write_simulation(model, scenarios, path, encoding=enc)
+        replayed = replay_processes(paths, repeats)
+    return EncodingReport(100, decode_costs(model), screens, seconds, replayed)
+
+
+def format_encodings(r: EncodingReport) -> list[str]:
+    lines = [f"\nencodings: one {r.block}-sample CentroidBlock decoded into numpy (validation included)"]
+    lines += [f"  {enc:9} {size:6d} bytes  {1e6 * s:6.1f} us" for enc, (size, s) in r.decode.items()]
+    lines.append(f"replay, whole process (python -m replay FILE), {r.screens} screens x {r.seconds:g} s, "
+                 "the same data in each encoding")
+    lines += [f"  {enc:9} {wall:6.2f} s wall  {used:6.2f} s CPU  {size / 1e6:6.2f} MB file"
+              for enc, (wall, used, size) in r.replay.items()]
+    (jw, jc, _), (pw, pc, _) = r.replay["json"], r.replay["protobuf"]
+    lines.append(f"  protobuf vs json: {jw / pw:.2f}x faster by wall time, {jc / pc:.2f}x by CPU")
+    return lines
