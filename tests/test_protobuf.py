@@ -20,6 +20,7 @@ from monitor.io.contract import key
 from monitor.io.protobuf_codec import CentroidBlockMessage, MESSAGE_NAME, file_descriptor
 from monitor.io.reader import RecordingReader
 from monitor.io.replay import replay
+from monitor.apps.simulate import write_simulation
 from monitor.live.publisher import PacedPublisher
 from monitor.live.transport import free_port, loopback, zenoh_config
 from monitor.physics.model import ScreenModel
@@ -33,9 +34,11 @@ MODEL = ScreenModel()
 T0 = 1765000000.0
 PROTO = "monitor/io/vibscreen.proto"
 EXACT = ("state", "reason", "location", "side", "location_paper", "baseline", "commissioning")
-CLOSE = ("health", "health_paper", "frequency_hz", "mass_factor", "force_scale", "pp")  # float32: 1e-6
-# Δχ², misfit and residual noise are differences of nearly equal sums: float32's rounding shows more there
-LOOSE = ("evidence", "location_margin", "misfit", "as_built_deviation", "health_sigma", "noise_rms", "phasor")
+CLOSE = ("health", "frequency_hz", "mass_factor", "force_scale", "pp")  # float32: 1e-6
+# Eq. 13, Δχ², misfit and residual noise are ratios or differences of nearly equal numbers: float32's
+# rounding shows more there
+LOOSE = ("health_paper", "evidence", "location_margin", "misfit", "as_built_deviation", "health_sigma",
+         "noise_rms", "phasor")
 
 
 def _pb(**fields) -> bytes:
@@ -227,3 +230,17 @@ def test_bad_encoding_options_are_one_line(tmp_path, args, says):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and says in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "x.mcap").exists()
+
+
+def test_a_protobuf_recording_replays_to_the_alerts_of_the_same_data_in_json(tmp_path):
+    scenarios = [Scenario(screen_id="r", duration_s=40, fault_group="D", fault_health=0.6, onset_s=10, seed=8, t0=T0)]
+    results = {}
+    for enc in ("json", "protobuf"):
+        write_simulation(MODEL, scenarios, tmp_path / f"{enc}.mcap", encoding=enc)
+        results[enc] = replay([tmp_path / f"{enc}.mcap"])
+    j, p = results["json"], results["protobuf"]
+    assert [(a.time, a.kind, a.level, a.location) for a in p.alerts] == \
+        [(a.time, a.kind, a.level, a.location) for a in j.alerts] and p.alerts
+    assert all(math.isclose(a.health, b.health, rel_tol=1e-6) for a, b in zip(p.alerts, j.alerts))
+    _same_analysis([f.to_dict() for f in j.features], [f.to_dict() for f in p.features])
+    assert p.summaries()[0]["state"] == "faulty" and p.summaries()[0]["location"] == "D"
