@@ -23,7 +23,7 @@ from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, k
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option, open_dashboard
 from .security_config import add_security_config
-from .sim_args import check_drive, scenarios_from_args
+from .sim_args import check_drive, check_encoding, scenarios_from_args
 from .progress import terminal_progress
 from .status import add_status
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
@@ -54,8 +54,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.t0 is None:  # screens that do not set their own t0 start now
         now = round(time.time(), 3)
         scenarios = [replace(s, t0=now) if s.t0 == Scenario.t0 else s for s in scenarios]
-    if args.encoding != "json" and any(sc.accel is not None for sc in scenarios):
-        raise MonitorError(f"--encoding {args.encoding}: AccelBlocks (--accel) are json only")
+    check_encoding(scenarios, args.encoding)
     if out is not None:
         n = write_simulation(model, scenarios, out, args.prefix, terminal_progress("simulate"), args.encoding)
         print(f"wrote {n} blocks of {len(scenarios)} screen(s) to {args.out}", file=sys.stderr)

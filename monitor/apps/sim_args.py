@@ -12,7 +12,7 @@ from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 
-__all__ = ["scenarios_from_args", "check_drive"]
+__all__ = ["scenarios_from_args", "check_drive", "check_encoding"]
 
 
 def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
@@ -64,3 +64,9 @@ def check_drive(scenarios: list[Scenario], model: ScreenModel, option: str) -> N
         if sc.drive_hz is not None and not 0.5 * nominal <= sc.drive_hz <= 1.5 * nominal:
             raise MonitorError(f"{option} {sc.drive_hz:g} is more than 50 % from the screen's nominal "
                                f"{nominal:.3f} Hz")
+
+
+def check_encoding(scenarios: list[Scenario], encoding: str) -> None:
+    """``--encoding protobuf`` is for CentroidBlocks: AccelBlocks (``--accel``) are JSON only."""
+    if encoding != "json" and any(sc.accel is not None for sc in scenarios):
+        raise MonitorError(f"--encoding {encoding}: AccelBlocks (--accel) are json only")
