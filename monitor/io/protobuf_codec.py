@@ -2,7 +2,7 @@
 
 The message's descriptor is built here at run time from the same definition as
 ``vibscreen.proto`` (a test compiles that file with protoc and compares), so no
-generated code is shipped and any protobuf runtime ≥ 4 works. Samples are
+generated code tied to one protobuf release is shipped. Samples are
 ``repeated float`` (packed float32: 7 significant digits, as the JSON encoder's
 ``%.7g``); seq, t0 and fs are ``optional`` so that a missing one is refused as in
 JSON. :func:`parse_block_pb` applies the JSON parser's checks and reasons, plus
