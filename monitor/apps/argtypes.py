@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import NoReturn
@@ -23,8 +24,8 @@ from typing import NoReturn
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "check_output", "check_inputs", "check_folder", "write_atomic",
-           "LOG_LEVELS"]
+__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "host_port", "opcua_url", "check_output",
+           "check_inputs", "check_folder", "write_atomic", "LOG_LEVELS"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 
@@ -94,6 +95,43 @@ def screen_id(text: str) -> str:
     """A screen id as the contract allows it: 1-64 of A-Z a-z 0-9 _ -."""
     if not valid_screen_id(text):
         raise argparse.ArgumentTypeError(f"a screen id is 1-64 of A-Z a-z 0-9 _ -, got {text!r}")
+    return text
+
+
+_HOST = re.compile(r"[A-Za-z0-9.-]+|\[[0-9A-Fa-f:.]+\]")  # a name, an IPv4 address or a bracketed IPv6 one
+
+
+def _host_port(text: str, default_host: str | None) -> tuple[str, int] | None:
+    host, _, port = text.rpartition(":")
+    host = host or default_host or ""
+    if not (_HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536):
+        return None
+    return host.strip("[]"), int(port)
+
+
+def host_port(text: str) -> tuple[str, int]:
+    """``HOST:PORT`` (IPv6 in brackets) or a bare ``PORT`` on 127.0.0.1; port 1-65535.
+
+    >>> host_port("127.0.0.1:8765"), host_port("8765"), host_port("[::1]:8765")
+    (('127.0.0.1', 8765), ('127.0.0.1', 8765), ('::1', 8765))
+    """
+    got = _host_port(text, "127.0.0.1")
+    if got is None:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT (e.g. 127.0.0.1:8765) with a port from 1 to 65535, "
+                                         f"got {text!r}")
+    return got
+
+
+def opcua_url(text: str) -> str:
+    """An ``opc.tcp://HOST:PORT`` URL (an optional path after the port is kept).
+
+    >>> opcua_url("opc.tcp://127.0.0.1:4840")
+    'opc.tcp://127.0.0.1:4840'
+    """
+    scheme, sep, rest = text.partition("://")
+    if scheme != "opc.tcp" or not sep or _host_port(rest.split("/", 1)[0], None) is None:
+        raise argparse.ArgumentTypeError(f"expected opc.tcp://HOST:PORT (e.g. opc.tcp://127.0.0.1:4840) with a port "
+                                         f"from 1 to 65535, got {text!r}")
     return text
 
 

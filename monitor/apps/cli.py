@@ -24,6 +24,7 @@ from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, k
 from .cli_checks import add_checks
 from .security_config import add_security_config
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
+from .cli_views import add_view_options, open_views
 
 __all__ = ["main", "build_parser", "scenarios_from_args"]
 
@@ -119,7 +120,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration)
+    with open_views(args) as views:
+        mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration, views)
     for line in mon.summary_lines():
         print(line)
     return 0
@@ -196,6 +198,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--max-queue-mb", type=float, default=256.0,
                    help="payload MB queued at most (default 256)")
     p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
+    add_view_options(p)
     p.set_defaults(func=cmd_run)
 
 

@@ -21,7 +21,7 @@ from mcap.writer import CompressionType, Writer
 from ..records import Alert, Output
 from .schemas import BY_LEAF
 
-__all__ = ["Recorder", "Writes", "record_outputs", "LOG_TOPIC", "ns"]
+__all__ = ["Recorder", "Writes", "record_outputs", "log_entry", "LOG_TOPIC", "ns"]
 
 LOG_TOPIC = "monitor/log"
 LIBRARY = "vibscreen-monitor"
@@ -31,6 +31,14 @@ _LOG_LEVEL = {"warning": 3, "alarm": 4, "critical": 5}
 def ns(t: float) -> int:
     """UNIX seconds → integer nanoseconds."""
     return int(round(t * 1e9))
+
+
+def log_entry(alert: Alert) -> dict[str, object]:
+    """The alert as a ``foxglove.Log`` message (what ``monitor/log`` carries, recorded and live)."""
+    sec = int(alert.time)
+    return {"timestamp": {"sec": sec, "nsec": int(round((alert.time - sec) * 1e9)) % 1_000_000_000},
+            "level": _LOG_LEVEL[alert.level] if alert.active else 2,
+            "message": alert.message, "name": alert.screen_id, "file": "", "line": 0}
 
 
 def _log_time(t: float) -> int:
@@ -102,12 +110,8 @@ class Recorder:
     def write_alert(self, topic: str, alert: Alert) -> None:
         """The alert on its own channel, and as a foxglove.Log line."""
         self.write(topic, alert.time, json.dumps(alert.to_dict()).encode())
-        sec = int(alert.time)
-        log = {"timestamp": {"sec": sec, "nsec": int(round((alert.time - sec) * 1e9)) % 1_000_000_000},
-               "level": _LOG_LEVEL[alert.level] if alert.active else 2,
-               "message": alert.message, "name": alert.screen_id, "file": "", "line": 0}
         self._writer.add_message(self._channel(LOG_TOPIC, "log"), log_time=ns(alert.time),
-                                 publish_time=ns(alert.time), data=json.dumps(log).encode())
+                                 publish_time=ns(alert.time), data=json.dumps(log_entry(alert)).encode())
 
     def metadata(self, name: str, values: dict[str, str]) -> None:
         self._writer.add_metadata(name, {k: str(v) for k, v in values.items()})

@@ -1,0 +1,71 @@
+"""``monitor run``'s views of the fleet: ``--foxglove HOST:PORT`` and ``--opcua URL`` (both off by default).
+
+The servers are started before the monitor (so a port in use is one line, exit 2, before
+anything else runs) and handed to :func:`monitor.live.serve.serve`, which closes them
+when the daemon stops; whatever stops the command closes them too.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ..errors import MonitorError
+from .argtypes import host_port, opcua_url
+
+if TYPE_CHECKING:  # the live layer (Zenoh, the servers) is imported only when a view is asked for
+    from ..live.daemon import Monitor
+    from ..live.sinks import Sink
+
+__all__ = ["add_view_options", "open_views"]
+
+
+def add_view_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("views (see README, The operator's view)")
+    g.add_argument("--foxglove", type=host_port, metavar="HOST:PORT",
+                   help="serve a live Foxglove WebSocket, e.g. 127.0.0.1:8765 (default off)")
+    g.add_argument("--opcua", type=opcua_url, metavar="URL",
+                   help="serve OPC UA for the control room, e.g. opc.tcp://127.0.0.1:4840 (default off)")
+    g.add_argument("--opcua-cert", metavar="FILE", help="the OPC UA server's certificate (PEM or DER): "
+                   "then only Basic256Sha256 SignAndEncrypt is offered")
+    g.add_argument("--opcua-key", metavar="FILE", help="its private key (PEM)")
+
+
+@contextmanager
+def open_views(args: argparse.Namespace) -> Iterator[list[Callable[[Monitor], Sink]]]:
+    """Start the servers asked for; yield their factories for ``serve(views=...)``; close them after."""
+    cert, key = args.opcua_cert, args.opcua_key
+    if bool(cert) != bool(key) or (cert and not args.opcua):
+        raise MonitorError("--opcua-cert and --opcua-key go together, with --opcua")
+    with ExitStack() as stack:
+        views: list[Sink] = []
+        if args.foxglove:
+            from ..live.foxglove_view import FoxgloveView
+
+            host, port = args.foxglove
+            views.append(stack.enter_context(_closing(FoxgloveView(host, port, args.prefix))))
+        if args.opcua:
+            from ..live.opcua_view import OpcUaView
+
+            views.append(stack.enter_context(_closing(OpcUaView(args.opcua, _path(cert), _path(key)))))
+        yield [_given(v) for v in views]
+
+
+def _given(view: Sink) -> Callable[[Monitor], Sink]:
+    """A view factory for ``serve``: the view already running."""
+    return lambda mon: view
+
+
+def _path(value: str | None) -> Path | None:
+    return Path(value) if value else None
+
+
+@contextmanager
+def _closing(view: Sink) -> Iterator[Sink]:
+    try:
+        yield view
+    finally:
+        view.close()  # idempotent: the daemon's stop has usually closed it already
