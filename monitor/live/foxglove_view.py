@@ -52,6 +52,7 @@ class FoxgloveView:
             msg = str(exc).removeprefix("FoxgloveError: ")
             raise MonitorError(f"{option} {host}:{port}: {msg}") from None
         self.host = host
+        self._channel(LOG_TOPIC, "log")
         log.info("Foxglove WebSocket server on ws://%s:%d", host, self.port)
 
     @property
@@ -74,6 +75,9 @@ class FoxgloveView:
             ch.log(data, log_time=ns(time_s))
 
     def on_block(self, topic: str, block: CentroidBlock, payload: bytes) -> None:
+        if topic not in self._channels:  # a new screen: its three topics are advertised at once
+            for leaf in ("features", "alerts"):
+                self._channel(key(self.prefix, block.screen_id, leaf), leaf)
         self._log(topic, "centroid", block.t0, payload)
 
     def on_outputs(self, outputs: Sequence[Output]) -> None:
