@@ -55,10 +55,10 @@ class OpcUaView:
         self._loop = asyncio.new_event_loop()
         self._thread = threading.Thread(target=self._loop.run_forever, name="opcua-server", daemon=True)
         self._thread.start()
-        self._server = Server()
-        self._space = Space(self._server)
         quiet = logging.getLogger("asyncua")
         quiet.setLevel(logging.CRITICAL + 1)  # a refused start is our one line, not asyncua's traceback
+        self._server = Server()
+        self._space = Space(self._server)
         try:
             self._call(self._start(cert, key), START_TIMEOUT_S)
         except Exception as exc:  # noqa: BLE001 - whatever asyncua raises: one line, nothing left running
