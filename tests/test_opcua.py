@@ -119,10 +119,70 @@ def test_run_opcua_flags_are_one_line_errors(tmp_path):
                            (["--opcua", "opc.tcp://127.0.0.1:70000"], "port from 1 to 65535"),
                            (["--opcua-cert", "c.pem"], "go together"),
                            (["--opcua", f"opc.tcp://127.0.0.1:{free_port()}", "--opcua-cert", str(tmp_path / "none.pem"),
-                             "--opcua-key", str(tmp_path / "none.key")], "no such file")):
+                             "--opcua-key", str(tmp_path / "none.key")], "none.pem: no such file")):
             r = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", "--listen", "tcp/127.0.0.1:0",
                                 *args], capture_output=True, text=True, timeout=60)
             assert r.returncode == 2, r.stderr
             lines = r.stderr.strip().splitlines()
             assert len(lines) == 1 and lines[0].startswith("error: ") and "--opcua" in lines[0], r.stderr
             assert says.lower() in lines[0].lower(), lines[0]
+
+
+def _certificate(tmp_path, name: str, uri: str, use) -> tuple:
+    """A self-signed OPC UA application certificate (cryptography, through asyncua's generator), PEM files."""
+    from cryptography import x509
+    from cryptography.hazmat.primitives.serialization import Encoding
+    from asyncua.crypto.cert_gen import dump_private_key_as_pem, generate_private_key, generate_self_signed_app_certificate
+
+    key = generate_private_key()
+    cert = generate_self_signed_app_certificate(key, name, {}, [x509.UniformResourceIdentifier(uri),
+                                                                 x509.DNSName("localhost")], extended=[use])
+    cert_path, key_path = tmp_path / f"{name}.pem", tmp_path / f"{name}-key.pem"  # asyncua reads PEM by the name
+    cert_path.write_bytes(cert.public_bytes(Encoding.PEM))
+    key_path.write_bytes(dump_private_key_as_pem(key))
+    return cert_path, key_path
+
+
+def test_signed_and_encrypted_only_with_a_certificate(tmp_path):
+    from cryptography.x509.oid import ExtendedKeyUsageOID
+    from asyncua.crypto.security_policies import SecurityPolicyBasic256Sha256
+
+    from monitor.live.opcua_view import APPLICATION_URI
+    from monitor.records import Alert
+
+    server_cert, server_key = _certificate(tmp_path, "monitor", APPLICATION_URI, ExtendedKeyUsageOID.SERVER_AUTH)
+    client_cert, client_key = _certificate(tmp_path, "scada", "urn:scada:client", ExtendedKeyUsageOID.CLIENT_AUTH)
+    url = f"opc.tcp://127.0.0.1:{free_port()}"
+    view = OpcUaView(url, server_cert, server_key, period_s=0.2)
+    view.on_outputs([Alert("s1", T0, "spring_fault", "warning", True, "C", "discharge", 0.85, "spring group C")])
+
+    async def secure() -> tuple[list, str]:
+        c = Client(url)
+        await c.set_security(SecurityPolicyBasic256Sha256, str(client_cert), str(client_key),
+                             server_certificate=str(server_cert), mode=ua.MessageSecurityMode.SignAndEncrypt)
+        async with c:
+            idx = await c.get_namespace_index(NAMESPACE)
+            node = c.get_node(f"ns={idx};s=s1.AlertLevel")
+            await _wait(lambda: _is(node, "warning"), 10)
+            endpoints = await c.get_endpoints()
+            return [(e.SecurityPolicyUri.rsplit("#", 1)[-1], e.SecurityMode) for e in endpoints], await node.read_value()
+
+    async def plain() -> str:
+        try:
+            async with Client(url, timeout=5) as c:
+                return str(await c.nodes.server.read_browse_name())
+        except Exception as exc:  # noqa: BLE001 - what a client without security gets
+            return f"refused: {type(exc).__name__}"
+
+    try:
+        endpoints, level = asyncio.run(secure())
+        unsecured = asyncio.run(plain())
+    finally:
+        view.close()
+    assert endpoints == [("Basic256Sha256", ua.MessageSecurityMode.SignAndEncrypt)]
+    assert level == "warning"
+    assert unsecured.startswith("refused")
+
+
+async def _is(node, value) -> bool:
+    return await node.read_value() == value

@@ -29,7 +29,9 @@ from ..errors import MonitorError
 from ..records import Alert, CentroidBlock, Output
 from .opcua_space import NAMESPACE, Space, utc
 
-__all__ = ["OpcUaView", "MAX_EVENTS"]
+__all__ = ["OpcUaView", "MAX_EVENTS", "APPLICATION_URI"]
+
+APPLICATION_URI = "urn:vibscreen-monitor:server"  # a certificate's subjectAltName URI should be this
 
 MAX_EVENTS = 1000  # alerts waiting for the server's loop at most
 START_TIMEOUT_S = 30.0
@@ -52,6 +54,7 @@ class OpcUaView:
         self._pending: dict[str, dict[str, Any]] = {}
         self._events: deque[Alert] = deque()
         self._active: dict[str, dict[str, str]] = {}  # screen -> alert kind -> level (worker thread only)
+        pair = None if cert is None or key is None else (_read(cert, "--opcua-cert"), _read(key, "--opcua-key"))
         self._loop = asyncio.new_event_loop()
         self._thread = threading.Thread(target=self._loop.run_forever, name="opcua-server", daemon=True)
         self._thread.start()
@@ -60,7 +63,7 @@ class OpcUaView:
         self._server = Server()
         self._space = Space(self._server)
         try:
-            self._call(self._start(cert, key), START_TIMEOUT_S)
+            self._call(self._start(pair), START_TIMEOUT_S)
         except Exception as exc:  # noqa: BLE001 - whatever asyncua raises: one line, nothing left running
             self._halt()
             raise MonitorError(f"{option} {url}: {_reason(exc)}") from None
@@ -68,18 +71,20 @@ class OpcUaView:
             quiet.setLevel(logging.ERROR)  # its INFO and WARNING lines are per request and per session
         self._flusher = asyncio.run_coroutine_threadsafe(self._flush_loop(), self._loop)
         log.info("OPC UA server on %s (namespace %s, security %s)", url, NAMESPACE,
-                 "Basic256Sha256 SignAndEncrypt" if cert else "None")
+                 "Basic256Sha256 SignAndEncrypt" if pair else "None")
 
     def _call(self, coro: Coroutine[Any, Any, T], timeout: float) -> T:
         return asyncio.run_coroutine_threadsafe(coro, self._loop).result(timeout)
 
-    async def _start(self, cert: Path | None, key: Path | None) -> None:
+    async def _start(self, pair: tuple[bytes, bytes] | None) -> None:
         await self._server.init()
+        await self._server.set_application_uri(APPLICATION_URI)
         self._server.set_endpoint(self.url)
         self._server.set_server_name("vibscreen-monitor")
-        if cert is not None and key is not None:
-            await self._server.load_certificate(str(cert))
-            await self._server.load_private_key(str(key))
+        if pair is not None:
+            cert, key = pair
+            await self._server.load_certificate(cert, _format(cert))
+            await self._server.load_private_key(key, None, _format(key))
             self._server.set_security_policy([ua.SecurityPolicyType.Basic256Sha256_SignAndEncrypt])
         else:
             self._server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
@@ -160,6 +165,18 @@ class OpcUaView:
         self._thread.join(10.0)
         if not self._thread.is_alive():
             self._loop.close()
+
+
+def _read(path: Path, option: str) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise MonitorError(f"{option} {path}: {exc.strerror or exc}") from None
+
+
+def _format(content: bytes) -> str:
+    """PEM or DER, by the content (asyncua would go by the file name)."""
+    return "pem" if content.lstrip().startswith(b"-----BEGIN") else "der"
 
 
 def _reason(exc: BaseException) -> str:
