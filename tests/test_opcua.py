@@ -185,4 +185,7 @@ def test_signed_and_encrypted_only_with_a_certificate(tmp_path):
 
 
 async def _is(node, value) -> bool:
-    return await node.read_value() == value
+    try:
+        return await node.read_value() == value
+    except ua.UaStatusCodeError:  # not made yet: the first update comes within a period
+        return False
