@@ -13,11 +13,14 @@ import subprocess
 import sys
 import threading
 from collections import defaultdict
+from pathlib import Path
 
 import websockets
 
+from monitor.constants import CHANNELS
+from monitor.io.contract import key
 from monitor.io.reader import RecordingReader
-from monitor.io.recorder import ns
+from monitor.io.recorder import LOG_TOPIC, ns
 from monitor.io.schemas import BY_LEAF
 from monitor.live.foxglove_view import FoxgloveView
 from monitor.live.publisher import stream
@@ -119,3 +122,35 @@ def test_run_foxglove_port_in_use_and_bad_address_are_one_line(tmp_path):
             lines = r.stderr.strip().splitlines()
             assert len(lines) == 1 and lines[0].startswith("error: ") and "--foxglove" in lines[0], r.stderr
             assert says in lines[0]
+
+
+def _message_paths(config: dict) -> list[str]:
+    """Every message path a panel of the layout reads (numbers are reference lines, not paths)."""
+    out = [p["value"] for p in config.get("paths", [])]
+    out += [config[k] for k in ("topicPath", "topicToRender") if k in config]
+    return [p for p in out if not p.replace(".", "", 1).isdigit()]
+
+
+def test_layout_reads_only_recorded_topics_and_fields():
+    layout = json.loads((Path(__file__).parent.parent / "docs" / "foxglove-layout.json").read_text(encoding="utf-8"))
+    panels = layout["configById"]
+
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+
+    assert sorted(leaves(layout["layout"])) == sorted(panels)  # every panel placed, none missing
+    seen = set()
+    for config in panels.values():
+        for path in _message_paths(config):
+            topic, _, fields = path.partition(".")
+            leaf = "log" if topic == LOG_TOPIC else topic.rsplit("/", 1)[-1]
+            assert topic == LOG_TOPIC or topic == key("screens", "feeder-1", leaf), path
+            schema = BY_LEAF[leaf][1]
+            for name in filter(None, fields.split(".")):
+                if "properties" in schema:
+                    schema = schema["properties"][name]  # a KeyError: no such field
+                else:  # pp, noise_rms: one number per channel
+                    assert name in CHANNELS, path
+                    schema = schema["additionalProperties"]
+            seen.add(leaf)
+    assert seen == {"centroid", "features", "alerts", "log"}
