@@ -24,7 +24,7 @@ __all__ = ["add_view_options", "open_views"]
 
 
 def add_view_options(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("views (see README, The operator's view)")
+    g = p.add_argument_group("views of the fleet (see README, Foxglove and OPC UA)")
     g.add_argument("--foxglove", type=host_port, metavar="HOST:PORT",
                    help="serve a live Foxglove WebSocket, e.g. 127.0.0.1:8765 (default off)")
     g.add_argument("--opcua", type=opcua_url, metavar="URL",

@@ -157,7 +157,8 @@ class OpcUaView:
         self._halt()
 
     def _halt(self) -> None:
-        try:  # asyncua runs some work in the loop's default executor: end its threads too
+        try:  # sessions of clients still connected, then the loop's default executor (asyncua uses it)
+            self._call(_cancel_the_rest(), 10.0)
             self._call(self._loop.shutdown_default_executor(), 10.0)
         except Exception:  # noqa: BLE001 - stopping anyway
             log.exception("OPC UA server's executor did not stop cleanly")
@@ -165,6 +166,14 @@ class OpcUaView:
         self._thread.join(10.0)
         if not self._thread.is_alive():
             self._loop.close()
+
+
+async def _cancel_the_rest() -> None:
+    """Cancel every task of the loop but this one, and wait for them to end."""
+    tasks = [t for t in asyncio.all_tasks() if t is not asyncio.current_task()]
+    for t in tasks:
+        t.cancel()
+    await asyncio.gather(*tasks, return_exceptions=True)
 
 
 def _read(path: Path, option: str) -> bytes:
