@@ -31,7 +31,7 @@ def add_view_options(p: argparse.ArgumentParser) -> None:
                    help="serve OPC UA for the control room, e.g. opc.tcp://127.0.0.1:4840 (default off)")
     g.add_argument("--opcua-cert", metavar="FILE", help="the OPC UA server's certificate (PEM or DER): "
                    "then only Basic256Sha256 SignAndEncrypt is offered")
-    g.add_argument("--opcua-key", metavar="FILE", help="its private key (PEM)")
+    g.add_argument("--opcua-key", metavar="FILE", help="its private key (PEM or DER)")
 
 
 @contextmanager
