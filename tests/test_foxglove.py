@@ -7,6 +7,7 @@ as ``foxglove.websocket.v1``, renamed; it refuses the old name).
 
 import asyncio
 import json
+import re
 import socket
 import struct
 import subprocess
@@ -33,8 +34,11 @@ T0 = 1765000000.0
 PROTOCOL = "foxglove.sdk.v1"
 
 
-async def _listen(url: str, enough, timeout: float = 60.0):
-    """Subscribe to every advertised channel; collect (channel, timestamp, JSON) until ``enough(got)``."""
+async def _listen(url: str, enough, connected, timeout: float = 60.0):
+    """Subscribe to every advertised channel; collect (channel, timestamp, JSON) until ``enough(got)``.
+
+    ``connected()`` is called once the server has said hello (the tests start their streams then).
+    """
     got: dict[str, list[tuple[int, dict]]] = defaultdict(list)
     channels: dict[int, dict] = {}
     subs: dict[int, dict] = {}
@@ -42,16 +46,25 @@ async def _listen(url: str, enough, timeout: float = 60.0):
         assert ws.subprotocol == PROTOCOL
         info = json.loads(await ws.recv())
         assert info["op"] == "serverInfo" and info["name"] == "vibscreen-monitor"
+        connected()
         async with asyncio.timeout(timeout):
             while not enough(got):
                 frame = await ws.recv()
                 if isinstance(frame, str):
                     msg = json.loads(frame)
                     if msg["op"] == "advertise":
-                        new = [{"id": len(subs) + i + 1, "channelId": ch["id"]} for i, ch in enumerate(msg["channels"])]
-                        for s, ch in zip(new, msg["channels"]):
+                        fresh = [ch for ch in msg["channels"] if ch["id"] not in channels]
+                        new = [{"id": len(subs) + i + 1, "channelId": ch["id"]} for i, ch in enumerate(fresh)]
+                        for s, ch in zip(new, fresh):
                             channels[ch["id"]], subs[s["id"]] = ch, ch
                         await ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
+                    elif msg["op"] == "status" and (m := re.fullmatch(r"Unknown channel ID: (\d+)", msg["message"])):
+                        # the SDK sends an advertise before it books the channel for the client: a quick
+                        # subscription can be refused, so ask again
+                        await asyncio.sleep(0.05)
+                        retry = {"id": len(subs) + 1, "channelId": int(m.group(1))}
+                        subs[retry["id"]] = channels[retry["channelId"]]
+                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [retry]}))
                 elif frame[0] == 1:  # message data: opcode, subscription id (u32), log time (u64 ns), payload
                     sub_id, log_time = struct.unpack_from("<IQ", frame, 1)
                     got[subs[sub_id]["topic"]].append((log_time, json.loads(frame[13:])))
@@ -68,11 +81,11 @@ def test_foxglove_client_sees_signals_features_and_alerts_as_recorded(tmp_path):
     view = FoxgloveView("127.0.0.1", 0, "screens")
     with live_monitor(tmp_path, sinks=[view]) as (mon, s):
         sender = threading.Thread(target=stream, args=(s, ScreenModel(), [sc]), kwargs={"speed": 4.0})
-        sender.start()
         try:
-            channels, got = asyncio.run(_listen(f"ws://127.0.0.1:{view.port}", _fault_seen))
+            channels, got = asyncio.run(_listen(f"ws://127.0.0.1:{view.port}", _fault_seen, sender.start))
         finally:
-            sender.join()
+            if sender.ident is not None:  # started
+                sender.join()
         assert mon.wait_idle(30)
     # advertised: the screen's three topics and the log, with the recordings' schemas
     by_topic = {ch["topic"]: ch for ch in channels.values()}
@@ -94,6 +107,30 @@ def test_foxglove_client_sees_signals_features_and_alerts_as_recorded(tmp_path):
     assert faulty and {f["location"] for f in faulty} == {"B"}
     assert any(e["name"] == "b65" and e["level"] >= 3 for _, e in got["monitor/log"])
     view.close()  # the daemon's stop closed it already: a second close does nothing
+
+
+def test_an_accelerometer_screen_shows_its_readings_and_their_fusion(tmp_path):
+    from dataclasses import replace
+
+    from monitor.physics.accelerometers import default_layout
+
+    sc = replace(Scenario(screen_id="acc", duration_s=12, seed=2, t0=T0), accel=default_layout())
+    view = FoxgloveView("127.0.0.1", 0, "screens")
+    with live_monitor(tmp_path, sinks=[view]) as (mon, s):
+        sender = threading.Thread(target=stream, args=(s, ScreenModel(), [sc]), kwargs={"speed": 4.0})
+        try:
+            channels, got = asyncio.run(_listen(f"ws://127.0.0.1:{view.port}",
+                                                lambda g: g["screens/acc/accel"] and g["screens/acc/fused"],
+                                                sender.start))
+        finally:
+            if sender.ident is not None:  # started
+                sender.join()
+    names = {ch["topic"]: ch["schemaName"] for ch in channels.values()}
+    assert names == {"screens/acc/accel": "vibscreen.AccelBlock", "screens/acc/fused": "vibscreen.CentroidBlock",
+                     "screens/acc/features": "vibscreen.Features", "screens/acc/alerts": "vibscreen.Alert",
+                     "monitor/log": "foxglove.Log"}
+    assert all(len(b["sensors"]) == 4 and ts == ns(b["t0"]) for ts, b in got["screens/acc/accel"])
+    assert all(len(b["theta_z"]) == 100 and b["screen_id"] == "acc" for _, b in got["screens/acc/fused"])
 
 
 def test_foxglove_server_stops_with_the_daemon(tmp_path):

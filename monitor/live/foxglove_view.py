@@ -2,9 +2,10 @@
 
 The Foxglove app connects (Open connection, Foxglove WebSocket, ``ws://HOST:PORT``) and sees
 the same topics, schemas and JSON messages as a recording: ``<prefix>/<id>/centroid``
-(every accepted block, as it arrived), ``<prefix>/<id>/features``, ``<prefix>/<id>/alerts`` and
-the alerts as ``foxglove.Log`` on ``monitor/log``, each stamped with the sensor's time. So
-``docs/foxglove-layout.json`` works on both.
+(every accepted block, as it arrived; or ``/accel`` and its fusion ``/fused``),
+``<prefix>/<id>/features``, ``<prefix>/<id>/alerts`` and the alerts as ``foxglove.Log`` on
+``monitor/log``, each stamped with the sensor's time, and a screen's topics are advertised
+when its first block arrives. So ``docs/foxglove-layout.json`` works on both.
 
 The server is the ``foxglove-sdk``'s (:func:`foxglove.start_server`) on a
 :class:`foxglove.Context` of its own, so two servers in one process (a daemon and a
@@ -17,13 +18,13 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import foxglove
 
 from ..errors import MonitorError
-from ..io.contract import key
+from ..io.contract import encode_block, key
 from ..io.recorder import LOG_TOPIC, log_entry, ns
 from ..io.schemas import BY_LEAF
 from ..records import Alert, CentroidBlock, Output
@@ -68,25 +69,27 @@ class FoxgloveView:
                                                            context=self._context)
         return ch
 
-    def _log(self, topic: str, leaf: str, time_s: float, body: Any) -> None:
+    def _log(self, topic: str, leaf: str, time_s: float, body: Callable[[], bytes]) -> None:
         ch = self._channel(topic, leaf)
         if ch.has_sinks():  # a client subscribed: only then is the message encoded
-            data = body if isinstance(body, bytes) else json.dumps(body).encode()
-            ch.log(data, log_time=ns(time_s))
+            ch.log(body(), log_time=ns(time_s))
 
     def on_block(self, topic: str, block: CentroidBlock, payload: bytes) -> None:
-        if topic not in self._channels:  # a new screen: its three topics are advertised at once
-            for leaf in ("features", "alerts"):
-                self._channel(key(self.prefix, block.screen_id, leaf), leaf)
-        self._log(topic, "centroid", block.t0, payload)
+        leaf = topic.rsplit("/", 1)[-1]  # centroid, or accel (then ``block`` is its fusion)
+        if topic not in self._channels:  # a new screen: its topics are advertised at once
+            for other in ("features", "alerts") if leaf == "centroid" else ("fused", "features", "alerts"):
+                self._channel(key(self.prefix, block.screen_id, other), other)
+        self._log(topic, leaf, block.t0, lambda: payload)
+        if leaf != "centroid":
+            self._log(key(self.prefix, block.screen_id, "fused"), "fused", block.t0, lambda: encode_block(block))
 
     def on_outputs(self, outputs: Sequence[Output]) -> None:
         for o in outputs:
             if isinstance(o, Alert):
-                self._log(key(self.prefix, o.screen_id, "alerts"), "alerts", o.time, o.to_dict())
-                self._log(LOG_TOPIC, "log", o.time, log_entry(o))
+                self._log(key(self.prefix, o.screen_id, "alerts"), "alerts", o.time, _json(o.to_dict()))
+                self._log(LOG_TOPIC, "log", o.time, _json(log_entry(o)))
             else:
-                self._log(key(self.prefix, o.screen_id, "features"), "features", o.time, o.to_dict())
+                self._log(key(self.prefix, o.screen_id, "features"), "features", o.time, _json(o.to_dict()))
 
     def close(self) -> None:
         """Stop the server (clients are disconnected) and close its channels."""
@@ -94,3 +97,7 @@ class FoxgloveView:
         for ch in self._channels.values():
             ch.close()
         self._channels.clear()
+
+
+def _json(body: Any) -> Callable[[], bytes]:
+    return lambda: json.dumps(body).encode()
