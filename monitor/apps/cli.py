@@ -21,12 +21,13 @@ from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
 from .cli_checks import add_checks
-from .dashboard_cli import add_http_option, open_dashboard
+from .dashboard_cli import add_http_option
 from .security_config import add_security_config
 from .sim_args import check_drive, check_encoding, scenarios_from_args
 from .progress import terminal_progress
 from .status import add_status
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
+from .cli_views import add_view_options, open_views
 
 __all__ = ["main", "build_parser"]
 
@@ -92,13 +93,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    dash = open_dashboard(args.http, cfg, True, opts.evict_after_s) if args.http else None
-    try:
-        mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration,
-                    views=[lambda _mon: dash] if dash else [])
-    finally:
-        if dash:
-            dash.close()
+    with open_views(args, cfg, opts.evict_after_s) as views:
+        mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration, views)
     for line in mon.summary_lines():
         print(line)
     return 0
@@ -178,6 +174,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="payload MB queued at most (default 256)")
     p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
     add_http_option(p)
+    add_view_options(p)
     p.set_defaults(func=cmd_run)
 
 
