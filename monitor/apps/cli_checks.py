@@ -75,8 +75,25 @@ def _as_built_accel(args: argparse.Namespace, centroid: list[Any], kw: dict[str,
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import bench, format_bench
 
+    if args.live:
+        from .bench_live import bench_live, format_live
+
+        runs = [bench_live(n, args.live_seconds, views) for n in args.live for views in (False, True)[: 1 + args.views]]
+        print("\n".join(format_live(runs)))
+        return 0
     print(format_bench(bench(args.seconds, args.screens, args.recordings)))
     return 0
+
+
+def _counts(text: str) -> list[int]:
+    """``100,300,500``: screen counts for ``--live``, each 1..5000."""
+    try:
+        counts = [int(v) for v in text.split(",")]
+    except ValueError:
+        counts = []
+    if not counts or not all(1 <= n <= 5000 for n in counts):
+        raise argparse.ArgumentTypeError(f"must be screen counts 1..5000 separated by commas, got {text!r}")
+    return counts
 
 
 def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -102,5 +119,10 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--seconds", type=number(lo=0, hi=86400, lo_open=True), default=60.0, help="simulated seconds per case (default 60)")
     p.add_argument("--screens", type=integer(lo=1, hi=10_000), default=10, help="screens for the daemon figure (default 10)")
     p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
+    p.add_argument("--live", type=_counts, metavar="N[,N...]", help="instead: the live load test with N screens "
+                   "streamed in real time into a recording daemon (e.g. 100,300,500)")
+    p.add_argument("--live-seconds", type=number(lo=15, hi=3600), default=40.0, help="s per live run (default 40)")
+    p.add_argument("--views", action="store_true", help="with --live: each N again with the dashboard (a page "
+                   "open), the Foxglove and the OPC UA servers on")
     p.set_defaults(func=cmd_bench)
 

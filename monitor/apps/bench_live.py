@@ -1,0 +1,143 @@
+"""``monitor bench --live N``: the daemon's live capacity, N screens streamed in real time.
+
+A ``monitor run`` subprocess (recording with its defaults) takes N screens at
+1 kHz in 100-sample JSON blocks from a cheap publisher process
+(:mod:`monitor.apps.load_publisher`: pre-encoded payloads, one faulty screen).
+Measured in the same run: the daemon's cores (its CPU time ÷ wall time, from
+/proc), its peak memory, blocks dropped (its own counters), each screen's
+features against the hops due, the latency from a window's last sample to its
+features arriving at a subscriber, and the alerts. ``views``: the same with the
+dashboard (a fleet page open), the Foxglove server and the OPC UA server on.
+"""
+
+from __future__ import annotations
+
+import http.client
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from ..live.transport import free_port, loopback, open_session, zenoh_config
+
+__all__ = ["LiveRun", "bench_live", "format_live"]
+
+
+@dataclass
+class LiveRun:
+    screens: int
+    views: bool
+    seconds: float
+    published: int
+    dropped: int
+    cores: float
+    rss_mb: float
+    hops_min: int  # features of the screen that got fewest
+    hops_due: int
+    p50_s: float
+    p99_s: float
+    alerts: list[tuple[str, str | None]]  # (screen, location) of the spring_fault raises
+
+
+def _cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def _start_daemon(port: int, record: str, views: bool) -> tuple[subprocess.Popen[str], int | None]:
+    http = free_port() if views else None
+    extra = ["--http", f"127.0.0.1:{http}", "--foxglove", f"127.0.0.1:{free_port()}",
+             "--opcua", f"opc.tcp://127.0.0.1:{free_port()}"] if views else []
+    proc = subprocess.Popen([sys.executable, "-m", "monitor", "run", "--listen", loopback(port), "--record-dir",
+                             record, "--summary-every", "3600", *extra],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    for line in proc.stderr:  # up once it says it is monitoring (after its views started)
+        if "monitoring" in line:
+            break
+    threading.Thread(target=proc.stderr.read, daemon=True).start()
+    return proc, http
+
+
+def _watch_fleet_page(port: int, stop: threading.Event) -> None:
+    """An open fleet page: read its event stream until told to stop (or the daemon goes)."""
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/events/fleet", timeout=30) as r:
+            while not stop.is_set() and r.read(4096):
+                pass
+    except (OSError, http.client.HTTPException):
+        pass
+
+
+def bench_live(screens: int, seconds: float = 40.0, views: bool = False) -> LiveRun:
+    port = free_port()
+    got: list[tuple[str, float, float]] = []  # (screen, feature time, arrival)
+    alerts: list[tuple[str, str | None] | None] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        proc, http = _start_daemon(port, tmp, views)
+        stop = threading.Event()
+        try:
+            with open_session(zenoh_config(connect=[loopback(port)])) as s:
+                time.sleep(1.0)
+                s.declare_subscriber("screens/*/features", lambda m: got.append(
+                    (str(m.key_expr), json.loads(m.payload.to_bytes())["time"], time.time())))
+                s.declare_subscriber("screens/*/alerts", lambda m: alerts.append(
+                    (lambda a: (a["screen_id"], a["location"]) if a["active"] and a["kind"] == "spring_fault"
+                     else None)(json.loads(m.payload.to_bytes()))))
+                if http:
+                    threading.Thread(target=_watch_fleet_page, args=(http, stop), daemon=True).start()
+                cpu0, t0 = _cpu_s(proc.pid), time.monotonic()
+                pub = subprocess.run([sys.executable, "-m", "monitor.apps.load_publisher", loopback(port),
+                                      str(screens), str(seconds)], capture_output=True, text=True, check=True)
+                time.sleep(2.0)  # the last hops
+                cores = (_cpu_s(proc.pid) - cpu0) / (time.monotonic() - t0)
+                status = [json.loads(r.ok.payload.to_bytes()) for r in s.get("screens/*/status", timeout=10)
+                          if r.ok is not None]
+            rss = _rss_mb(proc.pid)
+        finally:
+            stop.set()
+            proc.terminate()
+            proc.wait(60)
+    counts: dict[str, int] = {}
+    for k, _, _ in got:
+        counts[k] = counts.get(k, 0) + 1
+    lat = np.array([arr - t for _, t, arr in got]) if got else np.array([np.nan])
+    mon: dict[str, Any] = status[0]["monitor"] if status else {}
+    return LiveRun(screens, views, seconds, int(pub.stdout.strip() or 0),
+                   int(mon.get("dropped_queue_full", -1)), cores, rss,
+                   min(counts.values(), default=0) if len(counts) == screens else 0,
+                   int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
+                   sorted(a for a in alerts if a is not None))
+
+
+def format_live(runs: list[LiveRun]) -> list[str]:
+    lines = ["\nlive: N screens at 1 kHz in real time (JSON, 100-sample blocks) into a recording daemon"]
+    lines.append(f"  {'screens':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'cores':>5} {'RSS MB':>6} "
+                 f"{'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
+    for r in runs:
+        alerts = ", ".join(f"{sid} {loc}" for sid, loc in r.alerts) or "none"
+        lines.append(f"  {r.screens:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
+                     f"{r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
+                     f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}")
+    pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and not a.views and b.views]
+    for off, on in pairs:
+        lines.append(f"  {off.screens} screens: the views cost {on.cores / off.cores:.2f}x the cores "
+                     f"(p99 latency {off.p99_s:.2f} -> {on.p99_s:.2f} s)")
+    return lines
