@@ -29,6 +29,8 @@ from asyncua import Node, Server, ua
 
 from ..records import Alert
 
+_UNSET = object()
+
 __all__ = ["NAMESPACE", "VARIABLES", "EVENT_TYPE", "Space", "severity"]
 
 NAMESPACE = "urn:vibscreen-monitor"
@@ -69,6 +71,7 @@ class Space:
         self.screens: dict[str, dict[str, Node]] = {}
         self._objects: dict[str, Node] = {}
         self._events: Any = None
+        self._written: dict[str, dict[str, Any]] = {}  # per screen: the values last written
 
     async def build(self) -> None:
         """Register the namespace, add the folder and the event type (before the server starts)."""
@@ -93,10 +96,13 @@ class Space:
         return nodes
 
     async def write(self, sid: str, values: dict[str, Any]) -> None:
-        """Write the latest values of one screen (one write per variable)."""
+        """Write the latest values of one screen (one write per variable that changed)."""
         nodes = await self.screen(sid)
+        written = self._written.setdefault(sid, {})
         for name, value in values.items():
-            await nodes[name].write_value(ua.Variant(value, VARIABLES[name]))
+            if written.get(name, _UNSET) != value:  # a healthy screen's state, group and health stay put
+                await nodes[name].write_value(ua.Variant(value, VARIABLES[name]))
+                written[name] = value
 
     async def alert(self, a: Alert) -> None:
         """One alert as an event of ``VibscreenAlertEventType`` from the Server object."""
