@@ -25,7 +25,7 @@ from typing import NoReturn
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "http_address", "host_port", "opcua_url",
+__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "http_address", "host_port", "opcua_url",
            "check_output", "check_inputs", "check_folder", "write_atomic", "LOG_LEVELS"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
@@ -97,6 +97,16 @@ def screen_id(text: str) -> str:
     if not valid_screen_id(text):
         raise argparse.ArgumentTypeError(f"a screen id is 1-64 of A-Z a-z 0-9 _ -, got {text!r}")
     return text
+
+
+def screens_expr(text: str) -> str:
+    """``--screens``: a Zenoh key expression for the screen id (``north-$*``, ``*``, ``**``), canonical."""
+    from ..live.subset import canonical_screens
+
+    try:
+        return canonical_screens(text)
+    except MonitorError as exc:
+        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
 def http_address(text: str) -> tuple[str, int]:

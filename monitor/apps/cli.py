@@ -1,4 +1,4 @@
-"""``python -m monitor``: paper | simulate | run | commission | status | watch | demo | evaluate | bench.
+"""``python -m monitor``: paper | simulate | run | router | commission | status | watch | demo | evaluate | bench.
 
 Each command parses its options, calls the library and prints; errors end as
 one line ``error: ...`` with exit code 2 (:func:`~monitor.apps.cli_common.run_main`).
@@ -19,12 +19,14 @@ from ..io.contract import DEFAULT_PREFIX
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
-from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, screen_id
+from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, \
+    screen_id, screens_expr
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option
 from .security_config import add_security_config
 from .sim_args import check_drive, check_encoding, scenarios_from_args
 from .progress import terminal_progress
+from .router import add_router
 from .status import add_status
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 from .cli_views import add_view_options, open_views
@@ -74,6 +76,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from ..live.daemon import DaemonOptions
     from ..live.serve import serve
+    from ..live.transport import FAILOVER_LEASE_S, set_lease
     from ..pipeline.config import MonitorConfig
 
     setup_logging(args.log_level)
@@ -89,12 +92,16 @@ def cmd_run(args: argparse.Namespace) -> int:
                          rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
                          state_dir=Path(args.state_dir) if args.state_dir else None,
                          summary_every_s=args.summary_every, evict_after_s=args.evict_after,
-                         max_queue_bytes=args.max_queue_mb * (1 << 20))
+                         max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
+                         failover=args.failover)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    conf = session_from_args(args, serve=True)
+    if args.failover:
+        set_lease(conf, FAILOVER_LEASE_S)
     with open_views(args, cfg, opts.evict_after_s) as views:
-        mon = serve(session_from_args(args, serve=True), cfg, opts, stop, args.duration, views)
+        mon = serve(conf, cfg, opts, stop, args.duration, views)
     for line in mon.summary_lines():
         print(line)
     return 0
@@ -172,6 +179,11 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="s of silence before a screen is forgotten (default 3600)")
     p.add_argument("--max-queue-mb", type=float, default=256.0,
                    help="payload MB queued at most (default 256)")
+    p.add_argument("--screens", default="*", type=screens_expr, metavar="KEYEXPR",
+                   help="serve only these screens: a Zenoh key expression for the id, e.g. 'north-$*' (default *)")
+    p.add_argument("--failover", action="store_true",
+                   help="one of an active/standby group: daemons with the same --screens elect one active "
+                        "(Zenoh liveliness); a standby analyses silently and takes over when it goes")
     p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
     add_http_option(p)
     add_view_options(p)
@@ -219,6 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_commission(sub)
     add_status(sub)
     add_security_config(sub)
+    add_router(sub)
     return ap
 
 

@@ -28,15 +28,16 @@ EXIT_USAGE = 2  # bad input, settings or files
 EXIT_INTERRUPTED = 130  # Ctrl-C
 
 
-def add_zenoh_options(p: argparse.ArgumentParser, serve: bool = False) -> None:
+def add_zenoh_options(p: argparse.ArgumentParser, serve: bool = False, mode: bool = True) -> None:
     p.add_argument("--listen", action="append", metavar="ENDPOINT",
                    help="Zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)")
     p.add_argument("--connect", action="append", metavar="ENDPOINT",
                    help="Zenoh endpoint to connect to (repeatable). With neither: the monitor listens "
                         "on tcp/127.0.0.1:7447, simulators and replay connect there (tls/ with --tls-cert)")
     p.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config (routers, TLS, auth)")
-    p.add_argument("--mode", choices=("peer", "client", "router"),
-                   help="Zenoh session mode (default peer; router with --acl)")
+    if mode:
+        p.add_argument("--mode", choices=("peer", "client", "router"),
+                       help="Zenoh session mode (default peer; router with --acl)")
     g = p.add_argument_group("security (see README, Security)")
     g.add_argument("--tls-cert", metavar="FILE", help="this node's TLS certificate (PEM), for mutual TLS")
     g.add_argument("--tls-key", metavar="FILE", help="this node's TLS private key (PEM)")
@@ -76,11 +77,11 @@ def session_from_args(args: argparse.Namespace, serve: bool = False) -> zenoh.Co
     listen, connect = args.listen, args.connect
     default = DEFAULT_ENDPOINT.replace("tcp/", "tls/") if sec.tls else DEFAULT_ENDPOINT
     tree = _file_endpoints(args.zenoh_config)
-    if serve and not listen and "listen" not in tree:
+    if serve and not (listen or connect) and not {"listen", "connect"} & tree:  # a daemon given a router: no port
         listen = [default]
     elif not serve and not (listen or connect) and not tree:
         connect = [default]
-    mode = args.mode or ("router" if sec.acl_prefix is not None else None)
+    mode = getattr(args, "mode", None) or ("router" if sec.acl_prefix is not None else None)
     return zenoh_config(listen, connect, args.zenoh_config, mode, sec)
 
 

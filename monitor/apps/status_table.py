@@ -18,6 +18,9 @@ screen  state    group     health %  alert    last data  blocks  rejected
 s1      FAULTY   B       60.0 ± 1.0  ALARM B  2.0 s ago     600         1
 s2      healthy  -      100.0 ± 0.4  -        2.0 s ago     600         0
 2 screens, 1 with an active alert; monitor: 1200 blocks received, 1199 accepted, 0 dropped (queue full), recording
+>>> north = {**ok, "screen_id": "n1", "monitor": {**ok["monitor"], "screens": "n-$*"}}
+>>> print(format_table([north, {**ok, "monitor": {**ok["monitor"], "screens": "s$*"}}]).splitlines()[-1])
+2 screens, 0 with an active alert; 2 monitors (n-$*, s$*): 2400 blocks received, 2398 accepted, 0 dropped (queue full), recording
 >>> [r["screen_id"] for r in worst_first([ok, bad])]
 ['s1', 's2']
 """
@@ -103,18 +106,25 @@ def _footer(statuses: Sequence[Status]) -> str:
     n = len(statuses)
     alerted = sum(1 for s in statuses if s.get("active_alerts"))
     text = f"{n} screen{'s' if n != 1 else ''}, {alerted} with an active alert"
-    m = statuses[0].get("monitor") if statuses else None
-    if m:
-        text += (f"; monitor: {m.get('received', 0)} blocks received, {m.get('accepted', 0)} accepted, "
-                 f"{m.get('dropped_queue_full', 0)} dropped (queue full), "
-                 f"{'recording' if m.get('recording') else 'NOT recording'}")
-        if m.get("worker_restarts"):
-            text += f", worker restarted {m['worker_restarts']} time(s)"
+    daemons = {m.get("screens"): m for s in statuses if (m := s.get("monitor"))}  # one per --screens
+    if daemons:
+        ms = list(daemons.values())
+        total = {k: sum(m.get(k, 0) for m in ms) for k in ("received", "accepted", "dropped_queue_full",
+                                                             "worker_restarts")}
+        off = [str(m.get("screens", "")) for m in ms if not m.get("recording")]
+        who = "monitor" if len(ms) == 1 else f"{len(ms)} monitors ({', '.join(str(k) for k in daemons)})"
+        text += (f"; {who}: {total['received']} blocks received, {total['accepted']} accepted, "
+                 f"{total['dropped_queue_full']} dropped (queue full), "
+                 + ("recording" if not off else "NOT recording" if len(off) == len(ms) else
+                    f"NOT recording: {', '.join(off)}"))
+        if total["worker_restarts"]:
+            text += f", worker restarted {total['worker_restarts']} time(s)"
     return text
 
 
 def format_table(statuses: Sequence[Status]) -> str:
-    """The table (header, one row per screen worst first, a footer line of the monitor's counters)."""
+    """The table (header, one row per screen worst first, a footer line of the monitors' counters,
+    summed over the daemons that answered: one per ``--screens`` share)."""
     rows = [list(COLUMNS)] + [_row(s) for s in worst_first(statuses)]
     widths = [max(len(r[i]) for r in rows) for i in range(len(COLUMNS))]
     lines = ["  ".join(cell.rjust(w) if col in RIGHT else cell.ljust(w)

@@ -1,4 +1,8 @@
-"""The ``<prefix>/<id>/commission`` queryable of the monitor daemon."""
+"""The ``<prefix>/<id>/status`` and ``<prefix>/<id>/commission`` queryables of the monitor daemon.
+
+A standby of a failover group (:mod:`.failover`) answers neither; it restarts a commissioning
+all the same, silently, so that it stays ready to take over.
+"""
 
 from __future__ import annotations
 
@@ -13,10 +17,26 @@ from ..io.contract import key, screen_of_key
 if TYPE_CHECKING:
     from .daemon import Monitor
 
-__all__ = ["answer_commission"]
+__all__ = ["answer_commission", "answer_status"]
 
 log = logging.getLogger("monitor.daemon")
 JSON = zenoh.Encoding.APPLICATION_JSON
+
+
+def answer_status(mon: Monitor, query: zenoh.Query) -> None:
+    """``<prefix>/<id>/status`` (``*`` for every screen): one reply per screen seen and asked for."""
+    try:
+        if not mon.active:
+            return  # a standby: the active daemon answers
+        sid = screen_of_key(mon.opts.prefix, str(query.key_expr), "status")
+        ids = [sid] if sid is not None else None if "*" in str(query.key_expr) else []
+        for status in mon.status(ids):
+            k = key(mon.opts.prefix, status["screen_id"], "status")
+            if query.key_expr.intersects(k):  # a query narrower than --screens gets only its screens
+                query.reply(k, json.dumps(status), encoding=JSON)
+    except Exception:  # noqa: BLE001
+        mon.counters.callback_errors += 1
+        log.exception("status query failed")
 
 
 def answer_commission(mon: Monitor, query: zenoh.Query) -> None:
@@ -24,7 +44,8 @@ def answer_commission(mon: Monitor, query: zenoh.Query) -> None:
     try:
         sid = screen_of_key(mon.opts.prefix, str(query.key_expr), "commission")
         if sid is None:
-            query.reply_err(json.dumps({"error": f"{query.key_expr} names no single valid screen"}))
+            if mon.active:
+                query.reply_err(json.dumps({"error": f"{query.key_expr} names no single valid screen"}))
             return
         with mon._lock:
             archived = mon.store.archive(sid) if mon.store is not None else None
@@ -34,7 +55,8 @@ def answer_commission(mon: Monitor, query: zenoh.Query) -> None:
                 "saved": mon.store is not None}
         log.info("%s: commissioning restarted on request%s", sid, f"; old baseline kept as {archived}"
                  if archived else "")
-        query.reply(key(mon.opts.prefix, sid, "commission"), json.dumps(body), encoding=JSON)
+        if mon.active:  # a standby restarts it too, silently: it must stay ready to take over
+            query.reply(key(mon.opts.prefix, sid, "commission"), json.dumps(body), encoding=JSON)
     except Exception:  # noqa: BLE001
         mon.counters.callback_errors += 1
         log.exception("commission query failed")

@@ -24,7 +24,7 @@ from typing import Any
 import zenoh
 
 from ..io.baseline_store import BaselineFiles
-from ..io.contract import key, screen_of_key
+from ..io.contract import key
 from ..io.codec import LEAVES, REJECTED
 from ..io.recorder import record_fused, record_outputs
 from ..io.rotating import RotatingRecorder
@@ -32,9 +32,11 @@ from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
 from ..pipeline.text import format_alert, format_summary
 from ..records import Alert, Features, Output
-from .commission import answer_commission
+from .commission import answer_commission, answer_status
+from .failover import Failover
 from .options import Counters, DaemonOptions
 from .sinks import Sink
+from .subset import canonical_screens
 from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, watchdog
 from .ingest import AlertBudget, ByteQueue, check_limits, ingest, item_of
 
@@ -71,16 +73,22 @@ class Monitor:
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
-        p = self.opts.prefix
-        self._subs = [session.declare_subscriber(f"{p}/*/{leaf}", self._on_sample) for leaf in LEAVES]
-        self._queryable = session.declare_queryable(f"{p}/*/status", self._on_query)
-        self._commission = session.declare_queryable(f"{p}/*/commission", lambda q: answer_commission(self, q))
+        p, self.screens = self.opts.prefix, canonical_screens(self.opts.screens)  # Zenoh routes only these to us
+        self._subs = [session.declare_subscriber(f"{p}/{self.screens}/{leaf}", self._on_sample) for leaf in LEAVES]
+        self._queryable = session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q))
+        self._commission = session.declare_queryable(f"{p}/{self.screens}/commission", lambda q: answer_commission(self, q))
+        self.failover = Failover(session, p, self.screens) if self.opts.failover else None
         self._recorder_watch = RecorderWatch(self.recorder) if self.recorder else None
         self._stop_by = float("inf")  # monotonic deadline of the stop's drain
         self._start_worker(restart=False)
         threading.Thread(target=watchdog, args=(self._stop, lambda: self._worker.is_alive(), self._start_worker),
                          name="monitor-watchdog", daemon=True).start()
-        log.info("monitoring %s/*/centroid and %s/*/accel%s", p, p, f", recording to {self.opts.record_dir}" if self.recorder else "")
+        log.info("monitoring %s/%s/centroid and accel%s", p, self.screens, f", recording to {self.opts.record_dir}" if self.recorder else "")
+
+    @property
+    def active(self) -> bool:
+        """Publishing and answering: always, but a standby of a failover group (analysing silently)."""
+        return self.failover is None or self.failover.active
 
     # --- zenoh threads: keep these tiny -----------------------------------
     def _on_sample(self, sample: zenoh.Sample) -> None:
@@ -91,26 +99,19 @@ class Monitor:
         except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead
             self.counters.callback_errors += 1
 
-    def _on_query(self, query: zenoh.Query) -> None:
-        try:
-            sid = screen_of_key(self.opts.prefix, str(query.key_expr), "status")
-            ids = [sid] if sid is not None else None if "*" in str(query.key_expr) else []
-            for status in self.status(ids):
-                query.reply(key(self.opts.prefix, status["screen_id"], "status"), json.dumps(status), encoding=JSON)
-        except Exception:  # noqa: BLE001
-            self.counters.callback_errors += 1
-            log.exception("status query failed")
-
     def status(self, screen_ids: Sequence[str] | None = None) -> list[dict[str, Any]]:
         """The status reply (README: Contract additions) of each screen in ``screen_ids`` that was seen
         (None: all, in order of first sight), each with the daemon's own counters under ``monitor``.
         Safe from any thread."""
         with self._lock:
             ids = [i for i in (self.pipeline.screen_ids if screen_ids is None else screen_ids) if i in self.pipeline]
-            daemon = counters_reply(self.counters, self.pipeline.rejected, self.recorder)
+            daemon = {**counters_reply(self.counters, self.pipeline.rejected, self.recorder), "screens": self.screens,
+                      "role": "active" if self.active else "standby"}
             return [{**self.pipeline.status(i), **data_age(self._last_arrival, i), "monitor": daemon} for i in ids]
 
     def _to_sinks(self, method: str, *args: Any) -> None:
+        if method != "close" and not self.active:
+            return  # a standby shows nothing: its views would double the active one's
         for sink in self.sinks:
             try:
                 getattr(sink, method)(*args)
@@ -176,6 +177,8 @@ class Monitor:
         for o in outputs:
             if isinstance(o, Alert) and not self._budget.allow(o):
                 continue  # chatter: recorded and counted, not published
+            if not self.active and o.screen_id != MONITOR_ID:
+                continue  # a standby: analysed and recorded, the budget kept as the active's, not published
             leaf = "features" if isinstance(o, Features) else "alerts"
             self._publish(key(self.opts.prefix, o.screen_id, leaf), json.dumps(o.to_dict()).encode())
             if isinstance(o, Alert):
@@ -238,6 +241,8 @@ class Monitor:
         self._stop.set()
         self._worker.join(timeout=drain_s + 1.0)
         self.counters.dropped_at_stop += discard_backlog(self._queue)  # counted, never silently lost
+        if self.failover is not None:  # after the drain's outputs: the standby takes over from here
+            self.failover.close()
         if self.recorder:  # even if the worker is stuck: after this nothing is written, no file opened
             self.recorder.close()
         for pub in list(self._publishers.values()):

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..io.contract import DEFAULT_PREFIX
+from .subset import ALL_SCREENS
 
 __all__ = ["DaemonOptions", "Counters"]
 
@@ -24,6 +25,8 @@ class DaemonOptions:
     max_ahead_s: float = 86400.0  # blocks whose t0 is further ahead of this clock: future_t0
     evict_after_s: float = 3600.0  # a screen silent this long (wall clock) is forgotten
     alerts_per_minute: int = 10  # published and logged per screen and kind; the rest counted
+    screens: str = ALL_SCREENS  # the share of the fleet served: a key expression for the screen id (live/subset.py)
+    failover: bool = False  # one of an active/standby group on the same screens (live/failover.py)
 
 
 @dataclass

@@ -18,12 +18,13 @@ import zenoh
 
 from .security import Security, SessionError, apply_security
 
-__all__ = ["zenoh_config", "open_session", "file_sets", "free_port", "loopback", "DEFAULT_ENDPOINT", "Security",
-           "SessionError"]
+__all__ = ["zenoh_config", "set_lease", "endpoints", "FAILOVER_LEASE_S", "open_session", "file_sets", "free_port", "loopback",
+           "DEFAULT_ENDPOINT", "Security", "SessionError"]
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 _ENDPOINT = re.compile(r"^([a-z0-9-]+)/([^?#]+)([?#].*)?$")
 _PORTED = {"tcp", "tls", "udp", "quic", "ws"}
+FAILOVER_LEASE_S = 2.0  # a failover daemon's lease: a standby hears of a lost active within this
 _SOURCE = re.compile(r"\s+at /\S+\.rs:\d+\.?")  # Zenoh's Rust source locations
 
 
@@ -110,7 +111,14 @@ def zenoh_config(listen: list[str] | None = None, connect: list[str] | None = No
     return conf
 
 
-def _endpoints(conf: zenoh.Config, key: str) -> str:
+def set_lease(conf: zenoh.Config, seconds: float) -> None:
+    """Announce a link lease of ``seconds``: a node silent that long (a lost host or link) is dropped
+    by the others, its liveliness tokens with it (Zenoh's default is 10 s; keep-alives go 4 times a lease)."""
+    conf.insert_json5("transport/link/tx/lease", json.dumps(int(seconds * 1000)))
+
+
+def endpoints(conf: zenoh.Config, key: str) -> str:
+    """The endpoints ``conf`` sets at ``key`` (e.g. "listen/endpoints"), comma-separated, or "none"."""
     try:
         eps = json.loads(conf.get_json(key))
     except (zenoh.ZError, ValueError):
@@ -126,7 +134,7 @@ def open_session(conf: zenoh.Config) -> zenoh.Session:
         return zenoh.open(conf)
     except zenoh.ZError as exc:
         msg = _clean(exc)
-        listen, connect = _endpoints(conf, "listen/endpoints"), _endpoints(conf, "connect/endpoints")
+        listen, connect = endpoints(conf, "listen/endpoints"), endpoints(conf, "connect/endpoints")
         if "Address already in use" in msg:
             raise SessionError(f"--listen {listen}: address already in use (another monitor running there?)") from None
         if "Unable to connect" in msg:

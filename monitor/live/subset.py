@@ -1,0 +1,49 @@
+"""A daemon's share of the fleet: the ``--screens`` key expression that narrows what it serves.
+
+``--screens`` stands for the screen id in ``<prefix>/<id>/centroid``: one Zenoh key-expression
+chunk such as ``north-$*`` (every id starting ``north-``), ``*`` (every screen, the default) or
+``**``. The daemon subscribes and answers queries on ``<prefix>/<screens>/...``, so Zenoh routes
+to it only its own screens' keys; several daemons with disjoint expressions share a fleet.
+
+>>> canonical_screens("north-$*"), canonical_screens("$*"), canonical_screens("**")
+('north-$*', '*', '**')
+>>> canonical_screens("a b")
+Traceback (most recent call last):
+...
+monitor.errors.ConfigError: --screens 'a b': a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards *, $* or **
+>>> group_of("north-$*") == group_of("north-$*") != group_of("south-$*")
+True
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+
+import zenoh
+
+from ..errors import ConfigError
+
+__all__ = ["canonical_screens", "group_of", "ALL_SCREENS"]
+
+ALL_SCREENS = "*"  # every screen: the daemon's default share
+_ID_CHARS = re.compile(r"[A-Za-z0-9_-]*")
+
+
+def canonical_screens(expr: str) -> str:
+    """``expr`` in Zenoh's canonical form (``$*`` alone is ``*``); raises :class:`ConfigError`, one line."""
+    bare = expr.replace("**", "").replace("$*", "").replace("*", "")
+    if not expr or "/" in expr or not _ID_CHARS.fullmatch(bare):
+        raise ConfigError(f"--screens {expr!r}: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards "
+                          "*, $* or **")
+    try:
+        canon = str(zenoh.KeyExpr.autocanonize(f"s/{expr}/centroid"))
+    except zenoh.ZError as exc:
+        why = str(exc).split(" at /", 1)[0].split(": ", 1)[-1]
+        raise ConfigError(f"--screens {expr!r}: not a Zenoh key expression ({why})") from None
+    return canon[len("s/"):-len("/centroid")]
+
+
+def group_of(screens: str) -> str:
+    """The failover group of the daemons serving ``screens``: a key chunk (hex) that names it."""
+    return hashlib.sha256(canonical_screens(screens).encode()).hexdigest()[:12]
