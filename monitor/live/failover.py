@@ -75,6 +75,10 @@ class Failover:
         except zenoh.ZError as exc:  # as if nobody answered: the subscriber still reports every token
             log.error("failover: the liveliness query failed (%s)", exc)
         self.resolved = True
+        with self._lock:
+            first = min(self._others, default=None)
+        if first is not None:
+            log.warning("failover group %s: standby (%s is active)", self.group, first.rsplit("/", 1)[-1])
         while not self._stop.is_set():
             self._decide()
             self._wake.wait(1.0)
