@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import threading
@@ -16,12 +17,12 @@ import zenoh
 from monitor.io.reader import RecordingReader
 from monitor.live.failover import Failover
 from monitor.live.publisher import stream
-from monitor.live.transport import free_port, loopback, zenoh_config
+from monitor.live.transport import FAILOVER_LEASE_S, free_port, loopback, zenoh_config
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.pipeline.config import MonitorConfig
 
-from .scaleout_helpers import Proc, monitor_daemon, router, statuses
+from .scaleout_helpers import monitor_daemon, router, statuses
 from .zenoh_helpers import Collector, wait_until
 
 MODEL = ScreenModel()
@@ -126,8 +127,10 @@ def test_standby_takes_over_from_a_killed_active_and_a_restarted_one_stays_stand
         assert got.wait(lambda c: len(c.features) >= 3, 40)
         assert [r["monitor"]["role"] for r in statuses(s)] == ["active"]
         n_killed = _count(got)
+        killed = time.monotonic()
         a.kill()
         b.wait_for("ACTIVE", 10)
+        took = time.monotonic() - killed  # to the line seen here (polled every 0.05 s)
         assert got.wait(lambda c: len(c.features) >= n_killed + 2, 20)
         back = monitor_daemon(endpoint, tmp_path / "a2", "--screens", "p-$*", "--failover")
         back.wait_for("standby (")
@@ -144,11 +147,31 @@ def test_standby_takes_over_from_a_killed_active_and_a_restarted_one_stays_stand
         assert back.stop() == 0
         feeding.join(10)
     assert roles == ["active"]  # the returned daemon answers nothing while standby
-    assert len(times) == len(set(times))  # never two daemons publishing: no hop published twice,
-    assert sum(g < HOP_S - 0.05 for g in gaps) <= 1  # nor on two hop grids (a late standby's is its own)
     gaps = [t1 - t0 for t0, t1 in zip(times, times[1:])]
     lost = max(gaps) - HOP_S  # monitoring lost: the longest pause beyond one hop, in data time
-    print(f"\n{len(times)} features over {times[-1] - times[0]:.0f} s of data through a kill -9, a restart "
-          f"and a clean stop; gaps {' '.join(f'{g:.1f}' for g in gaps)} s (hop {HOP_S:g} s): {lost:.1f} s of monitoring lost")
+    print(f"\nthe standby was active {took:.2f} s after the kill -9; {len(times)} features over "
+          f"{times[-1] - times[0]:.0f} s of data through a kill -9, a restart and a clean stop; gaps "
+          f"{' '.join(f'{g:.1f}' for g in gaps)} s (hop {HOP_S:g} s): {lost:.1f} s of monitoring lost")
+    assert len(times) == len(set(times))  # never two daemons publishing: no hop published twice,
+    assert sum(g < HOP_S - 0.05 for g in gaps) <= 1  # nor on two hop grids (a late standby's is its own)
     assert lost <= 5.0
     assert not any("ALERT" in line for p in (a, b, back) for line in p.lines)  # a healthy screen throughout
+
+
+def test_a_stalled_active_is_dropped_within_its_lease_and_steps_down_when_it_resumes(tmp_path):
+    with router() as endpoint:
+        a = monitor_daemon(endpoint, tmp_path / "a", "--failover", "--no-record")
+        a.wait_for("ACTIVE")
+        b = monitor_daemon(endpoint, tmp_path / "b", "--failover", "--no-record")
+        b.wait_for("standby (")
+        stalled = time.monotonic()
+        a.proc.send_signal(signal.SIGSTOP)  # as a lost host: its connection open, nothing sent
+        took_over = b.wait_for("ACTIVE", 8)  # Zenoh's default lease alone would take 10 s
+        took = time.monotonic() - stalled
+        a.proc.send_signal(signal.SIGCONT)  # back: both active until their tokens meet
+        a.wait_for("became active later", 15)
+        time.sleep(1.0)
+        assert a.stop() == 0 and b.stop() == 0
+    after = b.lines[b.lines.index(took_over):]
+    assert not any("standby" in line for line in after)  # the one that served meanwhile stayed active
+    print(f"\nthe standby was active {took:.2f} s after the active stalled (lease {FAILOVER_LEASE_S:g} s)")

@@ -6,9 +6,10 @@ declares its own token ``<group>/<UNIX ns>-<zid>`` (becoming active) only when n
 drops a token when its session closes or its link's lease runs out (a killed process: at once;
 a lost host: within the lease, see :func:`monitor.live.transport.set_lease`); the standby then
 sees the token go and takes over. A daemon that starts (or returns) while another is active stays
-standby: no automatic hand back, so never two daemons alerting after a restart. Should two become
-active at once (they started together, or a partition healed), the token with the smaller key,
-the earlier activation, stays active and the other steps down.
+standby: no automatic hand back, so never two daemons alerting after a restart. Should two be
+active at once (they started together, or one cut off or stalled beyond its lease comes back),
+the token with the larger key, the later activation, stays active (it served while the other was
+silent) and the other steps down.
 
 Liveliness callbacks only note what changed; one thread of this module declares and undeclares.
 """
@@ -93,10 +94,10 @@ class Failover:
                 self._mine = f"{self.base}/{time.time_ns():020d}-{self._zid}"
                 self._token = self.session.liveliness().declare_token(self._mine)
                 self._switch(True, "no other daemon of the group is active")
-            elif self._token is not None and self._mine is not None and others and others[0] < self._mine:
+            elif self._token is not None and self._mine is not None and others and others[-1] > self._mine:
                 self._token.undeclare()
                 self._token, self._mine = None, None
-                self._switch(False, f"{others[0].rsplit('/', 1)[-1]} became active first")
+                self._switch(False, f"{others[-1].rsplit('/', 1)[-1]} became active later")
 
     def _switch(self, active: bool, why: str) -> None:
         self.active = active
