@@ -55,6 +55,7 @@ class Monitor:
                  options: DaemonOptions | None = None, on_alert: Callable[[Alert], None] | None = None,
                  sinks: Sequence[Sink] = ()):
         self.session, self.opts = session, check_limits(options or DaemonOptions())
+        self.screens = canonical_screens(self.opts.screens)  # Zenoh routes only these screens' keys to us
         store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
         self.store = store
         self.pipeline = Pipeline(config, baselines=store)
@@ -73,7 +74,7 @@ class Monitor:
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
-        p, self.screens = self.opts.prefix, canonical_screens(self.opts.screens)  # Zenoh routes only these to us
+        p = self.opts.prefix
         self._subs = [session.declare_subscriber(f"{p}/{self.screens}/{leaf}", self._on_sample) for leaf in LEAVES]
         self._queryable = session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q))
         self._commission = session.declare_queryable(f"{p}/{self.screens}/commission", lambda q: answer_commission(self, q))
