@@ -79,11 +79,12 @@ def test_two_daemons_on_disjoint_screens_serve_one_fleet_behind_a_router(tmp_pat
           f"{sum(seen.values())} seen by a subscriber, none twice")
 
 
-def test_bad_screens_expression_is_one_line(tmp_path):
-    for bad in ("a/b", "x*", "a b", ""):
-        got = subprocess.run([sys.executable, "-m", "monitor", "run", "--screens", bad, "--no-record"],
-                             capture_output=True, text=True, timeout=60)
-        assert got.returncode == 2 and got.stderr.count("\n") == 1 and "--screens" in got.stderr, got.stderr
+def test_bad_screens_expression_and_router_endpoint_are_one_line(tmp_path):
+    cases = [(["run", "--screens", bad, "--no-record"], "--screens") for bad in ("a/b", "x*", "a b", "")]
+    cases.append((["router", "--listen", "tcp/localhost"], "--listen"))
+    for args, option in cases:
+        got = subprocess.run([sys.executable, "-m", "monitor", *args], capture_output=True, text=True, timeout=60)
+        assert got.returncode == 2 and got.stderr.count("\n") == 1 and option in got.stderr, got.stderr
 
 
 def test_failover_elects_exactly_one_active_of_daemons_started_together():
