@@ -19,7 +19,10 @@ from monitor.live.transport import free_port, loopback
 class Proc:
     """A ``python -m monitor ...`` subprocess whose standard error lines are kept as they come."""
 
+    started: list["Proc"] = []  # every one, so that a failed test leaves none running (kill_leftovers)
+
     def __init__(self, *args: str):
+        Proc.started.append(self)
         self.proc = subprocess.Popen([sys.executable, "-m", "monitor", *args], stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         self.lines: list[str] = []
@@ -53,6 +56,14 @@ class Proc:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
         return self.proc.wait(10)
+
+
+def kill_leftovers() -> None:
+    """Kill the processes a test started and did not stop (it failed half-way)."""
+    while Proc.started:
+        p = Proc.started.pop()
+        if p.proc.poll() is None:
+            p.kill()
 
 
 @contextmanager

@@ -12,6 +12,7 @@ import threading
 import time
 from collections import Counter
 
+import pytest
 import zenoh
 
 from monitor.io.reader import RecordingReader
@@ -22,12 +23,18 @@ from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.pipeline.config import MonitorConfig
 
-from .scaleout_helpers import monitor_daemon, router, statuses
+from .scaleout_helpers import kill_leftovers, monitor_daemon, router, statuses
 from .zenoh_helpers import Collector, wait_until
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
 HOP_S = MonitorConfig().pipeline.hop_s
+
+
+@pytest.fixture(autouse=True)
+def _no_leftovers():
+    yield
+    kill_leftovers()
 
 
 def _recorded_features(folder) -> Counter[str]:
