@@ -35,7 +35,7 @@ from ..records import Alert, Features, Output
 from .commission import answer_commission, answer_status
 from .failover import Failover
 from .options import Counters, DaemonOptions
-from .sinks import Sink
+from .sinks import Sink, call_sinks
 from .subset import canonical_screens
 from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, watchdog
 from .ingest import AlertBudget, ByteQueue, check_limits, ingest, item_of
@@ -111,15 +111,8 @@ class Monitor:
             return [{**self.pipeline.status(i), **data_age(self._last_arrival, i), "monitor": daemon} for i in ids]
 
     def _to_sinks(self, method: str, *args: Any) -> None:
-        if method != "close" and not self.active:
-            return  # a standby shows nothing: its views would double the active one's
-        for sink in self.sinks:
-            try:
-                getattr(sink, method)(*args)
-            except Exception:  # noqa: BLE001 - a view must not stop the analysis
-                self.counters.sink_errors += 1
-                if self.counters.sink_errors % 100 == 1:
-                    log.exception("sink %s failed (logged every 100th)", type(sink).__name__)
+        if method == "close" or self.active:  # a standby shows nothing: its views would double the active one's
+            self.counters.sink_errors += call_sinks(self.sinks, method, *args, failed=self.counters.sink_errors)
 
     # --- worker -------------------------------------------------------------
     def _start_worker(self, restart: bool = True) -> None:

@@ -10,12 +10,15 @@ a view cannot stop the analysis. Replay calls the same two methods
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
-from typing import Protocol
+from typing import Any, Protocol
 
 from ..records import CentroidBlock, Output
 
-__all__ = ["Sink"]
+__all__ = ["Sink", "call_sinks"]
+
+log = logging.getLogger("monitor.daemon")
 
 
 class Sink(Protocol):
@@ -27,3 +30,16 @@ class Sink(Protocol):
 
     def close(self) -> None:
         """The daemon stops: release ports and threads."""
+
+
+def call_sinks(sinks: Sequence[Sink], method: str, *args: Any, failed: int = 0) -> int:
+    """``method(*args)`` on every sink; returns how many raised (logged every 100th, ``failed`` so far)."""
+    errors = 0
+    for sink in sinks:
+        try:
+            getattr(sink, method)(*args)
+        except Exception:  # noqa: BLE001 - a view must not stop the analysis
+            errors += 1
+            if (failed + errors) % 100 == 1:
+                log.exception("sink %s failed (logged every 100th)", type(sink).__name__)
+    return errors
