@@ -84,6 +84,8 @@ def main() -> int:
     p.add_argument("--prefix", default="screens")
     p.add_argument("--connect", action="append", default=[], help="Zenoh endpoint of the monitor or a router")
     args = p.parse_args()
+    if not 1 <= args.block <= 10_000:
+        p.error("--block must be 1..10000 samples (the contract's limit)")
     try:
         layout = parse_layout(args.layout.read_text(encoding="utf-8"), str(args.layout))
         names = [s.name for s in layout.sensors]
@@ -101,7 +103,7 @@ def main() -> int:
                 b = AccelBlock(args.screen, seq, t0 + i / fs, fs, tuple(names), positions, chunk)
                 out.put(topic, b.t_end, encode_accel_block(b))
             print(f"published {out.delivery.describe()} on {topic}", file=sys.stderr)
-    except (MonitorError, OSError) as exc:
+    except (MonitorError, OSError, wave.Error, EOFError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     return 0

@@ -88,6 +88,11 @@ class Alert:
     health: float | None  # 0..1
     message: str
 
+    @property
+    def slot(self) -> str:
+        """What one raise and its clear are about: the kind, and for ``sensor_fault`` also the sensor."""
+        return f"{self.kind}:{self.location}" if self.kind == AlertKind.SENSOR_FAULT else str(self.kind)
+
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 

@@ -180,3 +180,37 @@ def test_example_gateway_publishes_a_csv_capture_the_monitor_analyses(tmp_path):
     bad = subprocess.run([sys.executable, str(gateway), str(tmp_path / "cap.csv"), "--layout",
                           str(tmp_path / "layout.toml")], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and bad.stderr == "error: a CSV capture needs --fs\n"
+
+
+def test_a_y_axis_reading_high_is_blamed_not_its_neighbour_and_the_fault_still_found():
+    layout = replace(CALIBRATED, sensors=tuple(replace(s, sensitivity=(1.0, 1.15, 1.0)) if s.name == "feed-left"
+                                               else s for s in CALIBRATED.sensors))
+    p = Pipeline()
+    out = [o for b in simulate(p.model, Scenario(duration_s=30, fault_group="B", fault_health=0.7, seed=9,
+                                                 accel=layout)) for o in p.update(b)]
+    assert {o.location for o in out if getattr(o, "kind", None) == "sensor_fault"} == {"feed-left"}
+    s = p.summary("s1")
+    assert (s["state"], s["location"]) == ("faulty", "B") and s["alerts"] == 2  # the sensor's and the spring's
+
+
+def test_dropped_packets_and_a_noisy_start_raise_no_sensor_fault():
+    p = Pipeline()
+    blocks = list(simulate(p.model, Scenario(duration_s=30, ramp_s=10.0, seed=10,
+                                             accel=replace(CALIBRATED, noise=0.2))))
+    for i, b in enumerate(blocks):
+        if i % 70 == 69:  # one packet of feed-left lost every 7 s
+            keep = [k for k, n in enumerate(b.names) if n != "feed-left"]
+            b = replace(b, names=tuple(b.names[k] for k in keep), positions=b.positions[keep], data=b.data[keep])
+        for o in p.update(b):
+            assert getattr(o, "kind", None) != "sensor_fault", o
+    assert p.summary("s1")["state"] == "healthy"
+
+
+def test_the_alert_budget_keeps_each_sensors_raise_and_clear():
+    from monitor.live.ingest import AlertBudget
+    from monitor.records import Alert
+
+    b = AlertBudget(10)
+    alerts = [Alert("s1", 1.0, "sensor_fault", "warning", up, name, None, None, "")
+              for up in (True, False) for name in ("feed-left", "discharge-right")]
+    assert [b.allow(a) for a in alerts] == [True, True, True, True]

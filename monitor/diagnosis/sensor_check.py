@@ -11,7 +11,7 @@ the others move is left out as dead without any of this. One per
 verdict: a bad sensor spoils every set it is in, so it is found by leaving it
 out, never by how badly it predicts the others. A left-out sensor is taken back
 after ``agree_intervals`` verdicts in a row in which the good ones predict it
-better than ``agree_again``. A sensor missing from a block is left out at once.
+better than ``agree_again``. A sensor missing from the blocks for ``judge_s`` is left out.
 While the screen hardly moves (below ``min_motion``) nothing is judged.
 
 >>> from monitor.dsp.fusion import Disagreement
@@ -19,7 +19,7 @@ While the screen hardly moves (below ``min_motion``) nothing is judged.
 >>> fit, bad = Disagreement(0.01, 400.0, 400.0), Disagreement(300.0, 400.0, 400.0)
 >>> ev = Evidence(bad, {"a": bad, "b": bad, "c": bad, "d": fit},
 ...               {"a": fit, "b": fit, "c": fit, "d": Disagreement(400.0, 400.0, 0.0)},
-...               {"a": 0.9, "b": 0.9, "c": 0.9, "d": 0.01}, {"a": 400.0, "b": 400.0, "c": 400.0, "d": 0.1})
+...               {"a": 0.9, "b": 0.9, "c": 0.9, "d": 0.01}, {"a": 400.0, "b": 400.0, "c": 400.0, "d": 0.1}, {})
 >>> j.update(("a", "b", "c", "d"), ev, 100)
 [Change(name='d', good=False, reason='reads almost no motion (dead or disconnected)')]
 >>> sorted(j.good), j.bad
@@ -32,10 +32,15 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..dsp.fusion import Disagreement
 from ..errors import ConfigError
 
-__all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence"]
+__all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence", "NO_DATA"]
+
+DC_APART = 0.3  # m/s²: a sensor's gravity and offset this far from the others' tells it apart
+NO_DATA = "sends no data"  # why a sensor missing from the blocks for judge_s is left out
 
 
 @dataclass(frozen=True)
@@ -79,6 +84,7 @@ class Evidence:
     predicted: Mapping[str, Disagreement]  # per sensor: its miss against the good ones without it
     rocking: Mapping[str, float]  # per good sensor: how much the others' motion rocks
     level: Mapping[str, float]  # per sensor: energy of its (corrected, high-passed) reading
+    dc: Mapping[str, np.ndarray]  # per sensor: the mean of what the high-pass removed (gravity, offset), m/s²
 
 
 @dataclass
@@ -105,6 +111,8 @@ class SensorJudge:
     bad: dict[str, str] = field(default_factory=dict)  # left out: name -> why
     ratios: dict[str, float] = field(default_factory=dict)  # each sensor's last verdict: relative RMS miss
     _agreed: dict[str, int] = field(default_factory=dict)  # a left-out sensor's verdicts in a row below agree_again
+    _absent: dict[str, int] = field(default_factory=dict)  # a good sensor's samples missing in a row
+    _dc: dict[str, np.ndarray] = field(default_factory=dict)  # per sensor: its reading's DC (m/s²) × samples
     _sums: dict[tuple[str, str], _Sum] = field(default_factory=dict)  # (what, sensor) -> energies
     _n: int = 0
     _settle: int = 0
@@ -121,10 +129,16 @@ class SensorJudge:
         """Start the next verdict's sums."""
         self._n = 0
         self._sums.clear()
+        self._dc.clear()
 
     def update(self, present: tuple[str, ...], evidence: Evidence, n: int) -> list[Change]:
         """One block of ``n`` samples from sensors ``present``; returns the changes of the good set."""
-        changes = [self._leave_out(name, "sends no data") for name in sorted(self.good - set(present))]
+        for name in self.good - set(present):  # a dropped packet is not a dead sensor: judge_s of silence is
+            self._absent[name] = self._absent.get(name, 0) + n
+        changes = [self._leave_out(name, NO_DATA) for name in sorted(self.good - set(present))
+                   if self._absent[name] >= self.settings.judge_s * self.fs]
+        for name in present:
+            self._absent.pop(name, None)
         self.good |= {name for name in present if name not in self.bad}  # a new sensor is trusted at first
         if changes:
             self.reset_sums()  # the sums were of another good set
@@ -139,6 +153,8 @@ class SensorJudge:
         for what, values in (("rocking", evidence.rocking), ("level", evidence.level)):
             for name, v in values.items():  # kept in the miss field
                 self._sums.setdefault((what, name), _Sum()).miss += v
+        for name, dc in evidence.dc.items():
+            self._dc[name] = self._dc.get(name, 0.0) + n * dc
         self._n += n
         if self._n >= self.settings.judge_s * self.fs:
             changes += self._verdict(present)
@@ -147,12 +163,17 @@ class SensorJudge:
     def _verdict(self, present: tuple[str, ...]) -> list[Change]:
         s, sums = self.settings, self._sums
         predicted = {k: v for (what, k), v in sums.items() if what == "predicted" and k in present}
-        moving = bool(predicted) and sorted(v.predicted for v in predicted.values())[len(predicted) // 2] \
-            >= s.min_motion**2 * self._n
-        changes = []
-        if moving:
+        level = sorted(v.miss for (what, k), v in sums.items() if what == "level" and k in present)
+        fits = [v.ratio for (what, _), v in sums.items() if what in ("full", "without")] or \
+            [v.ratio for v in predicted.values()]
+        # judged only while the box moves; blamed and taken back only while some sensors agree on one
+        # rigid motion (not noise alone); a dead one needs no agreement
+        moving = bool(level) and level[len(level) // 2] >= s.min_motion**2 * self._n
+        agreed = moving and min(fits, default=1.0) < s.agree_again
+        changes = self._dead(present) if moving else []
+        if agreed:
             self.ratios.update({k: v.ratio for k, v in predicted.items()})
-            changes += self._dead(present) or self._suspect(predicted)
+            changes = changes or self._suspect(predicted)
             for k in [k for k in self.bad if k in predicted]:
                 self._agreed[k] = self._agreed.get(k, 0) + 1 if predicted[k].ratio < s.agree_again else 0
                 if self._agreed[k] >= s.agree_intervals:
@@ -174,19 +195,41 @@ class SensorJudge:
         return [self._leave_out(k, "reads almost no motion (dead or disconnected)")]
 
     def _suspect(self, predicted: dict[str, _Sum]) -> list[Change]:
-        """The good sensor whose absence leaves the best rigid fit, if the rest predict it badly."""
-        without = {k: v for (what, k), v in self._sums.items() if what == "without" and k in self.good}
+        """The good sensor whose absence leaves the best rigid fit, if the rest predict it badly; when
+        that cannot be told among several, all of them."""
+        without = {k: v for (what, k), v in self._sums.items() if what == "without" and k in self.good
+                   and math.isfinite(v.ratio)}
         if not without:
             return []  # too few good sensors to tell a bad one from the rest
         best = min(v.ratio for v in without.values())
-        rock = {k: v.miss for (what, k), v in self._sums.items() if what == "rocking"}
-        ties = [k for k in without if without[k].ratio <= best + 0.5 * self.settings.agree_again]
-        k = min(ties, key=lambda name: rock.get(name, math.inf))
+        ties = self._break_tie([k for k in without if without[k].ratio <= best + 0.5 * self.settings.agree_again])
+        if len(ties) > 2:
+            return []  # no one sensor (or pair) explains it: noise or a transient, not a sensor
         full = self._sums.get(("full", ""))
-        p = predicted.get(k)
-        if p is None or p.ratio <= self.settings.max_disagreement or (full and without[k].ratio >= full.ratio):
+        worst = max((predicted[k].ratio for k in ties if k in predicted), default=0.0)
+        if worst <= self.settings.max_disagreement or (full and min(without[k].ratio for k in ties) >= full.ratio):
             return []
-        return [self._leave_out(k, f"disagrees with the rigid-body motion of the others by {p.ratio:.0%}")]
+        if len(ties) == 1:
+            return [self._leave_out(ties[0], f"disagrees with the rigid-body motion of the others by {worst:.0%}")]
+        names = " or ".join(sorted(ties))
+        return [self._leave_out(k, f"or another of {names} disagrees with the others by {worst:.0%} "
+                                   "(the layout cannot tell which)") for k in sorted(ties)]
+
+    def _break_tie(self, ties: list[str]) -> list[str]:
+        """Among sensors whose absence fits equally well: those without which the screen rocks least
+        (which end), then the one whose gravity and offset stand out from the others' (which one)."""
+        if len(ties) > 1:
+            rock = {k: v.miss for (what, k), v in self._sums.items() if what == "rocking"}
+            least = min(rock.get(k, math.inf) for k in ties)
+            ties = [k for k in ties if rock.get(k, math.inf) <= 2.0 * least]
+        if len(ties) > 1 and self._dc:
+            dev = {k: float(np.linalg.norm(self._dc[k] - np.median([v for n, v in self._dc.items() if n != k],
+                                                                   axis=0))) / max(self._n, 1)
+                   for k in ties if k in self._dc and len(self._dc) > 2}
+            order = sorted(dev, key=dev.__getitem__, reverse=True)
+            if len(order) > 1 and dev[order[0]] > DC_APART and dev[order[0]] > 2.0 * dev[order[1]]:
+                ties = [order[0]]
+        return ties
 
     def _leave_out(self, name: str, why: str) -> Change:
         self.good.discard(name)

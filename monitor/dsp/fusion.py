@@ -72,6 +72,7 @@ class Fusion:
         self._state: dict[str, np.ndarray] = {}  # per sensor: (sections, 3, 2) filter state
         self._matrices: dict[tuple[str, ...], np.ndarray | None] = {}
         self._positions: dict[str, tuple[float, ...]] = {}
+        self.dc: dict[str, np.ndarray] = {}  # per sensor, the last block's: mean of what the high-pass removed
 
     def reset(self) -> None:
         """Forget the filters (start, gap, new rate): the next block starts them afresh."""
@@ -82,8 +83,12 @@ class Fusion:
         """One block's readings ``data`` (N, 3, n) m/s² of sensors ``names`` at ``positions`` (N, 3) m,
         corrected and high-passed: name -> (3, n) m/s² in the screen's axes."""
         self._learn_positions(names, positions)
-        return {name: self._highpass(name, mountings.get(name, NO_MOUNTING).correct(raw))
-                for name, raw in zip(names, data)}
+        out = {}
+        for name, raw in zip(names, data):
+            x = mountings.get(name, NO_MOUNTING).correct(raw)
+            out[name] = self._highpass(name, x)
+            self.dc[name] = np.mean(x - out[name], axis=1)  # what the high-pass took: gravity and offset
+        return out
 
     def fuse(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> np.ndarray | None:
         """(6, n) centroid displacements at the design frequency from the good sensors (None: they

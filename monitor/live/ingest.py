@@ -105,7 +105,8 @@ def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s:
 
 
 class AlertBudget:
-    """Per screen and kind: at most ``per_minute`` raises go out; a clear goes out when its raise did."""
+    """Per screen and alert slot (the kind; a sensor fault's also its sensor): at most ``per_minute`` raises
+    go out; a clear goes out when its raise did."""
 
     def __init__(self, per_minute: int):
         self.per_minute = per_minute
@@ -114,7 +115,7 @@ class AlertBudget:
         self._active: set[tuple[str, str]] = set()  # raised and published, not yet cleared
 
     def allow(self, alert: Alert) -> bool:
-        k = (alert.screen_id, alert.kind)
+        k = (alert.screen_id, alert.slot)
         if not alert.active:
             ok = k in self._active
             self._active.discard(k)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import AlertKind, Level
-from ..diagnosis.sensor_check import Change, Evidence, SensorJudge
+from ..diagnosis.sensor_check import NO_DATA, Change, Evidence, SensorJudge
 from ..dsp.fusion import Fusion
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
@@ -26,7 +26,7 @@ __all__ = ["AccelFrontEnd", "Fronted"]
 
 class Fronted:
     """What one AccelBlock gave: the fused block (None: cannot observe 6 DOF), alerts, whether a
-    sensor was left out (the analysis restarts without it)."""
+    sensor was left out for disagreeing (the analysis restarts without what it spoilt)."""
 
     __slots__ = ("block", "alerts", "left_out")
 
@@ -44,6 +44,7 @@ class AccelFrontEnd:
         self.judge = SensorJudge(cfg.sensors, fs)
         self.active: dict[str, Alert] = {}  # sensor name -> its active sensor_fault
         self.blind = ""  # why the good sensors cannot observe the six motions ("" when they can)
+        self.raised = 0  # sensor_fault alerts raised (not counting level changes and clears)
 
     def restart(self, fs: float) -> None:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
@@ -63,7 +64,7 @@ class AccelFrontEnd:
             alerts += self._relevel(b.t_end, Level.ALARM if blind else Level.WARNING, blind)
         self.blind = blind
         block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
-        return Fronted(block, alerts, any(not c.good for c in changes))
+        return Fronted(block, alerts, any(not c.good and c.reason != NO_DATA for c in changes))
 
     def _evidence(self, clean: dict[str, np.ndarray]) -> Evidence:
         good, f = self.judge.good & set(clean), self.fusion
@@ -73,7 +74,7 @@ class AccelFrontEnd:
         predicted = {k: d for k in clean if (d := f.prediction(clean, k, ref - {k})) is not None}
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
-        return Evidence(full, without, predicted, rocking, level)
+        return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean})
 
     @property
     def ratios(self) -> dict[str, float]:
@@ -94,6 +95,7 @@ class AccelFrontEnd:
             self.active.pop(c.name, None)
             return Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, False, c.name, None, None,
                          f"sensor {c.name} agrees with the others again: back in the fusion")
+        self.raised += 1
         a = self.active[c.name] = Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, True, c.name,
                                         None, None, f"sensor {c.name} {c.reason}: left out of the fusion")
         return a

@@ -18,7 +18,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..constants import AlertKind
 from ..diagnosis.alerts import SpringFaultTracker
 from ..diagnosis.as_built import Window
 from ..diagnosis.baseline import Baseline
@@ -133,11 +132,10 @@ class ScreenPipeline:
     def _track(self, alerts: list[Alert]) -> list[Alert]:
         """Keep the active alert of each kind; returns ``alerts``."""
         for a in alerts:
-            k = f"{a.kind}:{a.location}" if a.kind == AlertKind.SENSOR_FAULT else str(a.kind)
             if a.active:
-                self.active[k] = a
+                self.active[a.slot] = a
             else:
-                self.active.pop(k, None)
+                self.active.pop(a.slot, None)
         return alerts
 
     def _hop(self, time: float) -> list[Output]:
@@ -195,4 +193,4 @@ class ScreenPipeline:
             latest=self.latest, active_alerts=tuple(self.active.values()), baseline=self.baseline,
             learning_baseline=learner is not None and not learner.refused,
             learning_aborted=learner.refused if learner is not None else "",
-            alerts_raised=self.tracker.raised + seq.stale_raised)
+            alerts_raised=self.tracker.raised + seq.stale_raised + (self.front.raised if self.front else 0))
