@@ -11,7 +11,7 @@ variable                  type      value
 ``Location``              String    weakened group ``A``..``D``, or empty
 ``Health``                Double    model-based health of that group, 0..1 (NaN: none)
 ``AlertLevel``            String    highest active alert level, or ``none``
-``LastDataTime``          DateTime  end of the last accepted block (sensor time, UTC)
+``LastDataTime``          DateTime  end of the last accepted block (sensor time, UTC), every 5 s
 ========================  ========  ==================================================
 
 Alerts are events of ``VibscreenAlertEventType`` (a BaseEventType with the fields
@@ -101,7 +101,8 @@ class Space:
         written = self._written.setdefault(sid, {})
         for name, value in values.items():
             if written.get(name, _UNSET) != value:  # a healthy screen's state, group and health stay put
-                await nodes[name].write_value(ua.Variant(value, VARIABLES[name]))
+                # the server's own write: past the client-service stack (a third of the cost), subscriptions told
+                await self.server.write_attribute_value(nodes[name].nodeid, ua.DataValue(ua.Variant(value, VARIABLES[name])))
                 written[name] = value
 
     async def alert(self, a: Alert) -> None:

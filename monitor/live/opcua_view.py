@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import math
 import threading
 from collections import deque
 from collections.abc import Coroutine, Sequence
@@ -34,6 +35,7 @@ __all__ = ["OpcUaView", "MAX_EVENTS", "APPLICATION_URI"]
 APPLICATION_URI = "urn:vibscreen-monitor:server"  # a certificate's subjectAltName URI should be this
 
 MAX_EVENTS = 1000  # alerts waiting for the server's loop at most
+LAST_DATA_EVERY_S = 5.0  # LastDataTime is brought up to date this often (sensor time), per screen
 START_TIMEOUT_S = 30.0
 log = logging.getLogger("monitor.opcua")
 T = TypeVar("T")
@@ -52,6 +54,7 @@ class OpcUaView:
         self._closed = False
         self._lock = threading.Lock()
         self._pending: dict[str, dict[str, Any]] = {}
+        self._last_data: dict[str, float] = {}  # per screen: the LastDataTime last written (UNIX s)
         self._events: deque[Alert] = deque()
         self._active: dict[str, dict[str, str]] = {}  # screen -> alert kind -> level (worker thread only)
         pair = None if cert is None or key is None else (_read(cert, "--opcua-cert"), _read(key, "--opcua-key"))
@@ -138,9 +141,13 @@ class OpcUaView:
 
     async def _flush(self, pending: dict[str, dict[str, Any]], events: list[Alert]) -> None:
         for sid, values in pending.items():
-            if "LastDataTime" in values:
-                values["LastDataTime"] = utc(values["LastDataTime"])
-            await self._space.write(sid, values)
+            if "LastDataTime" in values:  # every LAST_DATA_EVERY_S: a tag per screen per second is most of the cost
+                last = values.pop("LastDataTime")
+                if last - self._last_data.get(sid, -math.inf) >= LAST_DATA_EVERY_S:
+                    self._last_data[sid] = last
+                    values["LastDataTime"] = utc(last)
+            if values:
+                await self._space.write(sid, values)
         for a in events:
             await self._space.alert(a)
 
