@@ -214,3 +214,16 @@ def test_the_alert_budget_keeps_each_sensors_raise_and_clear():
     alerts = [Alert("s1", 1.0, "sensor_fault", "warning", up, name, None, None, "")
               for up in (True, False) for name in ("feed-left", "discharge-right")]
     assert [b.allow(a) for a in alerts] == [True, True, True, True]
+
+
+def test_a_sensor_renamed_on_the_unit_is_forgotten_and_its_alert_cleared():
+    p = Pipeline()
+    renamed = {"feed-left": "fl-new"}
+    out = []
+    for b in simulate(p.model, Scenario(duration_s=80, seed=11, accel=CALIBRATED)):
+        if b.t0 >= 1765000010.0:  # from 10 s on, the unit calls feed-left fl-new
+            b = replace(b, names=tuple(renamed.get(n, n) for n in b.names))
+        out += [o for o in p.update(b) if getattr(o, "kind", None) == "sensor_fault"]
+    assert [(a.location, a.active) for a in out] == [("feed-left", True), ("feed-left", False)]
+    assert out[1].time >= 1765000010.0 + 60.0 and "forgotten" in out[1].message  # a minute after it vanished
+    assert p.snapshot("s1").active_alerts == () and "feed-left" not in p.snapshot("s1").latest.sensors

@@ -37,9 +37,11 @@ import numpy as np
 from ..dsp.fusion import Disagreement
 from ..errors import ConfigError
 
-__all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence", "NO_DATA"]
+__all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence", "NO_DATA", "FORGOTTEN"]
 
 DC_APART = 0.3  # m/s²: a sensor's gravity and offset this far from the others' tells it apart
+FORGET_S = 60.0  # s: a left-out sensor absent from the blocks this long is forgotten (its alert cleared)
+FORGOTTEN = "no longer in the blocks: forgotten"
 NO_DATA = "sends no data"  # why a sensor missing from the blocks for judge_s is left out
 
 
@@ -72,7 +74,7 @@ class SensorSettings:
 class Change:
     name: str
     good: bool  # False: left out from now on; True: taken back
-    reason: str  # why it was left out ("" when taken back)
+    reason: str  # why it was left out ("" when taken back; FORGOTTEN when gone for good)
 
 
 @dataclass(frozen=True)
@@ -133,10 +135,15 @@ class SensorJudge:
 
     def update(self, present: tuple[str, ...], evidence: Evidence, n: int) -> list[Change]:
         """One block of ``n`` samples from sensors ``present``; returns the changes of the good set."""
-        for name in self.good - set(present):  # a dropped packet is not a dead sensor: judge_s of silence is
+        gone = (self.good | set(self.bad)) - set(present)
+        for name in gone:  # a dropped packet is not a dead sensor: judge_s of silence is
             self._absent[name] = self._absent.get(name, 0) + n
-        changes = [self._leave_out(name, NO_DATA) for name in sorted(self.good - set(present))
+        changes = [self._leave_out(name, NO_DATA) for name in sorted(self.good & gone)
                    if self._absent[name] >= self.settings.judge_s * self.fs]
+        for name in sorted(set(self.bad) & gone):  # taken off the unit (renamed, removed): forgotten
+            if self._absent[name] >= FORGET_S * self.fs:
+                del self.bad[name], self._absent[name]
+                changes.append(Change(name, True, FORGOTTEN))
         for name in present:
             self._absent.pop(name, None)
         self.good |= {name for name in present if name not in self.bad}  # a new sensor is trusted at first

@@ -93,8 +93,9 @@ class AccelFrontEnd:
     def _alert(self, time: float, c: Change) -> Alert:
         if c.good:
             self.active.pop(c.name, None)
+            why = c.reason or "agrees with the others again: back in the fusion"
             return Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, False, c.name, None, None,
-                         f"sensor {c.name} agrees with the others again: back in the fusion")
+                         f"sensor {c.name} {why}")
         self.raised += 1
         a = self.active[c.name] = Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, True, c.name,
                                         None, None, f"sensor {c.name} {c.reason}: left out of the fusion")
