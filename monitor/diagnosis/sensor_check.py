@@ -115,6 +115,8 @@ class SensorJudge:
     _agreed: dict[str, int] = field(default_factory=dict)  # a left-out sensor's verdicts in a row below agree_again
     _absent: dict[str, int] = field(default_factory=dict)  # a good sensor's samples missing in a row
     _dc: dict[str, np.ndarray] = field(default_factory=dict)  # per sensor: its reading's DC (m/s²) × samples
+    _rocking: dict[str, float] = field(default_factory=dict)  # per good sensor: the others' rocking, summed
+    _level: dict[str, float] = field(default_factory=dict)  # per sensor: its reading's energy, summed
     _sums: dict[tuple[str, str], _Sum] = field(default_factory=dict)  # (what, sensor) -> energies
     _n: int = 0
     _settle: int = 0
@@ -130,8 +132,8 @@ class SensorJudge:
     def reset_sums(self) -> None:
         """Start the next verdict's sums."""
         self._n = 0
-        self._sums.clear()
-        self._dc.clear()
+        for sums in (self._sums, self._dc, self._rocking, self._level):
+            sums.clear()
 
     def update(self, present: tuple[str, ...], evidence: Evidence, n: int) -> list[Change]:
         """One block of ``n`` samples from sensors ``present``; returns the changes of the good set."""
@@ -157,9 +159,10 @@ class SensorJudge:
         for what, by_name in parts:
             for name, d in by_name.items():
                 self._sums.setdefault((what, name), _Sum()).add(d)
-        for what, values in (("rocking", evidence.rocking), ("level", evidence.level)):
-            for name, v in values.items():  # kept in the miss field
-                self._sums.setdefault((what, name), _Sum()).miss += v
+        for name, v in evidence.rocking.items():
+            self._rocking[name] = self._rocking.get(name, 0.0) + v
+        for name, v in evidence.level.items():
+            self._level[name] = self._level.get(name, 0.0) + v
         for name, dc in evidence.dc.items():
             self._dc[name] = self._dc.get(name, 0.0) + n * dc
         self._n += n
@@ -170,7 +173,7 @@ class SensorJudge:
     def _verdict(self, present: tuple[str, ...]) -> list[Change]:
         s, sums = self.settings, self._sums
         predicted = {k: v for (what, k), v in sums.items() if what == "predicted" and k in present}
-        level = sorted(v.miss for (what, k), v in sums.items() if what == "level" and k in present)
+        level = sorted(v for k, v in self._level.items() if k in present)
         fits = [v.ratio for (what, _), v in sums.items() if what in ("full", "without")] or \
             [v.ratio for v in predicted.values()]
         # judged only while the box moves; blamed and taken back only while some sensors agree on one
@@ -192,7 +195,7 @@ class SensorJudge:
 
     def _dead(self, present: tuple[str, ...]) -> list[Change]:
         """A good sensor reading under 1 % of the others' median energy: dead, whatever the geometry."""
-        level = {k: v.miss for (what, k), v in self._sums.items() if what == "level" and k in present}
+        level = {k: v for k, v in self._level.items() if k in present}
         if len(level) < 2:
             return []
         k = min((k for k in level if k in self.good), key=level.__getitem__, default=None)
@@ -226,7 +229,7 @@ class SensorJudge:
         """Among sensors whose absence fits equally well: those without which the screen rocks least
         (which end), then the one whose gravity and offset stand out from the others' (which one)."""
         if len(ties) > 1:
-            rock = {k: v.miss for (what, k), v in self._sums.items() if what == "rocking"}
+            rock = self._rocking
             least = min(rock.get(k, math.inf) for k in ties)
             ties = [k for k in ties if rock.get(k, math.inf) <= 2.0 * least]
         if len(ties) > 1 and self._dc:
