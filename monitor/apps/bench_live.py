@@ -37,6 +37,7 @@ __all__ = ["LiveRun", "bench_live", "format_live"]
 class LiveRun:
     screens: int
     views: bool
+    workers: int
     seconds: float
     published: int
     dropped: int
@@ -49,28 +50,47 @@ class LiveRun:
     alerts: list[tuple[str, str | None]]  # (screen, location) of the spring_fault raises
 
 
-def _cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+def _tree(pid: int) -> list[int]:
+    """``pid`` and its child processes (a daemon's ``--workers``)."""
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                kids.append(int(stat.parent.name))
+        except (OSError, ValueError, IndexError):
+            continue  # gone meanwhile
+    return [pid, *kids]
 
 
-def _rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
+def _cpu_s(pids: list[int]) -> float:
+    total = 0
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
 
 
-def _start_daemon(port: int, record: str, views: bool) -> tuple[subprocess.Popen[str], int | None]:
+def _rss_mb(pids: list[int]) -> float:
+    """Peak resident memory, summed over the processes, MB."""
+    total = 0
+    for pid in pids:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                total += int(line.split()[1])
+    return total / 1024
+
+
+def _start_daemon(port: int, record: str, views: bool, workers: int) -> tuple[subprocess.Popen[str], int | None]:
     http = free_port() if views else None
     extra = ["--http", f"127.0.0.1:{http}", "--foxglove", f"127.0.0.1:{free_port()}",
              "--opcua", f"opc.tcp://127.0.0.1:{free_port()}"] if views else []
     proc = subprocess.Popen([sys.executable, "-m", "monitor", "run", "--listen", loopback(port), "--record-dir",
-                             record, "--summary-every", "3600", *extra],
+                             record, "--summary-every", "3600", "--workers", str(workers), *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     assert proc.stderr is not None
-    for line in proc.stderr:  # up once it says it is monitoring (after its views started)
-        if "monitoring" in line:
+    ready = "workers monitoring" if workers > 1 else "monitoring"
+    for line in proc.stderr:  # up once it says it is monitoring (after its views started; every worker)
+        if ready in line:
             break
     threading.Thread(target=proc.stderr.read, daemon=True).start()
     return proc, http
@@ -86,12 +106,13 @@ def _watch_fleet_page(port: int, stop: threading.Event) -> None:
         pass
 
 
-def bench_live(screens: int, seconds: float = 40.0, views: bool = False) -> LiveRun:
+def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers: int = 1) -> LiveRun:
     port = free_port()
     got: list[tuple[str, float, float]] = []  # (screen, feature time, arrival)
     alerts: list[tuple[str, str | None] | None] = []
     with tempfile.TemporaryDirectory() as tmp:
-        proc, http = _start_daemon(port, tmp, views)
+        proc, http = _start_daemon(port, tmp, views, workers)
+        pids = _tree(proc.pid)
         stop = threading.Event()
         try:
             with open_session(zenoh_config(connect=[loopback(port)])) as s:
@@ -103,14 +124,14 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False) -> Live
                      else None)(json.loads(m.payload.to_bytes()))))
                 if http:
                     threading.Thread(target=_watch_fleet_page, args=(http, stop), daemon=True).start()
-                cpu0, t0 = _cpu_s(proc.pid), time.monotonic()
+                cpu0, t0 = _cpu_s(pids), time.monotonic()
                 pub = subprocess.run([sys.executable, "-m", "monitor.apps.load_publisher", loopback(port),
                                       str(screens), str(seconds)], capture_output=True, text=True, check=True)
                 time.sleep(2.0)  # the last hops
-                cores = (_cpu_s(proc.pid) - cpu0) / (time.monotonic() - t0)
+                cores = (_cpu_s(pids) - cpu0) / (time.monotonic() - t0)
                 status = [json.loads(r.ok.payload.to_bytes()) for r in s.get("screens/*/status", timeout=10)
                           if r.ok is not None]
-            rss = _rss_mb(proc.pid)
+            rss = _rss_mb(pids)
         finally:
             stop.set()
             proc.terminate()
@@ -119,9 +140,9 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False) -> Live
     for k, _, _ in got:
         counts[k] = counts.get(k, 0) + 1
     lat = np.array([arr - t for _, t, arr in got]) if got else np.array([np.nan])
-    mon: dict[str, Any] = status[0]["monitor"] if status else {}
-    return LiveRun(screens, views, seconds, int(pub.stdout.strip() or 0),
-                   int(mon.get("dropped_queue_full", -1)), cores, rss,
+    daemons: dict[Any, dict[str, Any]] = {m.get("worker"): m for st in status if (m := st.get("monitor"))}
+    dropped = sum(int(m.get("dropped_queue_full", 0)) for m in daemons.values()) if len(daemons) == workers else -1
+    return LiveRun(screens, views, workers, seconds, int(pub.stdout.strip() or 0), dropped, cores, rss,
                    min(counts.values(), default=0) if len(counts) == screens else 0,
                    int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
                    sorted(a for a in alerts if a is not None))
@@ -129,14 +150,15 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False) -> Live
 
 def format_live(runs: list[LiveRun]) -> list[str]:
     lines = ["\nlive: N screens at 1 kHz in real time (JSON, 100-sample blocks) into a recording daemon"]
-    lines.append(f"  {'screens':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'cores':>5} {'RSS MB':>6} "
+    lines.append(f"  {'screens':>7} {'workers':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'cores':>5} {'RSS MB':>6} "
                  f"{'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
     for r in runs:
         alerts = ", ".join(f"{sid} {loc}" for sid, loc in r.alerts) or "none"
-        lines.append(f"  {r.screens:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
+        lines.append(f"  {r.screens:7d} {r.workers:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
                      f"{r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
                      f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}")
-    pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and not a.views and b.views]
+    pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and a.workers == b.workers
+             and not a.views and b.views]
     for off, on in pairs:
         lines.append(f"  {off.screens} screens: the views cost {on.cores / off.cores:.2f}x the cores "
                      f"(p99 latency {off.p99_s:.2f} -> {on.p99_s:.2f} s)")

@@ -74,13 +74,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     import signal
     import threading
 
-    from ..live.daemon import DaemonOptions
     from ..live.serve import serve
     from ..live.transport import FAILOVER_LEASE_S, set_lease
     from ..pipeline.config import MonitorConfig
+    from .run_workers import check_workers, daemon_options, worker_main
 
     setup_logging(args.log_level)
     cfg = MonitorConfig.load(args.config)
+    if args.workers > 1:
+        check_workers(args)
     if args.state_dir:
         check_folder(args.state_dir, "--state-dir")
     elif cfg.pipeline.baseline == "learn":
@@ -88,18 +90,18 @@ def cmd_run(args: argparse.Namespace) -> int:
               "after the monitor stops", file=sys.stderr)
     if not args.no_record:
         check_folder(args.record_dir, "--record-dir")
-    opts = DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
-                         rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
-                         state_dir=Path(args.state_dir) if args.state_dir else None,
-                         summary_every_s=args.summary_every, evict_after_s=args.evict_after,
-                         max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
-                         failover=args.failover)
+    opts = daemon_options(args)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     conf = session_from_args(args, serve=True)
     if args.failover:
         set_lease(conf, FAILOVER_LEASE_S)
+    if args.workers > 1:
+        from ..live.workers import serve_workers
+
+        serve_workers(conf, args.workers, worker_main, (args,), stop, args.duration)
+        return 0
     with open_views(args, cfg, opts.evict_after_s) as views:
         mon = serve(conf, cfg, opts, stop, args.duration, views)
     for line in mon.summary_lines():
@@ -184,6 +186,9 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--failover", action="store_true",
                    help="one of an active/standby group: daemons with the same --screens elect one active "
                         "(Zenoh liveliness); a standby analyses silently and takes over when it goes")
+    p.add_argument("--workers", type=integer(1, 64), default=1, metavar="N",
+                   help="analyse in N processes behind this one's Zenoh router, screens split by a hash of "
+                        "the id (default 1; 2 on a 2-core machine uses both cores)")
     p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
     add_http_option(p)
     add_view_options(p)

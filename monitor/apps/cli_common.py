@@ -103,9 +103,11 @@ def open_session(args: argparse.Namespace, serve: bool = False) -> zenoh.Session
     return open_conf(session_from_args(args, serve))
 
 
-def setup_logging(level: str = "INFO") -> None:
+def setup_logging(level: str = "INFO", tag: str = "") -> None:
+    """Log lines on standard error; ``tag`` (e.g. ``w1/2``, a worker of ``--workers``) after the logger's name."""
     logging.basicConfig(level=getattr(logging, level.upper(), logging.INFO),
-                        format="%(asctime)s %(levelname)-7s %(name)s: %(message)s", datefmt="%H:%M:%S")
+                        format=f"%(asctime)s %(levelname)-7s %(name)s{f'[{tag}]' if tag else ''}: %(message)s",
+                        datefmt="%H:%M:%S")
 
 
 def run_main(command: Callable[[], int]) -> int:

@@ -102,17 +102,22 @@ def _row(s: Status) -> list[str]:
             str(s.get("blocks", 0)), str(sum(s.get("rejected", {}).values()))]
 
 
+def _daemon(screens: object, worker: object) -> str:
+    """A daemon in the footer: its ``--screens``, and which worker of ``--workers N`` it is (if one of several)."""
+    return str(screens) + ("" if worker == "1/1" else f" worker {worker}")
+
+
 def _footer(statuses: Sequence[Status]) -> str:
     n = len(statuses)
     alerted = sum(1 for s in statuses if s.get("active_alerts"))
     text = f"{n} screen{'s' if n != 1 else ''}, {alerted} with an active alert"
-    daemons = {m.get("screens"): m for s in statuses if (m := s.get("monitor"))}  # one per --screens
+    daemons = {(m.get("screens"), m.get("worker", "1/1")): m for s in statuses if (m := s.get("monitor"))}
     if daemons:
         ms = list(daemons.values())
         total = {k: sum(m.get(k, 0) for m in ms) for k in ("received", "accepted", "dropped_queue_full",
                                                              "worker_restarts")}
         off = [str(m.get("screens", "")) for m in ms if not m.get("recording")]
-        who = "monitor" if len(ms) == 1 else f"{len(ms)} monitors ({', '.join(str(k) for k in daemons)})"
+        who = "monitor" if len(ms) == 1 else f"{len(ms)} monitors ({', '.join(_daemon(*k) for k in daemons)})"
         text += (f"; {who}: {total['received']} blocks received, {total['accepted']} accepted, "
                  f"{total['dropped_queue_full']} dropped (queue full), "
                  + ("recording" if not off else "NOT recording" if len(off) == len(ms) else
@@ -124,7 +129,7 @@ def _footer(statuses: Sequence[Status]) -> str:
 
 def format_table(statuses: Sequence[Status]) -> str:
     """The table (header, one row per screen worst first, a footer line of the monitors' counters,
-    summed over the daemons that answered: one per ``--screens`` share)."""
+    summed over the daemons that answered: one per ``--screens`` share and worker process)."""
     rows = [list(COLUMNS)] + [_row(s) for s in worst_first(statuses)]
     widths = [max(len(r[i]) for r in rows) for i in range(len(COLUMNS))]
     lines = ["  ".join(cell.rjust(w) if col in RIGHT else cell.ljust(w)

@@ -22,7 +22,9 @@ log = logging.getLogger("monitor.recorder")
 
 
 class RotatingRecorder:
-    """Recorder into ``directory`` that starts a new file past ``max_bytes`` or ``max_s``.
+    """Recorder into ``directory`` that starts a new file past ``max_bytes`` or ``max_s``, named
+    ``<stem>-<UTC time>-<index><tag>.mcap`` (so that sorting the names puts them in time order; ``tag``:
+    which worker of ``--workers N`` wrote it, e.g. ``-w1of2``).
 
     It never raises an ``OSError`` (a full disk, permissions): the broken file is abandoned,
     what it lost is counted in ``dropped``, ``errors`` counts the failures, ``recording`` turns
@@ -33,9 +35,9 @@ class RotatingRecorder:
     BACKOFF_S = (1.0, 10.0)
 
     def __init__(self, directory: str | Path, max_bytes: int = 256 << 20, max_s: float = 3600.0,
-                 flush_s: float = 1.0, stem: str = "vibscreen"):
+                 flush_s: float = 1.0, stem: str = "vibscreen", tag: str = ""):
         self.directory = Path(directory)
-        self.max_bytes, self.max_s, self.flush_s, self.stem = max_bytes, max_s, flush_s, stem
+        self.max_bytes, self.max_s, self.flush_s, self.stem, self.tag = max_bytes, max_s, flush_s, stem, tag
         self.files: list[Path] = []
         self._rec: Recorder | None = None
         self._opened = self._flushed = 0.0
@@ -54,7 +56,7 @@ class RotatingRecorder:
             self._rec, self._pending = None, 0
         if self._rec is None:
             stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
-            path = self.directory / f"{self.stem}-{stamp}-{len(self.files):04d}.mcap"
+            path = self.directory / f"{self.stem}-{stamp}-{len(self.files):04d}{self.tag}.mcap"
             self._rec = Recorder(path)
             self.files.append(path)
             self._opened = self._flushed = now

@@ -1,6 +1,7 @@
 """The ``<prefix>/<id>/status`` and ``<prefix>/<id>/commission`` queryables of the monitor daemon.
 
-A standby of a failover group (:mod:`.failover`) answers neither; it restarts a commissioning
+Of ``--workers N``, only the worker that serves a screen answers for it. A standby of a failover
+group (:mod:`.failover`) answers neither; it restarts a commissioning
 all the same, silently, so that it stays ready to take over.
 """
 
@@ -43,8 +44,10 @@ def answer_commission(mon: Monitor, query: zenoh.Query) -> None:
     """``<prefix>/<id>/commission``: restart that screen's commissioning (an operator's act)."""
     try:
         sid = screen_of_key(mon.opts.prefix, str(query.key_expr), "commission")
+        if sid is not None and not mon.owns(str(query.key_expr)):
+            return  # another worker process's screen: it answers
         if sid is None:
-            if mon.active:
+            if mon.active and mon.opts.worker[0] == 0:  # one error reply, whatever the workers
                 query.reply_err(json.dumps({"error": f"{query.key_expr} names no single valid screen"}))
             return
         with mon._lock:

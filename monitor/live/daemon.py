@@ -36,13 +36,14 @@ from .commission import answer_commission, answer_status
 from .failover import Failover
 from .options import Counters, DaemonOptions
 from .sinks import Sink, call_sinks
-from .subset import canonical_screens
+from .subset import canonical_screens, worker_of, worker_tag
 from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, watchdog
 from .ingest import AlertBudget, ByteQueue, check_limits, ingest, item_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
 
 STOP_DRAIN_S = 3.0  # a stop processes the backlog for at most this long
+OWNED_CACHE = 100_000  # keys whose worker is remembered
 
 log = logging.getLogger("monitor.daemon")
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -56,6 +57,7 @@ class Monitor:
                  sinks: Sequence[Sink] = ()):
         self.session, self.opts = session, check_limits(options or DaemonOptions())
         self.screens = canonical_screens(self.opts.screens)  # Zenoh routes only these screens' keys to us
+        self._owned: dict[str, bool] = {}  # by key: whether this worker of --workers N serves it (live/subset.py)
         store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
         self.store = store
         self.pipeline = Pipeline(config, baselines=store)
@@ -64,7 +66,8 @@ class Monitor:
         self.recorder: RotatingRecorder | None = None
         if self.opts.record_dir:
             Path(self.opts.record_dir).mkdir(parents=True, exist_ok=True)  # fail now, not at the first block
-            self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s)
+            self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s,
+                                             tag=worker_tag(self.opts.worker))
         self.on_alert = on_alert or (lambda a: None)
         self.sinks: list[Sink] = list(sinks)  # views of the fleet (live/sinks.py); add before data flows
         self._queue = ByteQueue(self.opts.queue_size, self.opts.max_queue_bytes)
@@ -78,7 +81,7 @@ class Monitor:
         self._subs = [session.declare_subscriber(f"{p}/{self.screens}/{leaf}", self._on_sample) for leaf in LEAVES]
         self._queryable = session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q))
         self._commission = session.declare_queryable(f"{p}/{self.screens}/commission", lambda q: answer_commission(self, q))
-        self.failover = Failover(session, p, self.screens) if self.opts.failover else None
+        self.failover = Failover(session, p, self.screens, worker_tag(self.opts.worker)) if self.opts.failover else None
         self._recorder_watch = RecorderWatch(self.recorder) if self.recorder else None
         self._stop_by = float("inf")  # monotonic deadline of the stop's drain
         self._start_worker(restart=False)
@@ -92,8 +95,20 @@ class Monitor:
         return self.failover is None or self.failover.active
 
     # --- zenoh threads: keep these tiny -----------------------------------
+    def owns(self, k: str) -> bool:
+        """Whether this process serves key ``k`` (``<prefix>/<id>/<leaf>``): always, but one of ``--workers N``."""
+        mine = self._owned.get(k)
+        if mine is None:
+            k_of, n = self.opts.worker
+            mine = self._owned[k] = n == 1 or worker_of(k.rsplit("/", 2)[-2], n) == k_of
+            if len(self._owned) > OWNED_CACHE:
+                self._owned.clear()  # bounded: a flood of made-up keys costs a recomputation, not memory
+        return mine
+
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
+            if self.opts.worker[1] > 1 and not self.owns(str(sample.key_expr)):
+                return  # another worker process's screen
             self._queue.put_nowait(item_of(sample))
         except queue.Full:
             self.counters.dropped_queue_full += 1
@@ -107,7 +122,8 @@ class Monitor:
         with self._lock:
             ids = [i for i in (self.pipeline.screen_ids if screen_ids is None else screen_ids) if i in self.pipeline]
             daemon = {**counters_reply(self.counters, self.pipeline.rejected, self.recorder), "screens": self.screens,
-                      "role": "active" if self.active else "standby"}
+                      "role": "active" if self.active else "standby", "worker": "{}/{}".format(
+                          self.opts.worker[0] + 1, self.opts.worker[1])}
             return [{**self.pipeline.status(i), **data_age(self._last_arrival, i), "monitor": daemon} for i in ids]
 
     def _to_sinks(self, method: str, *args: Any) -> None:

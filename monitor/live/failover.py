@@ -1,6 +1,7 @@
 """Active/standby daemons on one share of the fleet, elected with Zenoh liveliness.
 
-Every daemon of a failover group (the same ``--prefix`` and ``--screens``) asks Zenoh every
+Every daemon of a failover group (the same ``--prefix``, ``--screens`` and, with ``--workers N``, the
+same worker k of N) asks Zenoh every
 ``POLL_S`` which liveliness tokens ``<prefix>/_monitor/active/<group>/*`` exist (a snapshot, kept
 by Zenoh itself: a token lives as long as its session). It starts as standby, and declares its own
 token ``<group>/<UNIX ns>-<zid>`` (becoming active) only after two snapshots in a row hold none.
@@ -36,9 +37,9 @@ log = logging.getLogger("monitor.daemon")
 class Failover:
     """Whether this daemon is the active one of its group (:attr:`active`), kept up to date."""
 
-    def __init__(self, session: zenoh.Session, prefix: str, screens: str):
+    def __init__(self, session: zenoh.Session, prefix: str, screens: str, worker: str = ""):
         self.session = session
-        self.group = group_of(screens)
+        self.group = group_of(screens) + worker  # worker k of --workers N pairs with the other side's k
         self.base = f"{prefix}/_monitor/active/{self.group}"
         self.active = False
         self.resolved = False  # the first snapshot has answered

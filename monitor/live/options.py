@@ -27,6 +27,7 @@ class DaemonOptions:
     alerts_per_minute: int = 10  # published and logged per screen and kind; the rest counted
     screens: str = ALL_SCREENS  # the share of the fleet served: a key expression for the screen id (live/subset.py)
     failover: bool = False  # one of an active/standby group on the same screens (live/failover.py)
+    worker: tuple[int, int] = (0, 1)  # (k, N): this process serves the screens worker_of(id, N) == k (live/subset.py)
 
 
 @dataclass

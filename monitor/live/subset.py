@@ -13,18 +13,25 @@ Traceback (most recent call last):
 monitor.errors.ConfigError: --screens 'a b': a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards *, $* or **
 >>> group_of("north-$*") == group_of("north-$*") != group_of("south-$*")
 True
+
+Within one ``monitor run --workers N``, worker processes split their share by a hash of the screen
+id, the same on every machine and run (:func:`worker_of`):
+
+>>> [worker_of(f"s{i}", 2) for i in range(6)], worker_of("s1", 1), worker_tag((1, 2)), worker_tag((0, 1))
+([0, 0, 0, 0, 1, 1], 0, '-w2of2', '')
 """
 
 from __future__ import annotations
 
 import hashlib
 import re
+import zlib
 
 import zenoh
 
 from ..errors import ConfigError
 
-__all__ = ["canonical_screens", "group_of", "ALL_SCREENS"]
+__all__ = ["canonical_screens", "group_of", "worker_of", "worker_tag", "ALL_SCREENS"]
 
 ALL_SCREENS = "*"  # every screen: the daemon's default share
 _ID_CHARS = re.compile(r"[A-Za-z0-9_-]*")
@@ -47,3 +54,14 @@ def canonical_screens(expr: str) -> str:
 def group_of(screens: str) -> str:
     """The failover group of the daemons serving ``screens``: a key chunk (hex) that names it."""
     return hashlib.sha256(canonical_screens(screens).encode()).hexdigest()[:12]
+
+
+def worker_of(screen_id: str, workers: int) -> int:
+    """Which of ``workers`` processes (0-based) serves ``screen_id``: CRC-32 of the id, modulo."""
+    return zlib.crc32(screen_id.encode()) % workers if workers > 1 else 0
+
+
+def worker_tag(worker: tuple[int, int]) -> str:
+    """What names worker (k, N)'s files and failover group: empty for a lone process."""
+    k, n = worker
+    return f"-w{k + 1}of{n}" if n > 1 else ""

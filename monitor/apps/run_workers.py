@@ -1,0 +1,68 @@
+"""``monitor run``'s daemon options from its arguments, and ``--workers N``: its worker processes.
+
+:func:`daemon_options` is the one place the command's flags become
+:class:`~monitor.live.options.DaemonOptions`, for a lone daemon and for each worker alike.
+:func:`worker_main` is what each worker process of :func:`monitor.live.workers.serve_workers` runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import threading
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from ..live.options import DaemonOptions
+
+__all__ = ["daemon_options", "check_workers", "worker_main"]
+
+SECURITY_FLAGS = {"tls_cert": "--tls-cert", "users_file": "--users-file", "acl": "--acl", "user": "--user"}
+VIEW_FLAGS = {"http": "--http", "foxglove": "--foxglove", "opcua": "--opcua"}
+
+
+def daemon_options(args: argparse.Namespace) -> DaemonOptions:
+    """The daemon's options from ``monitor run``'s parsed arguments."""
+    from ..live.options import DaemonOptions
+
+    return DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
+                         rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
+                         state_dir=Path(args.state_dir) if args.state_dir else None,
+                         summary_every_s=args.summary_every, evict_after_s=args.evict_after,
+                         max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
+                         failover=args.failover)
+
+
+def check_workers(args: argparse.Namespace) -> None:
+    """What ``--workers N`` (N > 1) cannot be combined with yet: one line naming it."""
+    for flags, why in ((VIEW_FLAGS, "the views run inside one daemon process"),
+                       (SECURITY_FLAGS, "the workers reach their router over a local socket the ACL and TLS "
+                                        "settings do not cover")):
+        given = [flag for name, flag in flags.items() if getattr(args, name, None)]
+        if given:
+            raise ConfigError(f"--workers {args.workers} with {', '.join(given)}: not supported ({why}); "
+                              "use --workers 1, or several daemons behind `monitor router`")
+
+
+def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namespace) -> None:
+    """Worker k of n: a daemon on a client session of the parent's router at ``endpoint`` until SIGTERM."""
+    from ..live.serve import serve
+    from ..live.transport import FAILOVER_LEASE_S, set_lease, zenoh_config
+    from ..pipeline.config import MonitorConfig
+    from .cli_common import setup_logging
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the parent, which stops the workers
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    setup_logging(args.log_level, tag=f"w{k + 1}/{n}")
+    conf = zenoh_config(connect=[endpoint], mode="client")
+    if args.failover:
+        set_lease(conf, FAILOVER_LEASE_S)
+    mon = serve(conf, MonitorConfig.load(args.config), replace(daemon_options(args), worker=(k, n)), stop,
+                ready=ready.set)
+    for line in mon.summary_lines():
+        print(line, flush=True)

@@ -1,0 +1,123 @@
+"""``monitor run --workers N``: one daemon command, N analysing processes behind its own Zenoh router."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from monitor.io.reader import RecordingReader
+from monitor.io.replay import replay
+from monitor.live.publisher import stream
+from monitor.live.subset import worker_of
+from monitor.live.transport import free_port, loopback, zenoh_config
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
+
+from .scaleout_helpers import Proc, kill_leftovers, statuses
+from .zenoh_helpers import Collector, wait_until
+
+MODEL = ScreenModel()
+T0 = 1765000000.0
+
+
+@pytest.fixture(autouse=True)
+def _no_leftovers():
+    yield
+    kill_leftovers()
+
+
+def _workers(record_dir: Path, n: int = 2) -> tuple[Proc, str]:
+    endpoint = loopback(free_port())
+    d = Proc("run", "--listen", endpoint, "--record-dir", str(record_dir), "--summary-every", "3600",
+             "--workers", str(n))
+    d.wait_for(f"{n} workers monitoring", 90)
+    return d, endpoint
+
+
+def _children(pid: int) -> list[int]:
+    """The worker processes (multiprocessing spawn children) of the daemon at ``pid``."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except (OSError, ValueError):
+            continue
+        if ppid == pid and b"multiprocessing.spawn" in cmd:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _fleet(ids: list[str], t0: float, seconds: float = 20) -> list[Scenario]:
+    return [Scenario(screen_id=sid, duration_s=seconds, seed=i, t0=t0,
+                     fault_group="B" if i == 0 else None, fault_health=0.6 if i == 0 else 1.0)
+            for i, sid in enumerate(ids)]
+
+
+def test_two_workers_split_the_fleet_answer_once_each_and_record_what_replay_reproduces(tmp_path):
+    ids = [f"w-{i:02d}" for i in range(8)]
+    assert {worker_of(sid, 2) for sid in ids} == {0, 1}  # both workers have screens
+    d, endpoint = _workers(tmp_path)
+    with zenoh.open(zenoh_config(connect=[endpoint])) as s:
+        got = Collector(s)
+        time.sleep(1.0)
+        sent = stream(s, MODEL, _fleet(ids, T0), speed=0)
+        assert wait_until(lambda: sorted(r["blocks"] for r in statuses(s)) == [200] * len(ids), 90)
+        replies = statuses(s)
+        commission = list(s.get("screens/w-03/commission", timeout=5))
+        time.sleep(1.0)  # the last features on their way
+    assert d.stop() == 0, "".join(d.lines)
+    # one status reply a screen, from the worker that serves it; one commissioning answer
+    assert sorted(r["screen_id"] for r in replies) == ids
+    assert all(r["monitor"]["worker"] == f"{worker_of(r['screen_id'], 2) + 1}/2" for r in replies)
+    assert len(commission) == 1 and commission[0].ok is not None
+    # every hop's features once; the faulty screen alerted at its group, no other spring alert
+    per_hop = Counter((f["screen_id"], f["time"]) for f in got.features)
+    assert max(per_hop.values()) == 1 and {sid for sid, _ in per_hop} == set(ids)
+    raised = {(a["screen_id"], a["location"]) for a in got.alerts if a["kind"] == "spring_fault" and a["active"]}
+    assert raised == {("w-00", "B")}
+    # each worker recorded its own screens; the two files replayed reproduce what was published
+    files = sorted(tmp_path.glob("*.mcap"))
+    assert [f.name.rsplit("-", 1)[-1] for f in files] == ["w1of2.mcap", "w2of2.mcap"]
+    blocks = [{m.topic.split("/")[1] for m in RecordingReader(f) if m.topic.endswith("/centroid")} for f in files]
+    assert blocks[0].isdisjoint(blocks[1]) and blocks[0] | blocks[1] == set(ids)
+    assert sum(1 for f in files for m in RecordingReader(f) if m.topic.endswith("/centroid")) == sent
+    again = replay(files)
+    live = sorted((f["screen_id"], f["time"], f["health"]) for f in got.features)
+    assert sorted((f.screen_id, f.time, f.health) for f in again.features) == live
+
+
+def test_a_killed_worker_is_started_again_and_serves_its_screens(tmp_path):
+    ids = [f"k-{i:02d}" for i in range(6)]
+    d, endpoint = _workers(tmp_path)
+    with zenoh.open(zenoh_config(connect=[endpoint])) as s:
+        stream(s, MODEL, _fleet(ids, T0, 12), speed=0)
+        assert wait_until(lambda: len(statuses(s)) == len(ids), 60)
+        victim = _children(d.proc.pid)
+        assert len(victim) == 2
+        os.kill(victim[0], signal.SIGKILL)
+        d.wait_for("starting it again", 30)
+        assert wait_until(lambda: len(_children(d.proc.pid)) == 2 and sum(
+            "monitoring screens" in line for line in d.lines) == 3, 60)
+        stream(s, MODEL, _fleet(ids, T0 + 100, 12), speed=0)  # the restarted worker's screens start afresh
+        assert wait_until(lambda: sorted(r["screen_id"] for r in statuses(s)) == ids and all(
+            r["blocks"] >= 120 for r in statuses(s)), 60)
+    assert d.stop() == 0, "".join(d.lines)
+
+
+@pytest.mark.parametrize("extra, needle", [(["--workers", "2", "--http"], "--http"),
+                                           (["--workers", "0"], "--workers"),
+                                           (["--workers", "2", "--acl", "--users-file", "x"], "--acl")])
+def test_what_workers_cannot_do_is_one_line(extra, needle):
+    got = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", *extra],
+                         capture_output=True, text=True, timeout=60)
+    assert got.returncode == 2 and got.stderr.count("\n") == 1 and needle in got.stderr, got.stderr
