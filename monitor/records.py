@@ -9,18 +9,44 @@
 >>> import numpy as np
 >>> CentroidBlock("s1", 0, 100.0, 1000.0, np.zeros((6, 250))).t_end
 100.25
+
+:meth:`Features.from_dict` and :meth:`Alert.from_dict` read what ``to_dict`` wrote (a message as
+published), raising ``ValueError`` for anything else:
+
+>>> a = Alert("s1", 5.0, AlertKind.SPRING_FAULT, Level.ALARM, True, "B", Side.FEED, 0.6, "weak")
+>>> Alert.from_dict(a.to_dict()) == a
+True
+>>> Alert.from_dict({**a.to_dict(), "level": "loud"})
+Traceback (most recent call last):
+...
+ValueError: not an alert: 'loud' is not a valid Level
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
-from typing import Any, TypeAlias
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any, TypeAlias, TypeVar
 
 import numpy as np
 
 from .constants import AlertKind, BaselineSource, Level, Side, State
 
 __all__ = ["CentroidBlock", "AccelBlock", "Block", "Features", "Alert", "Output"]
+
+R = TypeVar("R", "Features", "Alert")
+_ENUMS: dict[str, Any] = {"kind": AlertKind, "level": Level, "side": Side, "state": State, "baseline": BaselineSource}
+
+
+def _from_dict(cls: type[R], d: Any, what: str) -> R:
+    """``cls`` from its ``to_dict()``; unknown keys are ignored, enum fields checked; ValueError names the fault."""
+    try:
+        values = {f.name: d[f.name] for f in fields(cls) if f.name in d}
+        for name, enum in _ENUMS.items():
+            if values.get(name) is not None:
+                values[name] = enum(values[name])
+        return cls(**values)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ValueError(f"not {what}: {exc}") from None
 
 
 @dataclass
@@ -96,6 +122,10 @@ class Alert:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, d: Any) -> "Alert":
+        return _from_dict(cls, d, "an alert")
+
 
 @dataclass
 class Features:
@@ -133,6 +163,10 @@ class Features:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: Any) -> "Features":
+        return _from_dict(cls, d, "features")
 
 
 Output: TypeAlias = Features | Alert

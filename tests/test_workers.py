@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
+import urllib.request
 from collections import Counter
 from pathlib import Path
 
@@ -114,10 +117,72 @@ def test_a_killed_worker_is_started_again_and_serves_its_screens(tmp_path):
     assert d.stop() == 0, "".join(d.lines)
 
 
-@pytest.mark.parametrize("extra, needle", [(["--workers", "2", "--http"], "--http"),
-                                           (["--workers", "0"], "--workers"),
+@pytest.mark.parametrize("extra, needle", [(["--workers", "0"], "--workers"),
                                            (["--workers", "2", "--acl", "--users-file", "x"], "--acl")])
 def test_what_workers_cannot_do_is_one_line(extra, needle):
     got = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", *extra],
                          capture_output=True, text=True, timeout=60)
     assert got.returncode == 2 and got.stderr.count("\n") == 1 and needle in got.stderr, got.stderr
+
+
+async def _control_room_level(url: str, screen: str, level: str, timeout: float = 60.0) -> str:
+    """Poll the OPC UA server until ``screen``'s AlertLevel is ``level``; returns its Location."""
+    from asyncua import Client
+
+    from monitor.live.opcua_space import NAMESPACE
+
+    async with Client(url) as c:
+        idx = await c.get_namespace_index(NAMESPACE)
+        async with asyncio.timeout(timeout):
+            while True:
+                try:
+                    if await c.get_node(f"ns={idx};s={screen}.AlertLevel").read_value() == level:
+                        return str(await c.get_node(f"ns={idx};s={screen}.Location").read_value())
+                except Exception:  # noqa: BLE001 - the node appears with the screen's first data
+                    pass
+                await asyncio.sleep(0.2)
+
+
+def test_the_views_of_a_workers_daemon_show_every_workers_screens(tmp_path):
+    from .test_foxglove import _listen
+
+    ids = ["v-00", "v-01", "v-02", "v-03"]  # the faulty v-00 and the others: both workers have some
+    assert {worker_of(sid, 2) for sid in ids} == {0, 1}
+    http, fox, opc = free_port(), free_port(), free_port()
+    endpoint = loopback(free_port())
+    d = Proc("run", "--listen", endpoint, "--record-dir", str(tmp_path), "--summary-every", "3600", "--workers", "2",
+             "--http", f"127.0.0.1:{http}", "--foxglove", f"127.0.0.1:{fox}", "--opcua", f"opc.tcp://127.0.0.1:{opc}")
+    d.wait_for("2 workers monitoring", 90)
+    fleet = [Scenario(screen_id=sid, duration_s=36, seed=i, t0=T0, fault_group="B" if i == 0 else None,
+                      fault_health=0.6 if i == 0 else 1.0) for i, sid in enumerate(ids)]
+
+    def enough(got) -> bool:
+        return all(got[f"screens/{sid}/features"] for sid in ids) and any(
+            a["active"] and a["kind"] == "spring_fault" for _, a in got["screens/v-00/alerts"])
+
+    with zenoh.open(zenoh_config(connect=[endpoint])) as s:
+        time.sleep(1.0)
+        sender = threading.Thread(target=stream, args=(s, MODEL, fleet), kwargs={"speed": 4.0})
+        try:
+            _, got = asyncio.run(_listen(f"ws://127.0.0.1:{fox}", enough, sender.start, timeout=90))
+            location = asyncio.run(_control_room_level(f"opc.tcp://127.0.0.1:{opc}", "v-00", "alarm"))
+        finally:
+            if sender.ident is not None:
+                sender.join()
+        with urllib.request.urlopen(f"http://127.0.0.1:{http}/api/fleet", timeout=10) as r:
+            rows = {row["id"]: row for row in json.loads(r.read())["rows"]}
+    assert d.stop() == 0, "".join(d.lines)
+    # the dashboard and OPC UA: every screen, whichever worker analysed it; the faulty one at its group
+    assert set(rows) == set(ids) and rows["v-00"]["location"] == "B" and location == "B"
+    assert all(rows[sid]["state"] == "healthy" for sid in ids[1:])
+    # Foxglove: the signals as sent, and the very features and alerts the workers recorded
+    recorded = Counter()
+    for f in tmp_path.glob("*.mcap"):
+        for m in RecordingReader(f):
+            if m.topic.endswith(("/features", "/alerts")):
+                recorded[(m.topic, m.log_time_ns, m.data)] += 1
+    bodies = {(t, ts, json.dumps(b)) for t in got if t.endswith(("/features", "/alerts")) for ts, b in got[t]}
+    assert bodies and all(any(k[0] == t and k[1] == ts and json.loads(k[2]) == json.loads(b) for k in recorded)
+                          for t, ts, b in bodies)
+    assert all(b["screen_id"] == t.split("/")[1] and len(b["x"]) == 100
+               for t in got if t.endswith("/centroid") for _, b in got[t])

@@ -3,7 +3,10 @@
 - decoding one block into numpy (the codec's own parse, validation included);
 - replay as a user runs it: ``python -m replay FILE --quiet`` as a subprocess (start-up, imports,
   reading, decoding, the pipeline), on the same simulated data written in each encoding; wall and
-  CPU time, best of ``repeats`` runs taken in turn.
+  CPU time, best of ``repeats`` runs taken in turn;
+- replay against its floor, in this process: CPU time of reading the file and decoding every block
+  into numpy (:func:`read_and_decode`, what any consumer of the recording must spend) beside CPU
+  time of the whole replay of the same file, best of ``repeats`` each, in turn.
 """
 
 from __future__ import annotations
@@ -16,13 +19,16 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..io.codec import ENCODINGS, encode, parse
+from ..io.codec import ENCODINGS, block_encoding, encode, parse
+from ..io.reader import RecordingReader
+from ..io.replay import BLOCK_SCHEMAS, replay
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate
 from .simulate import write_simulation
 
-__all__ = ["EncodingReport", "bench_encodings", "decode_costs", "replay_processes", "format_encodings"]
+__all__ = ["EncodingReport", "bench_encodings", "decode_costs", "replay_processes", "format_encodings",
+           "read_and_decode", "replay_floor"]
 
 
 @dataclass
@@ -32,6 +38,7 @@ class EncodingReport:
     screens: int
     seconds: float
     replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes)
+    floor: dict[str, tuple[float, float, int]]  # encoding: (read-and-decode CPU s, replay CPU s, blocks)
 
 
 def decode_costs(model: ScreenModel, n: int = 100, repeats: int = 2000) -> dict[str, tuple[int, float]]:
@@ -46,6 +53,32 @@ def decode_costs(model: ScreenModel, n: int = 100, repeats: int = 2000) -> dict[
             parse("centroid", payload, enc)
         out[enc] = (len(payload), (time.perf_counter() - t) / repeats)
     return out
+
+
+def read_and_decode(path: Path) -> int:
+    """Read a recording and decode each of its blocks into numpy, nothing more; returns the blocks."""
+    n = 0
+    for msg in RecordingReader(path):
+        leaf = msg.topic.rsplit("/", 1)[-1]
+        if msg.schema in BLOCK_SCHEMAS.get(leaf, ()):
+            parse(leaf, msg.data, block_encoding(msg.encoding))
+            n += 1
+    return n
+
+
+def replay_floor(paths: dict[str, Path], repeats: int) -> dict[str, tuple[float, float, int]]:
+    """Per encoding's file: (best CPU s of :func:`read_and_decode`, best CPU s of ``replay``, blocks)."""
+    best: dict[str, list[float]] = {enc: [float("inf"), float("inf")] for enc in paths}
+    blocks = {}
+    for _ in range(repeats):
+        for enc, path in paths.items():
+            t = time.process_time()
+            blocks[enc] = read_and_decode(path)
+            best[enc][0] = min(best[enc][0], time.process_time() - t)
+            t = time.process_time()
+            replay([path])
+            best[enc][1] = min(best[enc][1], time.process_time() - t)
+    return {enc: (floor, whole, blocks[enc]) for enc, (floor, whole) in best.items()}
 
 
 def replay_processes(paths: dict[str, Path], repeats: int) -> dict[str, tuple[float, float, int]]:
@@ -74,7 +107,8 @@ def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: i
         for enc, path in paths.items():
             write_simulation(model, scenarios, path, encoding=enc)
         replayed = replay_processes(paths, repeats)
-    return EncodingReport(100, decode_costs(model), screens, seconds, replayed)
+        floor = replay_floor(paths, repeats)
+    return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor)
 
 
 def format_encodings(r: EncodingReport) -> list[str]:
@@ -86,4 +120,7 @@ def format_encodings(r: EncodingReport) -> list[str]:
               for enc, (wall, used, size) in r.replay.items()]
     (jw, jc, _), (pw, pc, _) = r.replay["json"], r.replay["protobuf"]
     lines.append(f"  protobuf vs json: {jw / pw:.2f}x faster by wall time, {jc / pc:.2f}x by CPU")
+    lines.append("replay against its floor (reading the file and decoding every block into numpy), CPU, in process")
+    lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:6.2f} s  replay {whole:6.2f} s  = {whole / floor:5.2f}x the floor"
+              for enc, (floor, whole, blocks) in r.floor.items()]
     return lines

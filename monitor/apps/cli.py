@@ -97,12 +97,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     conf = session_from_args(args, serve=True)
     if args.failover:
         set_lease(conf, FAILOVER_LEASE_S)
-    if args.workers > 1:
-        from ..live.workers import serve_workers
-
-        serve_workers(conf, args.workers, worker_main, (args,), stop, args.duration)
-        return 0
     with open_views(args, cfg, opts.evict_after_s) as views:
+        if args.workers > 1:
+            from ..live.workers import serve_workers
+
+            serve_workers(conf, args.workers, worker_main, (args,), stop, args.duration, args.prefix, views)
+            return 0
         mon = serve(conf, cfg, opts, stop, args.duration, views)
     for line in mon.summary_lines():
         print(line)

@@ -8,7 +8,7 @@ when the daemon stops; whatever stops the command closes them too.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -18,7 +18,6 @@ from .argtypes import host_port, opcua_url
 from .dashboard_cli import open_dashboard
 
 if TYPE_CHECKING:  # the live layer (Zenoh, the servers) is imported only when a view is asked for
-    from ..live.daemon import Monitor
     from ..live.sinks import Sink
     from ..pipeline.config import MonitorConfig
 
@@ -38,8 +37,8 @@ def add_view_options(p: argparse.ArgumentParser) -> None:
 
 @contextmanager
 def open_views(args: argparse.Namespace, config: MonitorConfig,
-               forget_after_s: float) -> Iterator[list[Callable[[Monitor], Sink]]]:
-    """Start the servers asked for; yield their factories for ``serve(views=...)``; close them after.
+               forget_after_s: float) -> Iterator[list[Sink]]:
+    """Start the servers asked for; yield them for ``serve(views=...)``; close them after.
 
     ``forget_after_s``: the dashboard drops a screen silent this long (the daemon's ``--evict-after``).
     """
@@ -59,12 +58,7 @@ def open_views(args: argparse.Namespace, config: MonitorConfig,
             from ..live.opcua_view import OpcUaView
 
             views.append(stack.enter_context(_closing(OpcUaView(args.opcua, _path(cert), _path(key)))))
-        yield [_given(v) for v in views]
-
-
-def _given(view: Sink) -> Callable[[Monitor], Sink]:
-    """A view factory for ``serve``: the view already running."""
-    return lambda mon: view
+        yield views
 
 
 def _path(value: str | None) -> Path | None:

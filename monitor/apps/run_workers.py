@@ -22,7 +22,6 @@ if TYPE_CHECKING:
 __all__ = ["daemon_options", "check_workers", "worker_main"]
 
 SECURITY_FLAGS = {"tls_cert": "--tls-cert", "users_file": "--users-file", "acl": "--acl", "user": "--user"}
-VIEW_FLAGS = {"http": "--http", "foxglove": "--foxglove", "opcua": "--opcua"}
 
 
 def daemon_options(args: argparse.Namespace) -> DaemonOptions:
@@ -39,13 +38,11 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
 
 def check_workers(args: argparse.Namespace) -> None:
     """What ``--workers N`` (N > 1) cannot be combined with yet: one line naming it."""
-    for flags, why in ((VIEW_FLAGS, "the views run inside one daemon process"),
-                       (SECURITY_FLAGS, "the workers reach their router over a local socket the ACL and TLS "
-                                        "settings do not cover")):
-        given = [flag for name, flag in flags.items() if getattr(args, name, None)]
-        if given:
-            raise ConfigError(f"--workers {args.workers} with {', '.join(given)}: not supported ({why}); "
-                              "use --workers 1, or several daemons behind `monitor router`")
+    given = [flag for name, flag in SECURITY_FLAGS.items() if getattr(args, name, None)]
+    if given:
+        raise ConfigError(f"--workers {args.workers} with {', '.join(given)}: not supported (the workers reach "
+                          "their router over a local socket the ACL and TLS settings do not cover); use "
+                          "--workers 1, or several daemons behind `monitor router`")
 
 
 def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namespace) -> None:

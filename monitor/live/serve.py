@@ -17,17 +17,16 @@ __all__ = ["serve"]
 
 
 def serve(conf: zenoh.Config, config: MonitorConfig, options: DaemonOptions, stop: threading.Event,
-          duration_s: float | None = None, views: Sequence[Callable[[Monitor], Sink]] = (),
+          duration_s: float | None = None, views: Sequence[Sink] = (),
           ready: Callable[[], object] | None = None) -> Monitor:
     """Run a monitor on a session of ``conf`` until ``stop`` is set or ``duration_s`` has passed.
 
-    ``views``: each makes a :class:`Sink` of the running monitor (it may read ``Monitor.status``);
-    ``ready()`` is called once the monitor has subscribed.
+    ``views``: the :class:`Sink` s it feeds; ``ready()`` is called once the monitor has subscribed.
     Returns the stopped monitor (its recording finished, its session closed, its views closed).
     """
     with open_session(conf) as session:
         mon = Monitor(session, config, options)
-        mon.sinks.extend(make(mon) for make in views)
+        mon.sinks.extend(views)
         if ready is not None:
             ready()
         deadline = time.monotonic() + duration_s if duration_s else None

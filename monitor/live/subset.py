@@ -18,14 +18,13 @@ Within one ``monitor run --workers N``, worker processes split their share by a 
 id, the same on every machine and run (:func:`worker_of`):
 
 >>> [worker_of(f"s{i}", 2) for i in range(6)], worker_of("s1", 1), worker_tag((1, 2)), worker_tag((0, 1))
-([0, 0, 0, 0, 1, 1], 0, '-w2of2', '')
+([1, 1, 0, 0, 0, 0], 0, '-w2of2', '')
 """
 
 from __future__ import annotations
 
 import hashlib
 import re
-import zlib
 
 import zenoh
 
@@ -57,8 +56,11 @@ def group_of(screens: str) -> str:
 
 
 def worker_of(screen_id: str, workers: int) -> int:
-    """Which of ``workers`` processes (0-based) serves ``screen_id``: CRC-32 of the id, modulo."""
-    return zlib.crc32(screen_id.encode()) % workers if workers > 1 else 0
+    """Which of ``workers`` processes (0-based) serves ``screen_id``: a BLAKE2 hash of the id, modulo
+    (well mixed: ids that differ in one character spread over the workers too)."""
+    if workers <= 1:
+        return 0
+    return int.from_bytes(hashlib.blake2b(screen_id.encode(), digest_size=8).digest(), "little") % workers
 
 
 def worker_tag(worker: tuple[int, int]) -> str:

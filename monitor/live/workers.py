@@ -11,7 +11,8 @@ every worker and each answers for its screens, so ``<prefix>/*/status`` still ge
 
 A worker that dies is started again (logged; its screens restart their filters from the next block).
 Stopping the parent (SIGINT, SIGTERM, ``--duration``) stops the workers, each draining its queue and
-finishing its file as a lone daemon does, then closes the router.
+finishing its file as a lone daemon does, then closes the views and the router. The views
+(``--http``, ``--foxglove``, ``--opcua``) run here, fed over Zenoh (:mod:`.view_feed`).
 """
 
 from __future__ import annotations
@@ -22,14 +23,16 @@ import multiprocessing as mp
 import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from multiprocessing.process import BaseProcess
 from pathlib import Path
 from typing import Any
 
 import zenoh
 
+from .sinks import Sink
 from .transport import endpoints, open_session
+from .view_feed import ViewFeed
 
 __all__ = ["serve_workers", "WorkerTarget", "READY_TIMEOUT_S", "STOP_TIMEOUT_S"]
 
@@ -101,14 +104,17 @@ class _Pool:
 
 
 def serve_workers(conf: zenoh.Config, n: int, target: WorkerTarget, args: tuple[Any, ...],
-                  stop: threading.Event, duration_s: float | None = None) -> int:
-    """Run ``n`` workers (``target``) behind a router of ``conf`` until ``stop`` or ``duration_s``;
-    returns how many times a worker had to be started again."""
+                  stop: threading.Event, duration_s: float | None = None, prefix: str = "screens",
+                  views: Sequence[Sink] = ()) -> int:
+    """Run ``n`` workers (``target``) behind a router of ``conf`` until ``stop`` or ``duration_s``, the
+    ``views`` fed over Zenoh (:class:`~monitor.live.view_feed.ViewFeed`, ``prefix``); returns how many
+    times a worker had to be started again."""
     with tempfile.TemporaryDirectory(prefix="monitor-workers-") as folder:
         Path(folder).chmod(0o700)  # only this user reaches the workers' socket
         endpoint = f"unixsock-stream/{folder}/router.sock"
         public = endpoints(conf, "listen/endpoints")
-        with open_session(router_config(conf, endpoint)):
+        with open_session(router_config(conf, endpoint)) as session:
+            feed = ViewFeed(session, prefix, views) if views else None
             pool = _Pool(n, endpoint, target, args)
             try:
                 if pool.wait_ready(stop):
@@ -121,4 +127,6 @@ def serve_workers(conf: zenoh.Config, n: int, target: WorkerTarget, args: tuple[
                     stop.wait(0.2)
             finally:
                 pool.stop()
+                if feed is not None:
+                    feed.close()
     return pool.restarts
