@@ -25,7 +25,7 @@ from typing import NoReturn
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "http_address", "host_port", "opcua_url",
+__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "record_raw_expr", "http_address", "host_port", "opcua_url",
            "check_output", "check_inputs", "check_folder", "write_atomic", "LOG_LEVELS"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
@@ -107,6 +107,26 @@ def screens_expr(text: str) -> str:
         return canonical_screens(text)
     except MonitorError as exc:
         raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
+
+
+def record_raw_expr(text: str) -> str:
+    """``--record-raw``: ``none`` (no screen), or a key expression for the screen id as ``--screens``.
+
+    >>> record_raw_expr("none"), record_raw_expr("north-$*")
+    ('none', 'north-$*')
+    >>> record_raw_expr("a b")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards *, $* or **, or none; got 'a b'
+    """
+    from ..live.options import NO_SCREENS
+
+    if text == NO_SCREENS:
+        return text
+    try:
+        return screens_expr(text)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{exc}, or {NO_SCREENS}; got {text!r}") from None
 
 
 def http_address(text: str) -> tuple[str, int]:

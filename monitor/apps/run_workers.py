@@ -34,7 +34,8 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
                          state_dir=Path(args.state_dir) if args.state_dir else None,
                          summary_every_s=args.summary_every, evict_after_s=args.evict_after,
                          max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
-                         failover=args.failover)
+                         failover=args.failover, record_raw=args.record_raw, ring_s=args.ring_s,
+                         ring_bytes=int(args.ring_mb * (1 << 20)))
 
 
 def check_workers(args: argparse.Namespace) -> None:

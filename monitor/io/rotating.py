@@ -2,7 +2,9 @@
 
 :class:`RotatingRecorder` flushes the open chunk every ``flush_s`` (1 s) so that a crash loses at
 most that much data; any ``OSError`` abandons the file (readable up to its last chunk), is counted
-and retried with backoff, and monitoring goes on.
+and retried with backoff, and monitoring goes on. Given a :class:`~monitor.io.raw_policy.RawRing`, it
+writes only the raw blocks the ring lets through and, before each alert, those the ring held of its
+screen; each file then starts with a ``raw_policy`` metadata record naming the policy.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..records import Alert
+from .raw_policy import POLICY_METADATA, Message, RawRing
 from .recorder import Recorder
 
 __all__ = ["RotatingRecorder"]
@@ -35,8 +38,8 @@ class RotatingRecorder:
     BACKOFF_S = (1.0, 10.0)
 
     def __init__(self, directory: str | Path, max_bytes: int = 256 << 20, max_s: float = 3600.0,
-                 flush_s: float = 1.0, stem: str = "vibscreen", tag: str = ""):
-        self.directory = Path(directory)
+                 flush_s: float = 1.0, stem: str = "vibscreen", tag: str = "", raw: RawRing | None = None):
+        self.directory, self.raw = Path(directory), raw  # raw None: every raw block is written
         self.max_bytes, self.max_s, self.flush_s, self.stem, self.tag = max_bytes, max_s, flush_s, stem, tag
         self.files: list[Path] = []
         self._rec: Recorder | None = None
@@ -59,6 +62,8 @@ class RotatingRecorder:
             path = self.directory / f"{self.stem}-{stamp}-{len(self.files):04d}{self.tag}.mcap"
             self._rec = Recorder(path)
             self.files.append(path)
+            if self.raw is not None:
+                self._rec.metadata(POLICY_METADATA, self.raw.describe())
             self._opened = self._flushed = now
         return self._rec
 
@@ -93,9 +98,19 @@ class RotatingRecorder:
             self.files.remove(rec.path)
 
     def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0, encoding: str = "json") -> None:
+        if self.raw is not None:
+            with self._lock:
+                if not self.raw.route(topic, time_s, (topic, time_s, data, sequence, encoding)):
+                    return  # held in the ring
         self._do(lambda r: r.write(topic, time_s, data, sequence, encoding))
 
     def write_alert(self, topic: str, alert: Alert) -> None:
+        """The alert; first, with a ring, the raw blocks it held of the alert's screen."""
+        if self.raw is not None:
+            with self._lock:
+                held = self.raw.on_alert(alert.screen_id, alert.time)
+            if held:
+                self._do(lambda r: _write_all(r, held), len(held))
         self._do(lambda r: r.write_alert(topic, alert), 2)
 
     def tick(self) -> None:
@@ -126,3 +141,8 @@ class RotatingRecorder:
             except OSError as exc:
                 self._rec = rec
                 self._failed(exc, 0)
+
+
+def _write_all(rec: Recorder, messages: list[Message]) -> None:
+    for m in messages:
+        rec.write(*m)

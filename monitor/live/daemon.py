@@ -67,7 +67,7 @@ class Monitor:
         if self.opts.record_dir:
             Path(self.opts.record_dir).mkdir(parents=True, exist_ok=True)  # fail now, not at the first block
             self.recorder = RotatingRecorder(self.opts.record_dir, self.opts.rotate_bytes, self.opts.rotate_s,
-                                             tag=worker_tag(self.opts.worker))
+                                             tag=worker_tag(self.opts.worker), raw=self.opts.raw_ring())
         self.on_alert = on_alert or (lambda a: None)
         self.sinks: list[Sink] = list(sinks)  # views of the fleet (live/sinks.py); add before data flows
         self._queue = ByteQueue(self.opts.queue_size, self.opts.max_queue_bytes)

@@ -1,4 +1,16 @@
-"""The monitor daemon's options and counters."""
+"""The monitor daemon's options and counters, and the raw-block recording policy its options ask for.
+
+>>> DaemonOptions().raw_ring() is None  # --record-raw '*': every raw block, as always
+True
+>>> DaemonOptions(record_raw="north-$*", ring_s=30).raw_ring().describe()
+{'continuous': 'north-$*', 'ring_s': '30'}
+>>> DaemonOptions(record_raw="none").raw_ring().continuous("north-1")
+False
+>>> DaemonOptions(record_raw="none", ring_s=-1).raw_ring()
+Traceback (most recent call last):
+...
+monitor.errors.ConfigError: --ring-s must be a number >= 0, got -1
+"""
 
 from __future__ import annotations
 
@@ -6,10 +18,14 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..errors import ConfigError
 from ..io.contract import DEFAULT_PREFIX
-from .subset import ALL_SCREENS
+from ..io.raw_policy import RawRing
+from .subset import ALL_SCREENS, canonical_screens, screen_matcher
 
-__all__ = ["DaemonOptions", "Counters"]
+__all__ = ["DaemonOptions", "Counters", "NO_SCREENS"]
+
+NO_SCREENS = "none"  # --record-raw none: no screen's raw blocks continuously, only around alerts
 
 
 @dataclass
@@ -28,6 +44,24 @@ class DaemonOptions:
     screens: str = ALL_SCREENS  # the share of the fleet served: a key expression for the screen id (live/subset.py)
     failover: bool = False  # one of an active/standby group on the same screens (live/failover.py)
     worker: tuple[int, int] = (0, 1)  # (k, N): this process serves the screens worker_of(id, N) == k (live/subset.py)
+    record_raw: str = ALL_SCREENS  # the screens whose raw blocks are all recorded (a key expression, or none)
+    ring_s: float = 60.0  # the others': the sample time held in memory, and recorded after each alert
+    ring_screen_bytes: int = 32 << 20  # the ring's bound per screen
+    ring_bytes: int = 1 << 30  # and over all screens
+
+    def raw_ring(self) -> RawRing | None:
+        """The ring of the screens outside ``record_raw`` (None for every screen); raises :class:`ConfigError`."""
+        if not (isinstance(self.ring_s, (int, float)) and 0 <= self.ring_s < float("inf")):
+            raise ConfigError(f"--ring-s must be a number >= 0, got {self.ring_s!r}")
+        if not (self.ring_bytes > 0 and self.ring_screen_bytes > 0):
+            raise ConfigError(f"--ring-mb must be > 0, got {self.ring_bytes / (1 << 20)!r} MB overall, "
+                              f"{self.ring_screen_bytes / (1 << 20)!r} MB per screen")
+        if self.record_raw == NO_SCREENS:
+            return RawRing(lambda screen_id: False, self.ring_s, self.ring_screen_bytes, self.ring_bytes, NO_SCREENS)
+        screens = canonical_screens(self.record_raw, "--record-raw")
+        if screens in ("*", "**"):
+            return None
+        return RawRing(screen_matcher(screens), self.ring_s, self.ring_screen_bytes, self.ring_bytes, screens)
 
 
 @dataclass

@@ -19,6 +19,12 @@ id, the same on every machine and run (:func:`worker_of`):
 
 >>> [worker_of(f"s{i}", 2) for i in range(6)], worker_of("s1", 1), worker_tag((1, 2)), worker_tag((0, 1))
 ([0, 0, 0, 0, 1, 1], 0, '-w2of2', '')
+
+Whether one screen is in an expression (``monitor run --record-raw``), asked of Zenoh:
+
+>>> m = screen_matcher("north-$*")
+>>> m("north-7"), m("south-1"), screen_matcher("**")("s1")
+(True, False, True)
 """
 
 from __future__ import annotations
@@ -26,28 +32,30 @@ from __future__ import annotations
 import hashlib
 import re
 import zlib
+from collections.abc import Callable
 
 import zenoh
 
 from ..errors import ConfigError
 
-__all__ = ["canonical_screens", "group_of", "worker_of", "worker_tag", "ALL_SCREENS"]
+__all__ = ["canonical_screens", "group_of", "screen_matcher", "worker_of", "worker_tag", "ALL_SCREENS"]
 
 ALL_SCREENS = "*"  # every screen: the daemon's default share
 _ID_CHARS = re.compile(r"[A-Za-z0-9_-]*")
 
 
-def canonical_screens(expr: str) -> str:
-    """``expr`` in Zenoh's canonical form (``$*`` alone is ``*``); raises :class:`ConfigError`, one line."""
+def canonical_screens(expr: str, flag: str = "--screens") -> str:
+    """``expr`` in Zenoh's canonical form (``$*`` alone is ``*``); raises :class:`ConfigError`, one line
+    naming ``flag``."""
     bare = expr.replace("**", "").replace("$*", "").replace("*", "")
     if not expr or "/" in expr or not _ID_CHARS.fullmatch(bare):
-        raise ConfigError(f"--screens {expr!r}: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards "
+        raise ConfigError(f"{flag} {expr!r}: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards "
                           "*, $* or **")
     try:
         canon = str(zenoh.KeyExpr.autocanonize(f"s/{expr}/centroid"))
     except zenoh.ZError as exc:
         why = str(exc).split(" at /", 1)[0].split(": ", 1)[-1]
-        raise ConfigError(f"--screens {expr!r}: not a Zenoh key expression ({why})") from None
+        raise ConfigError(f"{flag} {expr!r}: not a Zenoh key expression ({why})") from None
     return canon[len("s/"):-len("/centroid")]
 
 
@@ -65,3 +73,9 @@ def worker_tag(worker: tuple[int, int]) -> str:
     """What names worker (k, N)'s files and failover group: empty for a lone process."""
     k, n = worker
     return f"-w{k + 1}of{n}" if n > 1 else ""
+
+
+def screen_matcher(screens: str) -> Callable[[str], bool]:
+    """Whether a screen id is one of ``screens`` (a canonical expression), by Zenoh's own matching."""
+    expr = zenoh.KeyExpr(f"s/{screens}/centroid")
+    return lambda screen_id: expr.intersects(zenoh.KeyExpr(f"s/{screen_id}/centroid"))
