@@ -102,7 +102,7 @@ def check_plots(directory: str, force: bool) -> None:
 
 def run_replay(args: argparse.Namespace) -> int:
     from .replay import replay, terminal_progress
-    from .report import json_lines, nothing_usable, text_report
+    from .report import json_lines, nothing_usable, text_report, warnings_of
 
     check_inputs(args.files)
     out = check_output(args.out, "--out", args.files, args.force) if args.out else None
@@ -138,7 +138,7 @@ def run_replay(args: argparse.Namespace) -> int:
             record_outputs(rec, result.prefix, sorted([*result.features, *result.alerts], key=lambda o: o.time))
     if args.json:
         print("\n".join(json_lines(result)))
-        for w in result.warnings():
+        for w in warnings_of(result):
             print(f"warning: {w}", file=sys.stderr)
     else:
         print(text_report(result))

@@ -5,10 +5,13 @@ from __future__ import annotations
 import json
 import time
 
+from monitor.errors import ConfigError
 from monitor.io.replay import ReplayResult
+from monitor.live.options import NO_SCREENS
+from monitor.live.subset import canonical_screens, screen_matcher
 from monitor.pipeline.text import format_summary
 
-__all__ = ["json_lines", "text_report", "nothing_usable"]
+__all__ = ["json_lines", "text_report", "nothing_usable", "warnings_of"]
 
 
 def json_lines(result: ReplayResult) -> list[str]:
@@ -37,7 +40,7 @@ def text_report(result: ReplayResult) -> str:
             out.append(f"  {a.time - first:8.1f} s  {_utc(a.time)}  {a.kind:12} {what:8} {a.message}")
         if not any(a.screen_id == sid for a in result.alerts):
             out.append("  no alerts")
-    warnings = result.warnings()
+    warnings = warnings_of(result)
     if warnings:
         out += [""] + [f"warning: {w}" for w in warnings]
     return "\n".join(out)
@@ -53,3 +56,23 @@ def nothing_usable(result: ReplayResult) -> str | None:
         reasons = ", ".join(f"{k} {v}" for k, v in sorted(rej.items()))
         return f"nothing usable in {names}: every block was rejected ({reasons})"
     return f"nothing usable in {names}: no CentroidBlock on a .../<id>/centroid channel"
+
+
+def warnings_of(result: ReplayResult) -> list[str]:
+    """The replay's warnings, and per raw policy of the files (``monitor run --record-raw``) one line
+    naming the screens whose raw blocks are there only around their alerts."""
+    out = result.warnings()
+    policies: dict[tuple[str, str], list[str]] = {}
+    for f in result.files:
+        if f.raw_policy:
+            policies.setdefault((f.raw_policy.get("continuous", ""), f.raw_policy.get("ring_s", "?")), []).append(f.path.name)
+    for (label, ring_s), names in policies.items():
+        try:
+            full = screen_matcher(canonical_screens(label, "raw_policy")) if label != NO_SCREENS else None
+        except ConfigError:
+            full = None
+        partial = [sid for sid in result.screen_ids if full is None or not full(sid)]
+        if partial:
+            out.append(f"raw blocks of {', '.join(partial)} are partial in {', '.join(names)} (recorded with "
+                       f"--record-raw {label}: only from {ring_s} s before to {ring_s} s after each alert)")
+    return out

@@ -10,7 +10,9 @@ AccelBlock goes through the same fusion and sensor check as in the daemon, and
 were never recorded, except those refused as out of order (on ``…/<id>/rejected``:
 they count toward a resync, so they are fed here in their place and refused
 again), and blocks rejected here change nothing, so replaying a
-daemon's recording reproduces its features and alerts.
+daemon's recording reproduces its features and alerts. A daemon that recorded some screens' raw
+blocks only around their alerts (``monitor run --record-raw``) says so in each file's ``raw_policy``
+metadata record (``FileReport.raw_policy``).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from ..pipeline.snapshot import ScreenSnapshot
 from ..records import Alert, CentroidBlock, Features, Output
 from .codec import block_encoding
 from .feed import analysed, feed
+from .raw_policy import POLICY_METADATA
 from .reader import RecordingReader
 
 __all__ = ["replay", "ReplayResult", "FileReport", "BLOCK_SCHEMAS"]
@@ -46,6 +49,7 @@ class FileReport:
     loss: str = ""  # what a file cut short lost, in words
     error: str | None = None
     scenarios: list[dict[str, str]] = field(default_factory=list)  # ground-truth metadata records
+    raw_policy: dict[str, str] = field(default_factory=dict)  # {"continuous", "ring_s"}; {}: every raw block
 
 
 @dataclass
@@ -138,4 +142,5 @@ def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_
     rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error
     rep.loss = reader.loss()
     rep.scenarios = [values for name, values in reader.metadata if name == "scenario"]
+    rep.raw_policy = next((values for name, values in reader.metadata if name == POLICY_METADATA), {})
     return rep

@@ -10,6 +10,10 @@ False
 Traceback (most recent call last):
 ...
 monitor.errors.ConfigError: --ring-s must be a number >= 0, got -1
+>>> DaemonOptions(record_raw="a b").raw_ring()
+Traceback (most recent call last):
+...
+monitor.errors.ConfigError: --record-raw 'a b': a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards *, $* or **
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from ..io.rotating import RotatingRecorder
 from ..records import Alert
 from .options import Counters
 
-__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "data_age"]
+__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "raw_ring_reply", "data_age"]
 
 log = logging.getLogger("monitor.daemon")
 MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
@@ -64,7 +64,16 @@ def counters_reply(c: Counters, rejected: Mapping[str, int], rec: RotatingRecord
             "published": dict(c.published), "rejected": dict(rejected),
             "worker_last_run": round(c.worker_last_run, 3), "worker_restarts": c.worker_restarts,
             "recording": bool(rec and rec.recording), "recorder_errors": rec.errors if rec else 0,
-            "recorder_dropped": rec.dropped if rec else 0}
+            "recorder_dropped": rec.dropped if rec else 0, "raw_ring": raw_ring_reply(rec)}
+
+
+def raw_ring_reply(rec: RotatingRecorder | None) -> dict[str, object] | None:
+    """The status reply's ``raw_ring``: what the ring of the screens outside ``--record-raw`` holds (null without)."""
+    ring = rec.raw if rec else None
+    if ring is None:
+        return None
+    return {"continuous": ring.label, "ring_s": ring.ring_s, "held_bytes": ring.held_bytes,
+            "flushed": ring.flushed, "dropped": ring.dropped}
 
 
 def data_age(last_arrival: dict[str, float], screen_id: str) -> dict[str, float | None]:
