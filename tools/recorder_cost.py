@@ -15,6 +15,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
+
+import zenoh
 
 from monitor.io.codec import encode
 from monitor.live.daemon import DaemonOptions, Monitor
@@ -24,7 +27,7 @@ from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate_fleet
 
 T0 = 1765000000.0
-CONFIGS = {"no recording": {"record_dir": None}, "recording everything (default)": {},
+CONFIGS: dict[str, dict[str, Any]] = {"no recording": {"record_dir": None}, "recording everything (default)": {},
            "--record-raw none (ring only)": {"record_raw": "none"}}
 
 
@@ -34,9 +37,9 @@ def payloads(screens: int, seconds: float) -> list[tuple[str, bytes]]:
     return [(f"screens/{b.screen_id}/centroid", encode(b)) for b in simulate_fleet(ScreenModel(), scs)]
 
 
-def cost(session: object, blocks: list[tuple[str, bytes]], folder: Path, options: dict[str, object]) -> float:
+def cost(session: zenoh.Session, blocks: list[tuple[str, bytes]], folder: Path, options: dict[str, Any]) -> float:
     """CPU seconds per block through a fresh monitor's ``_handle`` (recording into ``folder``)."""
-    mon = Monitor(session, options=DaemonOptions(**{"record_dir": folder, **options}))  # type: ignore[arg-type]
+    mon = Monitor(session, options=DaemonOptions(**{"record_dir": folder, **options}))
     try:
         cpu = time.process_time()
         for k, payload in blocks:
