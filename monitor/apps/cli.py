@@ -20,9 +20,10 @@ from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, \
-    screen_id, screens_expr, record_raw_expr
+    screen_id, screens_expr
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option
+from .run_workers import add_raw_options
 from .security_config import add_security_config
 from .sim_args import check_drive, check_encoding, scenarios_from_args
 from .progress import terminal_progress
@@ -183,13 +184,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="payload MB queued at most (default 256)")
     p.add_argument("--screens", default="*", type=screens_expr, metavar="KEYEXPR",
                    help="serve only these screens: a Zenoh key expression for the id, e.g. 'north-$*' (default *)")
-    p.add_argument("--record-raw", default="*", type=record_raw_expr, metavar="KEYEXPR",
-                   help="record every raw block only of these screens (as --screens; none: no screen); the others' "
-                        "only from --ring-s before to --ring-s after each alert (default *: every screen)")
-    p.add_argument("--ring-s", type=number(lo=0), default=60.0,
-                   help="s of sample time held per screen outside --record-raw, and recorded after an alert (default 60)")
-    p.add_argument("--ring-mb", type=number(lo=0, lo_open=True), default=1024.0,
-                   help="MB the ring holds at most over all screens (32 per screen; default 1024)")
+    add_raw_options(p)
     p.add_argument("--failover", action="store_true",
                    help="one of an active/standby group: daemons with the same --screens elect one active "
                         "(Zenoh liveliness); a standby analyses silently and takes over when it goes")

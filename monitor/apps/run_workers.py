@@ -1,7 +1,8 @@
 """``monitor run``'s daemon options from its arguments, and ``--workers N``: its worker processes.
 
 :func:`daemon_options` is the one place the command's flags become
-:class:`~monitor.live.options.DaemonOptions`, for a lone daemon and for each worker alike.
+:class:`~monitor.live.options.DaemonOptions`, for a lone daemon and for each worker alike;
+:func:`add_raw_options` adds the raw-recording flags (``--record-raw``, ``--ring-s``, ``--ring-mb``).
 :func:`worker_main` is what each worker process of :func:`monitor.live.workers.serve_workers` runs.
 """
 
@@ -15,11 +16,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
+from .argtypes import number, record_raw_expr
 
 if TYPE_CHECKING:
     from ..live.options import DaemonOptions
 
-__all__ = ["daemon_options", "check_workers", "worker_main"]
+__all__ = ["daemon_options", "add_raw_options", "check_workers", "worker_main"]
 
 SECURITY_FLAGS = {"tls_cert": "--tls-cert", "users_file": "--users-file", "acl": "--acl", "user": "--user"}
 VIEW_FLAGS = {"http": "--http", "foxglove": "--foxglove", "opcua": "--opcua"}
@@ -36,6 +38,17 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
                          max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
                          failover=args.failover, record_raw=args.record_raw, ring_s=args.ring_s,
                          ring_bytes=int(args.ring_mb * (1 << 20)))
+
+
+def add_raw_options(p: argparse.ArgumentParser) -> None:
+    """Which raw blocks ``monitor run`` records (README: The monitor daemon, Recording)."""
+    p.add_argument("--record-raw", default="*", type=record_raw_expr, metavar="KEYEXPR",
+                   help="record every raw block only of these screens (as --screens; none: no screen); the others' "
+                        "only from --ring-s before to --ring-s after each alert (default *: every screen)")
+    p.add_argument("--ring-s", type=number(lo=0), default=60.0,
+                   help="s of sample time held per screen outside --record-raw, and recorded after an alert (default 60)")
+    p.add_argument("--ring-mb", type=number(lo=0, lo_open=True), default=1024.0,
+                   help="MB the ring holds at most over all screens (32 per screen; default 1024; per worker process)")
 
 
 def check_workers(args: argparse.Namespace) -> None:
