@@ -23,6 +23,7 @@ from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, k
     screen_id, screens_expr
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option
+from .run_workers import add_raw_options
 from .security_config import add_security_config
 from .sim_args import check_drive, check_encoding, scenarios_from_args
 from .progress import terminal_progress
@@ -183,6 +184,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="payload MB queued at most (default 256)")
     p.add_argument("--screens", default="*", type=screens_expr, metavar="KEYEXPR",
                    help="serve only these screens: a Zenoh key expression for the id, e.g. 'north-$*' (default *)")
+    add_raw_options(p)
     p.add_argument("--failover", action="store_true",
                    help="one of an active/standby group: daemons with the same --screens elect one active "
                         "(Zenoh liveliness); a standby analyses silently and takes over when it goes")
