@@ -36,14 +36,13 @@ from .commission import answer_commission, answer_status
 from .failover import Failover
 from .options import Counters, DaemonOptions
 from .sinks import Sink, call_sinks
-from .subset import canonical_screens, worker_of, worker_tag
-from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, watchdog
+from .subset import WorkerShare, canonical_screens, worker_tag
+from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, log_stopped, watchdog
 from .ingest import AlertBudget, ByteQueue, check_limits, ingest, item_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
 
 STOP_DRAIN_S = 3.0  # a stop processes the backlog for at most this long
-OWNED_CACHE = 100_000  # keys whose worker is remembered
 
 log = logging.getLogger("monitor.daemon")
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -57,7 +56,7 @@ class Monitor:
                  sinks: Sequence[Sink] = ()):
         self.session, self.opts = session, check_limits(options or DaemonOptions())
         self.screens = canonical_screens(self.opts.screens)  # Zenoh routes only these screens' keys to us
-        self._owned: dict[str, bool] = {}  # by key: whether this worker of --workers N serves it (live/subset.py)
+        self.owns = WorkerShare(self.opts.worker)  # owns(key): always, but one of --workers N (live/subset.py)
         store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
         self.store = store
         self.pipeline = Pipeline(config, baselines=store)
@@ -95,16 +94,6 @@ class Monitor:
         return self.failover is None or self.failover.active
 
     # --- zenoh threads: keep these tiny -----------------------------------
-    def owns(self, k: str) -> bool:
-        """Whether this process serves key ``k`` (``<prefix>/<id>/<leaf>``): always, but one of ``--workers N``."""
-        mine = self._owned.get(k)
-        if mine is None:
-            k_of, n = self.opts.worker
-            mine = self._owned[k] = n == 1 or worker_of(k.rsplit("/", 2)[-2], n) == k_of
-            if len(self._owned) > OWNED_CACHE:
-                self._owned.clear()  # bounded: a flood of made-up keys costs a recomputation, not memory
-        return mine
-
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
             if self.opts.worker[1] > 1 and not self.owns(str(sample.key_expr)):
@@ -122,8 +111,7 @@ class Monitor:
         with self._lock:
             ids = [i for i in (self.pipeline.screen_ids if screen_ids is None else screen_ids) if i in self.pipeline]
             daemon = {**counters_reply(self.counters, self.pipeline.rejected, self.recorder), "screens": self.screens,
-                      "role": "active" if self.active else "standby", "worker": "{}/{}".format(
-                          self.opts.worker[0] + 1, self.opts.worker[1])}
+                      "role": "active" if self.active else "standby", "worker": str(self.owns)}
             return [{**self.pipeline.status(i), **data_age(self._last_arrival, i), "monitor": daemon} for i in ids]
 
     def _to_sinks(self, method: str, *args: Any) -> None:
@@ -258,8 +246,5 @@ class Monitor:
         for pub in list(self._publishers.values()):
             pub.undeclare()
         self._to_sinks("close")
-        r, c = self.pipeline.rejected, self.counters
-        log.log(logging.WARNING if c.dropped_at_stop else logging.INFO, "stopped: %d blocks received, %d accepted, "
-                "%d rejected %s, %d dropped (queue full), %d not processed (still queued after %.0f s)", c.received,
-                c.accepted, sum(r.values()), dict(r), c.dropped_queue_full, c.dropped_at_stop, drain_s)
+        log_stopped(self.counters, self.pipeline.rejected, drain_s)
 

@@ -37,7 +37,7 @@ import zenoh
 
 from ..errors import ConfigError
 
-__all__ = ["canonical_screens", "group_of", "screen_matcher", "worker_of", "worker_tag", "ALL_SCREENS"]
+__all__ = ["canonical_screens", "group_of", "screen_matcher", "worker_of", "worker_tag", "WorkerShare", "ALL_SCREENS"]
 
 ALL_SCREENS = "*"  # every screen: the daemon's default share
 _ID_CHARS = re.compile(r"[A-Za-z0-9_-]*")
@@ -81,3 +81,26 @@ def screen_matcher(screens: str) -> Callable[[str], bool]:
     """Whether a screen id is one of ``screens`` (a canonical expression), by Zenoh's own matching."""
     expr = zenoh.KeyExpr(f"s/{screens}/centroid")
     return lambda screen_id: expr.intersects(zenoh.KeyExpr(f"s/{screen_id}/centroid"))
+
+
+class WorkerShare:
+    """Whether worker ``(k, N)`` serves a key ``<prefix>/<id>/<leaf>``, remembered per key (at most
+    ``CACHE`` keys: a flood of made-up keys costs recomputation, not memory)."""
+
+    CACHE = 100_000
+
+    def __init__(self, worker: tuple[int, int]):
+        self.k, self.n = worker
+        self._owned: dict[str, bool] = {}
+
+    def __call__(self, key: str) -> bool:
+        mine = self._owned.get(key)
+        if mine is None:
+            mine = self.n == 1 or worker_of(key.rsplit("/", 2)[-2], self.n) == self.k
+            if len(self._owned) >= self.CACHE:
+                self._owned.clear()
+            self._owned[key] = mine
+        return mine
+
+    def __str__(self) -> str:
+        return f"{self.k + 1}/{self.n}"

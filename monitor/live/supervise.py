@@ -14,7 +14,8 @@ from ..io.rotating import RotatingRecorder
 from ..records import Alert
 from .options import Counters
 
-__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "raw_ring_reply", "data_age"]
+__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "raw_ring_reply", "data_age",
+           "log_stopped"]
 
 log = logging.getLogger("monitor.daemon")
 MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
@@ -81,3 +82,10 @@ def data_age(last_arrival: dict[str, float], screen_id: str) -> dict[str, float 
     by its own monotonic clock (whatever the sensor's clock says); null before the first."""
     last = last_arrival.get(screen_id)
     return {"data_age_s": None if last is None else round(time.monotonic() - last, 3)}
+
+
+def log_stopped(c: Counters, rejected: Mapping[str, int], drain_s: float) -> None:
+    """The daemon's last log line: what it received, accepted, refused, dropped and left unprocessed."""
+    log.log(logging.WARNING if c.dropped_at_stop else logging.INFO, "stopped: %d blocks received, %d accepted, "
+            "%d rejected %s, %d dropped (queue full), %d not processed (still queued after %.0f s)", c.received,
+            c.accepted, sum(rejected.values()), dict(rejected), c.dropped_queue_full, c.dropped_at_stop, drain_s)
