@@ -79,7 +79,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from .bench_live import bench_live, format_live
 
         runs = [bench_live(n, args.live_seconds, views, w) for n in args.live for w in args.workers
-                for views in (False, True)[: 1 + (args.views and w == 1)]]  # the views run in one process
+                for views in (False, True)[: 1 + args.views]]
         print("\n".join(format_live(runs)))
         return 0
     print(format_bench(bench(args.seconds, args.screens, args.recordings)))
@@ -124,7 +124,7 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    "streamed in real time into a recording daemon (e.g. 100,300,500)")
     p.add_argument("--live-seconds", type=number(lo=15, hi=3600), default=40.0, help="s per live run (default 40)")
     p.add_argument("--views", action="store_true", help="with --live: each N again with the dashboard (a page "
-                   "open), the Foxglove and the OPC UA servers on (with --workers 1)")
+                   "open), the Foxglove and the OPC UA servers on")
     p.add_argument("--workers", type=lambda t: _counts(t, "worker counts", 64), default=[1], metavar="N[,N...]",
                    help="with --live: the daemon's --workers, each N screens run with each (default 1)")
     p.set_defaults(func=cmd_bench)
