@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from monitor.dsp.demod import CARRIER_CACHE, Demodulator
+from monitor.dsp.demod import Demodulator
 from monitor.io.contract import encode_block
 from monitor.io.recorder import Recorder
 from monitor.io.replay import replay
@@ -33,12 +33,12 @@ def test_six_zero_channels_are_unknown_with_a_reason(tmp_path):
     assert result.summaries()[0]["state"] == "unknown" and len(result.features) == len(features)
 
 
-def test_the_carrier_cache_keeps_a_few_lengths():
+def test_the_demodulator_keeps_less_than_a_segment_between_blocks():
     d = Demodulator(16.167, 1000.0, 1.0, 0.1)
     for n in range(1, 1500):
         d.update(np.zeros((6, n % 300 + 1)))
-    assert len(d._carriers) == CARRIER_CACHE
-    assert np.allclose(d.carrier(7), np.exp(-1j * d.w0 * np.arange(7)))
+        assert d.open_z.shape[1] == d.open_d3.shape[1] == (d.k - d.acc_start) < d.seg_n
+    assert d.open_z.base is None and np.allclose(d.carrier, np.exp(-1j * d.w0 * np.arange(d.seg_n)))
 
 
 def test_the_queue_is_bounded_in_bytes_and_per_key():

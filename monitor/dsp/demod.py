@@ -8,11 +8,24 @@ demodulated at the nominal drive frequency and cut into segments of
 ``segment_s``. After a (re)start the first ``WARMUP_PERIODS`` filter time
 constants are dropped while the filter settles.
 
+:meth:`Demodulator.update` takes one block or many consecutive blocks' samples
+at once. Samples of a segment not yet complete are kept until it is; every
+segment is then summed whole (all of a call's segments in one ``einsum`` for the
+phasors and one for the noise) and demodulated from its own start phase, so the
+segments do not depend on how the samples were split into calls: batched and
+block by block give the same numbers, bit for bit.
+
 >>> import numpy as np
 >>> d = Demodulator(16.167, 1000.0, bandwidth_hz=1.0, segment_s=0.1)
 >>> ends = d.update(np.zeros((6, 1000)))
 >>> d.warmup_n, len(ends), ends[0].k_end, d.get()
 (318, 6, 418, 1000)
+>>> y = np.sin(2 * np.pi * 16.3 * np.arange(3000) / 1000.0) * np.arange(1.0, 7.0)[:, None]
+>>> one, many = Demodulator(16.167, 1000.0, 1.0, 0.1), Demodulator(16.167, 1000.0, 1.0, 0.1)
+>>> a = [e for k in range(0, 3000, 100) for e in one.update(y[:, k:k + 100])]   # block by block
+>>> b = many.update(y[:, :1250]) + many.update(y[:, 1250:])                      # two batches
+>>> len(b), all(p.k_end == q.k_end and (p.segment.phasor == q.segment.phasor).all() for p, q in zip(a, b))
+(26, True)
 """
 
 from __future__ import annotations
@@ -26,10 +39,9 @@ import numpy as np
 from .kalman import Resonator
 from .window import Segment
 
-__all__ = ["Demodulator", "SegmentEnd", "WARMUP_PERIODS", "CARRIER_CACHE"]
+__all__ = ["Demodulator", "SegmentEnd", "WARMUP_PERIODS"]
 
 WARMUP_PERIODS = 2.0  # filter settling after a (re)start, in units of 1/(2π·bandwidth)
-CARRIER_CACHE = 4  # block lengths whose carrier is kept (least recently used goes first)
 
 
 @dataclass(frozen=True)
@@ -57,68 +69,71 @@ class Demodulator:
         self.w0 = 2 * math.pi * drive_hz / fs  # rad/sample
         self.seg_n = max(1, int(round(segment_s * fs)))
         self.warmup_n = int(WARMUP_PERIODS / (2 * math.pi * bandwidth_hz) * fs)
-        self._carriers: dict[int, np.ndarray] = {}
+        self.carrier = np.exp(-1j * self.w0 * np.arange(self.seg_n))  # e^{-i·w0·k} through a segment
         self.reset()
 
     def reset(self) -> None:
         """Forget the filter and the open segment (start, gap, resync)."""
         self.kstate: np.ndarray | None = None
         self.resid_tail = np.zeros((6, 0))  # last filter residuals, for the third difference
-        self.psi = 0.0  # demodulation phase at the next sample, rad
+        self.psi = 0.0  # demodulation phase at the open segment's first sample (0 at the reset), rad
         self.k = 0  # samples since the reference time
         self.since_reset = 0
-        self.acc_n, self.acc_ph, self.acc_in = 0, np.zeros(6, complex), np.zeros(6)
-        self.acc_start = 0
+        self.acc_start = 0  # sample where the open segment starts
+        self.open_z, self.open_d3 = np.zeros((6, 0), complex), np.zeros((6, 0))  # its samples so far
 
     def get(self) -> int:
         """Samples processed since the last reset."""
         return self.k
 
-    def carrier(self, n: int) -> np.ndarray:
-        """e^{-i·w0·k} for k = 0..n-1 (cached for the last ``CARRIER_CACHE`` block lengths)."""
-        c = self._carriers.pop(n, None)
-        if c is None:
-            c = np.exp(-1j * self.w0 * np.arange(n))
-            while len(self._carriers) >= CARRIER_CACHE:
-                del self._carriers[next(iter(self._carriers))]  # the least recently used
-        self._carriers[n] = c  # (re)inserted last: the most recently used
-        return c
-
     def update(self, y: np.ndarray) -> list[SegmentEnd]:
-        """Process one block ``y`` (6, n), m and rad; returns the segments it completed, in order."""
+        """Process ``y`` (6, n), m and rad: one block, or many consecutive blocks' samples at once;
+        returns the segments it completed, in order (the same however the samples are split)."""
+        z, d3 = self._filter(y)
+        i = self._settle(y.shape[1])
+        self.k += y.shape[1] - i
+        if i == y.shape[1]:
+            return []
+        z = np.concatenate([self.open_z, z[:, i:]], axis=1)
+        d3 = np.concatenate([self.open_d3, d3[:, i:]], axis=1)
+        whole = z.shape[1] // self.seg_n * self.seg_n
+        self.open_z, self.open_d3 = z[:, whole:].copy(), d3[:, whole:].copy()
+        return self._segments(z[:, :whole], d3[:, :whole])
+
+    def _filter(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """z = p + i·q, and the residual's third difference (zeros where the residual does not reach
+        back three samples, just after a reset: in the warm-up anyway), each for y's samples."""
         z, self.kstate = self.res.run(y, self.kstate)
         n = y.shape[1]
         resid = np.concatenate([self.resid_tail, y - z.real], axis=1)
         d3 = resid[:, 3:] - resid[:, :-3] + 3.0 * (resid[:, 1:-2] - resid[:, 2:-1])  # third difference
-        lag = n - d3.shape[1]  # > 0 just after a reset: those samples are in the warm-up anyway
+        if d3.shape[1] < n:
+            d3 = np.concatenate([np.zeros((y.shape[0], n - d3.shape[1])), d3], axis=1)
         self.resid_tail = resid[:, -3:]
-        rot = np.exp(-1j * self.psi) * self.carrier(n)  # demodulation at the nominal drive frequency
-        self.psi = (self.psi + self.w0 * n) % (2 * math.pi)
-        out: list[SegmentEnd] = []
-        i = 0
-        while i < n:
-            if self.since_reset < self.warmup_n:  # let the filter settle before anything is kept
-                take = min(n - i, self.warmup_n - self.since_reset)
-                self.since_reset += take
-                self.k += take
-                i += take
-                self.acc_start = self.k
-                continue
-            take = min(n - i, self.seg_n - self.acc_n)
-            self._accumulate(z[:, i : i + take] @ rot[i : i + take], d3[:, max(i - lag, 0) : i + take - lag], take)
-            i += take
-            if self.acc_n == self.seg_n:
-                out.append(self._close_segment())
+        return z, d3
+
+    def _settle(self, n: int) -> int:
+        """Skip what is left of the warm-up in the next ``n`` samples (the filter settles); returns how many."""
+        take = min(n, max(self.warmup_n - self.since_reset, 0))
+        if take:
+            self.since_reset += take
+            self.k += take
+            self.acc_start = self.k
+            self.psi = (self.w0 * self.since_reset) % (2 * math.pi)  # in one step: however the samples came
+        return take
+
+    def _segments(self, z: np.ndarray, d3: np.ndarray) -> list[SegmentEnd]:
+        """Whole segments of samples (6, m·seg_n): phasors and noise of all of them in one sum each,
+        demodulated at the nominal drive frequency from each segment's own phase."""
+        s, m = self.seg_n, z.shape[1] // self.seg_n
+        d = d3.reshape(d3.shape[0], m, s)
+        sums = np.einsum("cms,s->mc", z.reshape(z.shape[0], m, s), self.carrier)
+        noise = np.einsum("cms,cms->mc", d, d)
+        out = []
+        for j in range(m):
+            phasor = sums[j] * complex(math.cos(self.psi), -math.sin(self.psi)) / s
+            seg = Segment((self.acc_start + s / 2) / self.fs, s / self.fs, s, phasor, noise[j])
+            self.acc_start += s
+            self.psi = (self.psi + self.w0 * s) % (2 * math.pi)
+            out.append(SegmentEnd(self.acc_start, self.acc_start / self.fs, seg))
         return out
-
-    def _accumulate(self, phasor_sum: np.ndarray, d: np.ndarray, take: int) -> None:
-        self.acc_ph = self.acc_ph + phasor_sum
-        self.acc_in = self.acc_in + np.einsum("ij,ij->i", d, d)
-        self.acc_n += take
-        self.k += take
-
-    def _close_segment(self) -> SegmentEnd:
-        mid = (self.acc_start + self.seg_n / 2) / self.fs
-        seg = Segment(mid, self.seg_n / self.fs, self.seg_n, self.acc_ph / self.seg_n, self.acc_in)
-        self.acc_n, self.acc_ph, self.acc_in, self.acc_start = 0, np.zeros(6, complex), np.zeros(6), self.k
-        return SegmentEnd(self.k, self.k / self.fs, seg)

@@ -15,7 +15,7 @@ from ..pipeline.core import Pipeline
 from ..records import Block, CentroidBlock, Output
 from .codec import parse
 
-__all__ = ["feed", "analysed", "OnReject"]
+__all__ = ["feed", "check_block", "analysed", "OnReject"]
 
 OnReject = Callable[[str, Block | None], None]  # (reason, the parsed block if it parsed)
 
@@ -36,17 +36,23 @@ def feed(pipeline: Pipeline, payload: bytes | str, key_screen: str | None = None
     block = None
     try:
         block = parse(leaf, payload, encoding)
-        if key_screen is not None and block.screen_id != key_screen:
-            raise InvalidBlock("id_mismatch", f"payload says {block.screen_id!r}, key says {key_screen!r}")
-        if not_after is not None and block.t0 > not_after:
-            raise InvalidBlock("future_t0", f"t0 {block.t0:.3f} is after {not_after:.3f}, this monitor's "
-                                            "clock plus its allowance")
+        check_block(block, key_screen, not_after)
         return block, pipeline.update(block)
     except InvalidBlock as exc:
         pipeline.reject(exc.reason, str(exc), key_screen)
         if on_reject is not None:
             on_reject(exc.reason, block)
         return None, []
+
+
+def check_block(block: Block, key_screen: str | None = None, not_after: float | None = None) -> None:
+    """Refuse (``InvalidBlock``) a parsed block that names another screen than its key's, or starts
+    after ``not_after`` (what :func:`feed` checks before the pipeline)."""
+    if key_screen is not None and block.screen_id != key_screen:
+        raise InvalidBlock("id_mismatch", f"payload says {block.screen_id!r}, key says {key_screen!r}")
+    if not_after is not None and block.t0 > not_after:
+        raise InvalidBlock("future_t0", f"t0 {block.t0:.3f} is after {not_after:.3f}, this monitor's "
+                                        "clock plus its allowance")
 
 
 def analysed(pipeline: Pipeline, block: Block) -> CentroidBlock | None:

@@ -22,13 +22,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..errors import InvalidBlock
+from ..pipeline.batching import BATCH_BLOCKS, Batcher, Result
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
 from ..pipeline.stage import BaselineStore
 from ..pipeline.snapshot import ScreenSnapshot
-from ..records import Alert, CentroidBlock, Features, Output
-from .codec import block_encoding
-from .feed import analysed, feed
+from ..records import Alert, Block, CentroidBlock, Features, Output
+from .codec import block_encoding, parse
+from .feed import analysed, check_block
 from .raw_policy import POLICY_METADATA
 from .reader import RecordingReader
 
@@ -90,18 +92,26 @@ Progress = Callable[[int, int, str], None]  # (bytes read, bytes of all the file
 
 def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_block: OnBlock | None = None,
            on_outputs: OnOutputs | None = None, progress: Progress | None = None,
-           baselines: BaselineStore | None = None) -> ReplayResult:
+           baselines: BaselineStore | None = None, batch: int = BATCH_BLOCKS) -> ReplayResult:
     """Run recordings through a fresh pipeline; outputs are collected and passed to ``on_outputs``.
 
     ``on_block(topic, block, payload)`` sees every accepted block; ``progress(bytes read,
     bytes of all the files, file name)`` is called every 200 messages and at the end of each
     file; ``baselines``: commissioned screens' learned baselines (with ``baseline = "learn"``).
+    ``batch``: up to this many blocks of a screen are analysed in one call
+    (:class:`~monitor.pipeline.batching.Batcher`; 1: block by block, as the daemon does). The
+    features, alerts and refusals are the same either way, and ``features``/``alerts`` come in
+    the recording's order; ``on_block`` and ``on_outputs`` are called per batch, each screen's in order.
     """
     result = ReplayResult(Pipeline(config, baselines=baselines))
+    run = _Run(result, Batcher(result.pipeline, batch), on_block, on_outputs)
     sizes = [Path(p).stat().st_size for p in paths] if progress is not None else [0] * len(paths)
     for i, path in enumerate(paths):
         shown = None if progress is None else _overall(progress, sum(sizes[:i]), sum(sizes), Path(path).name)
-        result.files.append(_replay_file(result, Path(path), on_block, on_outputs, shown))
+        result.files.append(_replay_file(run, Path(path), shown))
+    for _, outputs in sorted(run.done, key=lambda d: d[0]):
+        result.features += [o for o in outputs if isinstance(o, Features)]
+        result.alerts += [o for o in outputs if not isinstance(o, Features)]
     return result
 
 
@@ -110,33 +120,71 @@ def _overall(progress: Progress, before: int, total: int, name: str) -> Callable
     return lambda done, size: progress(before + min(done, size), max(total, before + size), name)
 
 
-def _replay_file(result: ReplayResult, path: Path, on_block: OnBlock | None, on_outputs: OnOutputs | None,
-                 progress: Callable[[int, int], None] | None) -> FileReport:
+@dataclass
+class _Message:
+    order: int  # index in the whole replay
+    topic: str
+    payload: bytes
+    key_screen: str | None
+    block: Block
+
+
+@dataclass
+class _Run:
+    """One replay's pending blocks and collected outputs (by message index)."""
+
+    result: ReplayResult
+    batcher: Batcher[_Message]
+    on_block: OnBlock | None
+    on_outputs: OnOutputs | None
+    file: FileReport = field(default_factory=lambda: FileReport(Path()))
+    done: list[tuple[int, list[Output]]] = field(default_factory=list)
+    messages: int = 0
+
+    def message(self, topic: str, payload: bytes, key_screen: str | None, leaf: str, encoding: str) -> None:
+        """Parse and check one message's block and queue it (refused: counted, the screen's pending first)."""
+        self.messages += 1
+        try:
+            block = parse(leaf, payload, encoding)
+            check_block(block, key_screen)
+        except InvalidBlock as exc:
+            if key_screen is not None:
+                self.take(self.batcher.flush(key_screen))
+            self.result.pipeline.reject(exc.reason, str(exc), key_screen)
+            return
+        self.take(self.batcher.add(block, _Message(self.messages, topic, payload, key_screen, block)))
+
+    def take(self, done: list[tuple[_Message, Result]]) -> None:
+        """Count, show and keep what the pipeline made of processed blocks."""
+        outputs: list[Output] = []
+        for m, got in done:
+            if isinstance(got, InvalidBlock):
+                self.result.pipeline.reject(got.reason, str(got), m.key_screen)
+                continue
+            self.file.blocks += 1
+            shown = analysed(self.result.pipeline, m.block)
+            if self.on_block is not None and shown is not None:
+                self.on_block(m.topic, shown, m.payload)
+            self.done.append((m.order, got))
+            outputs += got
+        if outputs and self.on_outputs is not None:
+            self.on_outputs(outputs)
+
+
+def _replay_file(run: _Run, path: Path, progress: Callable[[int, int], None] | None) -> FileReport:
     reader = RecordingReader(path)
-    rep = FileReport(path)
+    rep = run.file = FileReport(path)
     for i, msg in enumerate(reader):
         parts = msg.topic.rsplit("/", 2)
         if msg.schema not in BLOCK_SCHEMAS.get(parts[-1], ()):
             continue  # rejected: blocks the daemon refused as out of order (they count toward a resync)
-        sid = parts[-2] if len(parts) == 3 else None
         if len(parts) == 3:
-            result.prefix = parts[0]
-        block, outputs = feed(result.pipeline, msg.data, sid, leaf=parts[-1], encoding=block_encoding(msg.encoding))
-        if block is None:
-            continue
-        rep.blocks += 1
-        shown = analysed(result.pipeline, block)
-        if on_block is not None and shown is not None:
-            on_block(msg.topic, shown, msg.data)
-        for o in outputs:
-            if isinstance(o, Features):
-                result.features.append(o)
-            else:
-                result.alerts.append(o)
-        if outputs and on_outputs is not None:
-            on_outputs(outputs)
+            run.result.prefix = parts[0]
+        run.message(msg.topic, msg.data, parts[-2] if len(parts) == 3 else None, parts[-1],
+                    block_encoding(msg.encoding))
         if progress is not None and i % 200 == 0:
             progress(reader.bytes_used, reader.file_size)
+    run.take(run.batcher.flush())  # the file's blocks are its own
     if progress is not None:
         progress(reader.file_size, reader.file_size)
     rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import logging
 from collections import Counter
+from collections.abc import Sequence
 from typing import Any
 
 from ..constants import BaselineSource
@@ -78,12 +79,36 @@ class Pipeline:
     def update(self, block: Block) -> list[Output]:
         """Process one valid block; raises :class:`~monitor.errors.InvalidBlock` for out-of-order or
         repeated ones (they change nothing)."""
+        return self._screen(block).update(block)
+
+    def update_many(self, blocks: Sequence[Block]) -> list[list[Output] | InvalidBlock]:
+        """Process blocks (of any screens) in order: per block its outputs, or the ``InvalidBlock`` that
+        refused it (the caller counts it with :meth:`reject`), exactly as :meth:`update` one block at a
+        time would; each screen's consecutive blocks are analysed together
+        (:meth:`ScreenPipeline.update_many <monitor.pipeline.screen.ScreenPipeline.update_many>`)."""
+        results: list[list[Output] | InvalidBlock] = []
+        runs: dict[str, list[int]] = {}
+        for i, block in enumerate(blocks):
+            try:
+                self._screen(block)  # screens start in order of first sight, up to MAX_SCREENS
+            except InvalidBlock as exc:
+                results.append(exc)
+                continue
+            results.append([])
+            runs.setdefault(block.screen_id, []).append(i)
+        for sid, at in runs.items():
+            for i, got in zip(at, self._screens[sid].update_many([blocks[i] for i in at])):
+                results[i] = got
+        return results
+
+    def _screen(self, block: Block) -> ScreenPipeline:
+        """The block's screen, started on first sight (``InvalidBlock``: too many screens)."""
         st = self._screens.get(block.screen_id)
         if st is None:
             if len(self._screens) >= MAX_SCREENS:
                 raise InvalidBlock("too_many_screens", f"already {MAX_SCREENS} screens; {block.screen_id!r} refused")
             st = self._screens[block.screen_id] = self._new_screen(block.screen_id, block.fs)
-        return st.update(block)
+        return st
 
     def fused(self, screen_id: str) -> CentroidBlock | None:
         """The centroid motion the last block of an accelerometer screen was fused into (m, rad at the

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -32,7 +32,7 @@ from .config import MonitorConfig
 from .diagnoser import Diagnoser, Diagnosis
 from .features import blind_features, build_features
 from .hop import HopClock
-from .sequencer import Sequencer
+from .sequencer import Admission, Sequencer
 from .snapshot import ScreenSnapshot
 from .summary import SummaryPolicy
 
@@ -78,28 +78,79 @@ class ScreenPipeline:
 
     def update(self, block: Block) -> list[Output]:
         """Process one valid block of this screen; raises ``InvalidBlock`` for a misplaced one."""
+        (got,) = self.update_many([block])
+        if isinstance(got, InvalidBlock):
+            raise got
+        return got
+
+    def update_many(self, blocks: Sequence[Block]) -> list[list[Output] | InvalidBlock]:
+        """Process this screen's blocks in order: per block its outputs, or the ``InvalidBlock`` that
+        refused it (it changed nothing), exactly as :meth:`update` block by block would.
+
+        The sequencer admits each block in turn; consecutive CentroidBlocks with no alert, restart or
+        new rate between them are demodulated in one call. An AccelBlock is analysed on its own.
+        """
+        results: list[list[Output] | InvalidBlock] = []
+        run: list[tuple[list[Output], CentroidBlock]] = []  # admitted, not yet demodulated
+        for block in blocks:
+            try:
+                adm = self._admit(block)
+            except InvalidBlock as exc:
+                results.append(exc)
+                continue
+            accel = isinstance(block, AccelBlock)
+            if accel or adm.alerts or adm.restart or adm.new_rate:
+                self._demodulate(run)
+            out = self._start(block, adm)
+            results.append(out)
+            if isinstance(block, AccelBlock):
+                out += self._accel(block, adm.new_rate or adm.restart, out)
+            else:
+                run.append((out, block))
+        self._demodulate(run)
+        return results
+
+    def _admit(self, block: Block) -> Admission:
+        """The sequencer's word on the next block (raises ``InvalidBlock``; then nothing changed)."""
         accel = isinstance(block, AccelBlock)
         if self.sequencer.blocks and accel != (self.front is not None):
             raise InvalidBlock("mixed_input", f"{self.screen_id} sends {'CentroidBlocks' if accel else 'AccelBlocks'}; "
                                               "one screen has one kind of input")
-        adm = self.sequencer.update(block)
+        return self.sequencer.update(block)
+
+    def _start(self, block: Block, adm: Admission) -> list[Output]:
+        """Act on an admission (new filter, restart); returns its alerts, the block's first outputs."""
         if adm.new_rate:
             self.demod = self._demodulator(block.fs)
         if adm.new_rate or adm.restart:
             self.reset_signal()
-        out: list[Output] = [*self._track(adm.alerts)]
-        if isinstance(block, AccelBlock):
-            data = self._fuse(block, adm.new_rate or adm.restart, out)
-            if data is None:
-                return out + self._blind(block.t_end)
-        else:
-            data = block.data
+        return [*self._track(adm.alerts)]
+
+    def _accel(self, block: AccelBlock, restart: bool, out: list[Output]) -> list[Output]:
+        """An AccelBlock's fusion through the signal stages (sensor alerts go to ``out``)."""
+        data = self._fuse(block, restart, out)
+        if data is None:
+            return self._blind(block.t_end)
+        return self._signal(block.t0, [data])[0]
+
+    def _demodulate(self, run: list[tuple[list[Output], CentroidBlock]]) -> None:
+        """Demodulate a run of admitted CentroidBlocks in one call; each one's outputs join its list."""
+        if run:
+            for out, got in zip([o for o, _ in run], self._signal(run[0][1].t0, [b.data for _, b in run])):
+                out += got
+            run.clear()
+
+    def _signal(self, t0: float, data: list[np.ndarray]) -> list[list[Output]]:
+        """Consecutive blocks' samples (the first starting at UNIX ``t0``) through demodulator, hop clock
+        and hops: the outputs of each block (a hop belongs to the block that completed its segment)."""
         if self.demod.k == 0:
-            self.t_ref = block.t0
-        t_ref = block.t0 if self.t_ref is None else self.t_ref
-        for end in self.demod.update(data):
+            self.t_ref = t0
+        t_ref = t0 if self.t_ref is None else self.t_ref
+        ends_at = self.demod.k + np.cumsum([d.shape[1] for d in data])
+        out: list[list[Output]] = [[] for _ in data]
+        for end in self.demod.update(data[0] if len(data) == 1 else np.concatenate(data, axis=1)):
             if self.hops.update(end):
-                out += self._hop(t_ref + end.t_end)
+                out[int(np.searchsorted(ends_at, end.k_end))] += self._hop(t_ref + end.t_end)
         return out
 
     def _fuse(self, block: AccelBlock, restart: bool, out: list[Output]) -> np.ndarray | None:

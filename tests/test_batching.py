@@ -1,0 +1,176 @@
+"""Batched analysis (many blocks of a screen per call) against one block at a time: replay of every
+shipped recording and of a troubled one (gaps, a silence, repeats, out-of-order blocks, a sensor clock
+reset, a rate change, refused payloads, an accelerometer screen), the same features, alerts,
+refusals and summaries; and the demodulator's segments for any split of the samples."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from monitor.dsp.demod import Demodulator
+from monitor.io.codec import encode, leaf_of
+from monitor.io.contract import key
+from monitor.io.recorder import Recorder
+from monitor.io.replay import ReplayResult, replay
+from monitor.physics.accelerometers import default_layout
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate, simulate_fleet
+from monitor.errors import InvalidBlock
+from monitor.pipeline.batching import BATCH_BLOCKS
+from monitor.pipeline.core import Pipeline
+from monitor.records import Block
+
+RECORDINGS = sorted((Path(__file__).parent.parent / "recordings").glob("*.mcap"))
+T0 = 1765000000.0
+MODEL = ScreenModel()
+
+
+def same(a, b, where="") -> None:
+    """Equal, numbers within 1e-9 relative or 1e-12 absolute (recursively)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), where
+        for k in a:
+            same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, (list, tuple)):
+        assert isinstance(b, (list, tuple)) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            same(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) and not isinstance(a, bool):
+        assert isinstance(b, float) and (a == b or abs(a - b) <= max(1e-12, 1e-9 * abs(a))), (where, a, b)
+    else:
+        assert a == b, (where, a, b)
+
+
+def by_screen(items: list[dict]) -> dict[str, list[dict]]:
+    out: dict[str, list[dict]] = {}
+    for d in items:
+        out.setdefault(d["screen_id"], []).append(d)
+    return out
+
+
+def replayed(paths: list[Path], batch: int) -> tuple[ReplayResult, list[tuple[str, int]], list[dict]]:
+    """The replay, the blocks on_block saw (topic, seq) and what on_outputs got, in order."""
+    seen: list[tuple[str, int]] = []
+    told: list[dict] = []
+    result = replay(paths, on_block=lambda topic, b, _: seen.append((topic, b.seq)),
+                    on_outputs=lambda outs: told.extend(o.to_dict() for o in outs), batch=batch)
+    return result, seen, told
+
+
+def assert_same(paths: list[Path], batch: int = BATCH_BLOCKS) -> ReplayResult:
+    one, seen1, told1 = replayed(paths, 1)
+    many, seen2, told2 = replayed(paths, batch)
+    assert one.features and len(one.features) == len(many.features)
+    same([f.to_dict() for f in one.features], [f.to_dict() for f in many.features], "features")
+    key_of = [(a.screen_id, a.kind, a.level, a.time, a.location, a.active) for a in one.alerts]
+    assert key_of == [(a.screen_id, a.kind, a.level, a.time, a.location, a.active) for a in many.alerts]
+    same([a.to_dict() for a in one.alerts], [a.to_dict() for a in many.alerts], "alerts")
+    assert one.pipeline.rejected == many.pipeline.rejected
+    assert [f.blocks for f in one.files] == [f.blocks for f in many.files]
+    same(one.summaries(), many.summaries(), "summaries")
+    for sid in one.screen_ids:
+        a, b = one.snapshot(sid), many.snapshot(sid)
+        assert (a.blocks, a.samples, a.gaps, a.rejected, a.stale, a.alerts_raised) == \
+               (b.blocks, b.samples, b.gaps, b.rejected, b.stale, b.alerts_raised)
+        same(a.t_last, b.t_last, "t_last")
+    assert sorted(seen1) == sorted(seen2)  # every accepted block shown once, each screen's in order:
+    assert by_screen([{"screen_id": t, "seq": s} for t, s in seen1]) == \
+           by_screen([{"screen_id": t, "seq": s} for t, s in seen2])
+    same(by_screen(told1), by_screen(told2), "on_outputs")
+    return many
+
+
+@pytest.mark.parametrize("path", RECORDINGS, ids=[p.stem for p in RECORDINGS])
+def test_every_shipped_recording_is_the_same_batched(path):
+    assert_same([path])
+
+
+def troubled_blocks() -> list[tuple[str, Block | bytes]]:
+    """(topic, block or raw payload) of three screens, with everything a sensor and a network do."""
+    a, b = (list(simulate(MODEL, sc)) for sc in (
+        Scenario(screen_id="a", duration_s=40, fault_group="B", fault_health=0.6, onset_s=10, seed=3),
+        Scenario(screen_id="b", duration_s=20, seed=4)))
+    b += list(simulate(MODEL, Scenario(screen_id="b", duration_s=20, fs=500.0, block=50, t0=T0 + 20, seed=5)))
+    for k, blk in enumerate(b[200:]):  # the 500 Hz part goes on numbering
+        blk.seq = 200 + k
+    a = a[:40] + a[41:60] + [a[40], a[59]] + a[60:100] + a[105:150] + a[220:330] + a[200:225] + a[331:]
+    c = list(simulate(MODEL, Scenario(screen_id="c", duration_s=20, seed=6, accel=default_layout())))
+    merged = [(key("screens", blk.screen_id, leaf_of(blk)), blk) for blk in interleaved(a, b, c)]
+    merged.insert(300, ("screens/a/centroid", b"{not json"))
+    merged.insert(500, ("screens/a/centroid", b[30]))  # b's block on a's key
+    merged.insert(700, ("screens/b/accel", replace(c[5], screen_id="b")))  # accelerometers on a centroid screen
+    merged.insert(900, ("screens/c/centroid", replace(b[90], screen_id="c")))  # and the other way round
+    return merged
+
+
+def interleaved(*screens: list[Block]) -> list[Block]:
+    """The screens' blocks interleaved by position (each screen's own order kept, even when out of time)."""
+    out: list[Block] = []
+    for i in range(max(map(len, screens))):
+        out += [s[i] for s in screens if i < len(s)]
+    return out
+
+
+def test_a_troubled_recording_is_the_same_batched(tmp_path):
+    path = tmp_path / "troubled.mcap"
+    with Recorder(path) as rec:
+        for topic, item in troubled_blocks():
+            if isinstance(item, bytes):
+                rec.write(topic, T0, item)
+            else:
+                rec.write(topic, item.t0, encode(item, "json"), item.seq)
+    for batch in (BATCH_BLOCKS, 7):
+        many = assert_same([path], batch)
+    rej = many.pipeline.rejected
+    assert {"bad_json", "id_mismatch", "repeated_seq", "out_of_order", "mixed_input"} <= set(rej)
+    assert rej["out_of_order"] >= 19  # the clock reset: 19 refused, then the timeline starts over
+    assert many.snapshot("a").gaps >= 3 and many.snapshot("b").fs == 500.0
+    assert any(a.kind == "sensor_stale" for a in many.alerts)
+    assert {f.screen_id for f in many.features} == {"a", "b", "c"}
+    assert any(f.time > T0 + 30 for f in many.features if f.screen_id == "b")  # features at 500 Hz too
+
+
+def test_two_files_of_one_stream_are_the_same_batched(tmp_path):
+    blocks = list(simulate_fleet(MODEL, [Scenario(screen_id="p", duration_s=30, seed=8),
+                                         Scenario(screen_id="q", duration_s=30, seed=9, fault_group="C",
+                                                  fault_health=0.5)]))
+    paths = [tmp_path / "one.mcap", tmp_path / "two.mcap"]
+    for path, part in zip(paths, (blocks[:333], blocks[333:])):
+        with Recorder(path) as rec:
+            for blk in part:
+                rec.write(key("screens", blk.screen_id, "centroid"), blk.t0, encode(blk, "json"), blk.seq)
+    many = assert_same(paths, 13)
+    assert [f.blocks for f in many.files] == [333, len(blocks) - 333]
+
+
+def test_the_demodulator_gives_the_same_segments_however_the_samples_are_split():
+    rng = np.random.default_rng(1)
+    t = np.arange(12000) / 1000.0
+    y = np.sin(2 * np.pi * 16.4 * t) * rng.uniform(1e-3, 2e-3, (6, 1)) + 1e-5 * rng.standard_normal((6, 12000))
+    cuts = np.unique(rng.integers(1, 12000, 150))
+    one, many = Demodulator(16.167, 1000.0, 1.0, 0.1), Demodulator(16.167, 1000.0, 1.0, 0.1)
+    a = [e for piece in np.split(y, cuts, axis=1) for e in one.update(piece)]
+    b = [e for piece in np.split(y, cuts[::9], axis=1) for e in many.update(piece)]
+    assert [e.k_end for e in a] == [e.k_end for e in b] and len(a) == (12000 - one.warmup_n) // one.seg_n
+    for p, q in zip(a, b):
+        assert (p.segment.t, p.segment.n) == (q.segment.t, q.segment.n)
+        assert np.allclose(p.segment.phasor, q.segment.phasor, rtol=1e-9, atol=0)
+        assert np.allclose(p.segment.noise2, q.segment.noise2, rtol=1e-9, atol=0)
+
+
+def test_a_screen_s_blocks_in_one_call_give_the_same_outputs_as_one_by_one():
+    blocks = list(simulate(MODEL, Scenario(duration_s=40, fault_group="A", fault_health=0.5, onset_s=5)))
+    blocks = blocks[:50] + blocks[55:120] + [blocks[100]] + blocks[120:]  # a gap and a repeat
+    one, many = Pipeline(), Pipeline()
+    expected = []
+    for blk in blocks:
+        try:
+            expected.append([o.to_dict() for o in one.update(blk)])
+        except InvalidBlock as exc:
+            expected.append(repr(exc))
+    got = [repr(r) if isinstance(r, Exception) else [o.to_dict() for o in r] for r in many.update_many(blocks)]
+    same(expected, got)
+    assert sum(isinstance(r, str) for r in got) == 1 and sum(len(r) for r in got if isinstance(r, list)) > 10
