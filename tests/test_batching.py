@@ -44,25 +44,22 @@ def same(a, b, where="") -> None:
         assert a == b, (where, a, b)
 
 
-def by_screen(items: list[dict]) -> dict[str, list[dict]]:
-    out: dict[str, list[dict]] = {}
-    for d in items:
-        out.setdefault(d["screen_id"], []).append(d)
-    return out
+def replayed(paths: list[Path], batch: int) -> tuple[ReplayResult, dict[str, list]]:
+    """The replay, and what on_block and on_outputs heard, per screen in order."""
+    heard: dict[str, list] = {}
 
+    def on_outputs(outs):
+        for o in outs:
+            heard.setdefault(o.screen_id, []).append(o.to_dict())
 
-def replayed(paths: list[Path], batch: int) -> tuple[ReplayResult, list[tuple[str, int]], list[dict]]:
-    """The replay, the blocks on_block saw (topic, seq) and what on_outputs got, in order."""
-    seen: list[tuple[str, int]] = []
-    told: list[dict] = []
-    result = replay(paths, on_block=lambda topic, b, _: seen.append((topic, b.seq)),
-                    on_outputs=lambda outs: told.extend(o.to_dict() for o in outs), batch=batch)
-    return result, seen, told
+    result = replay(paths, on_block=lambda topic, b, _: heard.setdefault(b.screen_id, []).append((topic, b.seq)),
+                    on_outputs=on_outputs, batch=batch)
+    return result, heard
 
 
 def assert_same(paths: list[Path], batch: int = BATCH_BLOCKS) -> ReplayResult:
-    one, seen1, told1 = replayed(paths, 1)
-    many, seen2, told2 = replayed(paths, batch)
+    one, heard1 = replayed(paths, 1)
+    many, heard2 = replayed(paths, batch)
     assert one.features and len(one.features) == len(many.features)
     same([f.to_dict() for f in one.features], [f.to_dict() for f in many.features], "features")
     key_of = [(a.screen_id, a.kind, a.level, a.time, a.location, a.active) for a in one.alerts]
@@ -76,10 +73,7 @@ def assert_same(paths: list[Path], batch: int = BATCH_BLOCKS) -> ReplayResult:
         assert (a.blocks, a.samples, a.gaps, a.rejected, a.stale, a.alerts_raised) == \
                (b.blocks, b.samples, b.gaps, b.rejected, b.stale, b.alerts_raised)
         same(a.t_last, b.t_last, "t_last")
-    assert sorted(seen1) == sorted(seen2)  # every accepted block shown once, each screen's in order:
-    assert by_screen([{"screen_id": t, "seq": s} for t, s in seen1]) == \
-           by_screen([{"screen_id": t, "seq": s} for t, s in seen2])
-    same(by_screen(told1), by_screen(told2), "on_outputs")
+    same(heard1, heard2, "hooks")  # each screen's blocks and outputs, each block's outputs right after it
     return many
 
 

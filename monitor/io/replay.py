@@ -101,7 +101,8 @@ def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_
     ``batch``: up to this many blocks of a screen are analysed in one call
     (:class:`~monitor.pipeline.batching.Batcher`; 1: block by block, as the daemon does). The
     features, alerts and refusals are the same either way, and ``features``/``alerts`` come in
-    the recording's order; ``on_block`` and ``on_outputs`` are called per batch, each screen's in order.
+    the recording's order. ``on_block`` and ``on_outputs`` hear of each screen's blocks in order, each
+    block's outputs right after it; across screens, a batch of one screen at a time.
     """
     result = ReplayResult(Pipeline(config, baselines=baselines))
     run = _Run(result, Batcher(result.pipeline, batch), on_block, on_outputs)
@@ -155,8 +156,8 @@ class _Run:
         self.take(self.batcher.add(block, _Message(self.messages, topic, payload, key_screen, block)))
 
     def take(self, done: list[tuple[_Message, Result]]) -> None:
-        """Count, show and keep what the pipeline made of processed blocks."""
-        outputs: list[Output] = []
+        """Count, show and keep what the pipeline made of processed blocks: per block, ``on_block``
+        then ``on_outputs`` with its outputs, as block by block (a view may tie the two)."""
         for m, got in done:
             if isinstance(got, InvalidBlock):
                 self.result.pipeline.reject(got.reason, str(got), m.key_screen)
@@ -166,9 +167,8 @@ class _Run:
             if self.on_block is not None and shown is not None:
                 self.on_block(m.topic, shown, m.payload)
             self.done.append((m.order, got))
-            outputs += got
-        if outputs and self.on_outputs is not None:
-            self.on_outputs(outputs)
+            if got and self.on_outputs is not None:
+                self.on_outputs(got)
 
 
 def _replay_file(run: _Run, path: Path, progress: Callable[[int, int], None] | None) -> FileReport:
