@@ -74,6 +74,7 @@ def test_bench_prints_figures():
                          capture_output=True, text=True, timeout=600, check=True).stdout
     assert "x real time" in out and "% of a core per screen" in out
     assert "protobuf vs json:" in out and "x faster by wall time" in out
+    assert "batched (50 a screen)" in out and "the same outputs" in out and "filterpy KalmanFilter" in out
 
 
 def test_zenoh_config_file_is_used(tmp_path):

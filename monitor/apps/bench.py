@@ -6,7 +6,9 @@
   another process;
 - replay: screen-seconds replayed per second, i.e. × real time per screen;
 - the encodings: decoding a block, and replay as a whole process, JSON beside protobuf
-  (:mod:`monitor.apps.bench_encoding`).
+  (:mod:`monitor.apps.bench_encoding`);
+- batching: the pipeline batched against one block at a time, and the Kalman smoothing against a
+  per-sample filterpy loop (:mod:`monitor.apps.bench_batch`).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from ..io.replay import replay
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate
+from .bench_batch import BatchReport, bench_batching, format_batching
 from .bench_encoding import EncodingReport, bench_encodings, format_encodings
 
 __all__ = ["bench", "format_bench", "BenchReport", "bench_simulator", "bench_daemon", "bench_replay", "cpu"]
@@ -91,16 +94,19 @@ class BenchReport:
     replay: tuple[float, float, float] | None  # (wall s, CPU s, screen-seconds); None: no recordings
     replayed: list[Path] = field(default_factory=list)
     encodings: EncodingReport | None = None
+    batching: BatchReport | None = None
 
 
 def bench(seconds: float = 60.0, screens: int = 10, recordings: str | Path = "recordings") -> BenchReport:
-    """Measure the three figures (the daemon's with ``screens`` sensors in another process)."""
+    """Measure the figures (the daemon's with ``screens`` sensors in another process; batching on at
+    most 8 screens × 15..30 s: :func:`~monitor.apps.bench_batch.bench_batching`)."""
     sim = bench_simulator(ScreenModel(), seconds)
     daemon = bench_daemon(screens, seconds)
     paths = sorted(Path(recordings).glob("*.mcap"))
     replayed = bench_replay(paths) if paths else None
     encodings = bench_encodings(ScreenModel(), screens, seconds)
-    return BenchReport(seconds, screens, sim, daemon, str(recordings), replayed, paths, encodings)
+    batching = bench_batching(ScreenModel(), min(screens, 8), min(max(seconds, 15.0), 30.0))  # a few s
+    return BenchReport(seconds, screens, sim, daemon, str(recordings), replayed, paths, encodings, batching)
 
 
 def format_bench(r: BenchReport) -> str:
@@ -116,4 +122,6 @@ def format_bench(r: BenchReport) -> str:
         lines.append(f"  {wall:.2f} s wall, {used:.2f} s CPU = {data / wall:.0f}x real time per screen")
     if r.encodings is not None:
         lines += format_encodings(r.encodings)
+    if r.batching is not None:
+        lines += format_batching(r.batching)
     return "\n".join(lines)
