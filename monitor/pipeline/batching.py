@@ -66,7 +66,3 @@ class Batcher(Generic[T]):
             if items:
                 done += zip([tag for tag, _ in items], self.pipeline.update_many([b for _, b in items]))
         return done
-
-    def __len__(self) -> int:
-        """Blocks pending, all screens."""
-        return sum(map(len, self._pending.values()))

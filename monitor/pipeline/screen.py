@@ -2,7 +2,8 @@
 summary, alerts and the baseline.
 
 Per block the :class:`~monitor.pipeline.sequencer.Sequencer` admits it (or
-raises), the :class:`~monitor.dsp.demod.Demodulator` turns it into segments;
+raises), the :class:`~monitor.dsp.demod.Demodulator` turns it into segments
+(a run of consecutive blocks with nothing between them in one call);
 per segment the :class:`~monitor.pipeline.hop.HopClock` says whether a hop is
 due; per hop the :class:`~monitor.pipeline.diagnoser.Diagnoser` judges the
 window, :func:`~monitor.pipeline.features.build_features` describes it, the
@@ -43,7 +44,8 @@ OnBaseline = Callable[[str, Baseline], None]
 
 
 class ScreenPipeline:
-    """The stages of one screen; :meth:`update` takes its valid blocks in order."""
+    """The stages of one screen; :meth:`update` takes its valid blocks in order (:meth:`update_many`:
+    many at once, the same outputs)."""
 
     def __init__(self, screen_id: str, fs: float, cfg: MonitorConfig, estimator: ModelEstimator,
                  baseline: Baseline, learner: Commissioning | None, on_baseline: OnBaseline | None = None,
