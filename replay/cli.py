@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 import time
 
@@ -37,6 +38,8 @@ def replay_parser() -> argparse.ArgumentParser:
     p.add_argument("--state-dir", help="commissioned screens' baselines (read, never written; with "
                                        "baseline = \"learn\")")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--jobs", type=integer(lo=0, hi=256), default=0,
+                   help="processes sharing the screens (default 0: one per core; --plot and --http use one)")
     p.add_argument("--publish", action="store_true", help="re-publish the blocks over Zenoh instead")
     p.add_argument("--speed", type=number(lo=0), default=1.0, help="with --publish: x real time (0: at once)")
     add_zenoh_options(p)
@@ -126,7 +129,7 @@ def run_replay(args: argparse.Namespace) -> int:
         from monitor.io.baseline_store import BaselineFiles
 
         store = BaselineFiles(args.state_dir, read_only=True)
-    result = replay(args.files, cfg, on_block, on_outputs, show, store)
+    result = replay(args.files, cfg, on_block, on_outputs, show, store, jobs=args.jobs or os.cpu_count() or 1)
     empty = nothing_usable(result)
     if empty is not None:
         print(f"error: {empty}", file=sys.stderr)

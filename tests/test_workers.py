@@ -114,7 +114,18 @@ def test_a_killed_worker_is_started_again_and_serves_its_screens(tmp_path):
         stream(s, MODEL, _fleet(ids, T0 + 100, 12), speed=0)  # the restarted worker's screens start afresh
         assert wait_until(lambda: sorted(r["screen_id"] for r in statuses(s)) == ids and all(
             r["blocks"] >= 120 for r in statuses(s)), 60)
-    assert d.stop() == 0, "".join(d.lines)
+    workers = _children(d.proc.pid)
+    d.kill()  # the parent killed: its workers stop by themselves, finishing their files
+    assert wait_until(lambda: not any(Path(f"/proc/{pid}").exists() for pid in workers), 30)
+    complete = [_complete(f) for f in sorted(tmp_path.glob("*.mcap"))]
+    assert sorted(complete) == [False, True, True]  # only the SIGKILLed worker's file is cut short
+
+
+def _complete(path: Path) -> bool:
+    reader = RecordingReader(path)
+    for _ in reader:
+        pass
+    return reader.complete
 
 
 @pytest.mark.parametrize("extra, needle", [(["--workers", "0"], "--workers"),

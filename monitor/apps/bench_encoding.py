@@ -4,13 +4,15 @@
 - replay as a user runs it: ``python -m replay FILE --quiet`` as a subprocess (start-up, imports,
   reading, decoding, the pipeline), on the same simulated data written in each encoding; wall and
   CPU time, best of ``repeats`` runs taken in turn;
-- replay against its floor, in this process: CPU time of reading the file and decoding every block
-  into numpy (:func:`read_and_decode`, what any consumer of the recording must spend) beside CPU
-  time of the whole replay of the same file, best of ``repeats`` each, in turn.
+- replay against its floor, in this process: wall time of reading the file and decoding every block
+  into numpy on one core (:func:`read_and_decode`, what any consumer of the recording must spend)
+  beside wall time of the whole replay of the same file, in one process and in one job per core
+  (``replay(jobs=...)``), best of ``repeats`` each, in turn.
 """
 
 from __future__ import annotations
 
+import os
 import resource
 import subprocess
 import sys
@@ -38,7 +40,8 @@ class EncodingReport:
     screens: int
     seconds: float
     replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes)
-    floor: dict[str, tuple[float, float, int]]  # encoding: (read-and-decode CPU s, replay CPU s, blocks)
+    floor: dict[str, tuple[float, float, float, int]]  # encoding: (read-and-decode, replay, replay in jobs: wall s; blocks)
+    jobs: int = 1
 
 
 def decode_costs(model: ScreenModel, n: int = 100, repeats: int = 2000) -> dict[str, tuple[int, float]]:
@@ -66,19 +69,20 @@ def read_and_decode(path: Path) -> int:
     return n
 
 
-def replay_floor(paths: dict[str, Path], repeats: int) -> dict[str, tuple[float, float, int]]:
-    """Per encoding's file: (best CPU s of :func:`read_and_decode`, best CPU s of ``replay``, blocks)."""
-    best: dict[str, list[float]] = {enc: [float("inf"), float("inf")] for enc in paths}
+def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> dict[str, tuple[float, float, float, int]]:
+    """Per encoding's file, best wall s of: :func:`read_and_decode`, replay, replay in ``jobs`` jobs; blocks."""
+    best: dict[str, list[float]] = {enc: [float("inf")] * 3 for enc in paths}
     blocks = {}
     for _ in range(repeats):
         for enc, path in paths.items():
-            t = time.process_time()
-            blocks[enc] = read_and_decode(path)
-            best[enc][0] = min(best[enc][0], time.process_time() - t)
-            t = time.process_time()
-            replay([path])
-            best[enc][1] = min(best[enc][1], time.process_time() - t)
-    return {enc: (floor, whole, blocks[enc]) for enc, (floor, whole) in best.items()}
+            for i, run in enumerate((lambda: read_and_decode(path), lambda: replay([path]),
+                                     lambda: replay([path], jobs=jobs))):
+                t = time.perf_counter()
+                got = run()
+                best[enc][i] = min(best[enc][i], time.perf_counter() - t)
+                if i == 0:
+                    blocks[enc] = int(got)  # type: ignore[call-overload]
+    return {enc: (floor, one, many, blocks[enc]) for enc, (floor, one, many) in best.items()}
 
 
 def replay_processes(paths: dict[str, Path], repeats: int) -> dict[str, tuple[float, float, int]]:
@@ -107,8 +111,9 @@ def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: i
         for enc, path in paths.items():
             write_simulation(model, scenarios, path, encoding=enc)
         replayed = replay_processes(paths, repeats)
-        floor = replay_floor(paths, repeats)
-    return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor)
+        jobs = os.cpu_count() or 1
+        floor = replay_floor(paths, repeats, jobs)
+    return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor, jobs)
 
 
 def format_encodings(r: EncodingReport) -> list[str]:
@@ -120,7 +125,11 @@ def format_encodings(r: EncodingReport) -> list[str]:
               for enc, (wall, used, size) in r.replay.items()]
     (jw, jc, _), (pw, pc, _) = r.replay["json"], r.replay["protobuf"]
     lines.append(f"  protobuf vs json: {jw / pw:.2f}x faster by wall time, {jc / pc:.2f}x by CPU")
-    lines.append("replay against its floor (reading the file and decoding every block into numpy), CPU, in process")
-    lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:6.2f} s  replay {whole:6.2f} s  = {whole / floor:5.2f}x the floor"
-              for enc, (floor, whole, blocks) in r.floor.items()]
+    lines.append("replay against its floor (reading the file and decoding every block into numpy on one core), "
+                 f"wall, in process; replay in one process and in {r.jobs} jobs")
+    lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:5.2f} s  replay {one:5.2f} s = {one / floor:4.2f}x  "
+              f"{r.jobs} jobs {many:5.2f} s = {many / floor:4.2f}x the floor"
+              for enc, (floor, one, many, blocks) in r.floor.items()]
+    (jf, _, jm, _), (pf, _, pm, _) = r.floor["json"], r.floor["protobuf"]
+    lines.append(f"  in process, {r.jobs} jobs: protobuf vs json {jm / pm:.2f}x faster; the floors: {jf / pf:.2f}x")
     return lines

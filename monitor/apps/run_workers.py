@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import threading
 from dataclasses import replace
@@ -59,6 +60,13 @@ def check_workers(args: argparse.Namespace) -> None:
                           "--workers 1, or several daemons behind `monitor router`")
 
 
+def _orphaned(parent: int, stop: threading.Event) -> None:
+    """Stop this worker should the parent die without stopping it (kill -9): it is adopted by another."""
+    while not stop.wait(0.5):
+        if os.getppid() != parent:
+            stop.set()
+
+
 def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namespace) -> None:
     """Worker k of n: a daemon on a client session of the parent's router at ``endpoint`` until SIGTERM."""
     from ..live.serve import serve
@@ -69,6 +77,7 @@ def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namesp
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the parent, which stops the workers
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    threading.Thread(target=_orphaned, args=(os.getppid(), stop), name="monitor-parent-watch", daemon=True).start()
     setup_logging(args.log_level, tag=f"w{k + 1}/{n}")
     conf = zenoh_config(connect=[endpoint], mode="client")
     if args.failover:

@@ -97,15 +97,21 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     if not np.sum(wts) > 0:  # no motion at all (e.g. six zero channels): weigh the segments alike
         wts = n.astype(float)
     if len(t) > 1:
-        tm, pm = np.average(t, weights=wts), np.average(phase, weights=wts)
-        slope = float(np.sum(wts * (t - tm) * (phase - pm)) / max(np.sum(wts * (t - tm) ** 2), 1e-30))  # rad/s
-        fit = pm + slope * (t - tm)
+        sw = wts.sum()
+        tm, pm = wts @ t / sw, wts @ phase / sw
+        dt, dp = t - tm, phase - pm
+        slope = float((wts * dt) @ dp / max((wts * dt) @ dt, 1e-30))  # rad/s
+        rest = dp - slope * dt  # the phase less its straight line
         # a wandering speed bends the phase: what a slow chirp does not explain is not steady running
-        chirp = np.polyval(np.polyfit(t - tm, phase - fit, 2, w=np.sqrt(wts)), t - tm) if len(t) > 2 else 0.0
-        phase_rms = float(np.sqrt(np.average((phase - fit - chirp) ** 2, weights=wts)))
+        if len(t) > 2:
+            sq = np.sqrt(wts)
+            v = np.stack([dt * dt, dt, np.ones_like(dt)], axis=1)
+            coef = np.linalg.lstsq(v * sq[:, None], rest * sq, rcond=None)[0]
+            rest = rest - v @ coef
+        phase_rms = float(np.sqrt(wts @ rest**2 / sw))
         # every segment referred to the window's end through the main channel's own phase, so a
         # wandering speed smears no amplitude and no phase between channels
-        derot = np.exp(-1j * (phase - fit + slope * (t - t[-1])))
+        derot = np.exp(-1j * (dp - slope * dt + slope * (t - t[-1])))
     else:
         slope, phase_rms, derot = 0.0, 0.0, np.ones(len(t))
     z = np.sum(ph * (n * derot)[:, None], axis=0) / n.sum()

@@ -34,7 +34,7 @@ from .feed import analysed, check_block
 from .raw_policy import POLICY_METADATA
 from .reader import RecordingReader
 
-__all__ = ["replay", "ReplayResult", "FileReport", "BLOCK_SCHEMAS"]
+__all__ = ["replay", "replay_share", "collect", "ReplayResult", "FileReport", "BLOCK_SCHEMAS", "Progress"]
 
 BLOCK_SCHEMAS = {  # the channels replay reads, by topic leaf, and the schemas they may carry
     "centroid": {"", "vibscreen.CentroidBlock"}, "rejected": {"", "vibscreen.CentroidBlock"},
@@ -92,7 +92,7 @@ Progress = Callable[[int, int, str], None]  # (bytes read, bytes of all the file
 
 def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_block: OnBlock | None = None,
            on_outputs: OnOutputs | None = None, progress: Progress | None = None,
-           baselines: BaselineStore | None = None, batch: int = BATCH_BLOCKS) -> ReplayResult:
+           baselines: BaselineStore | None = None, batch: int = BATCH_BLOCKS, jobs: int = 1) -> ReplayResult:
     """Run recordings through a fresh pipeline; outputs are collected and passed to ``on_outputs``.
 
     ``on_block(topic, block, payload)`` sees every accepted block; ``progress(bytes read,
@@ -102,15 +102,38 @@ def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_
     (:class:`~monitor.pipeline.batching.Batcher`; 1: block by block, as the daemon does). The
     features, alerts and refusals are the same either way, and ``features``/``alerts`` come in
     the recording's order. ``on_block`` and ``on_outputs`` hear of each screen's blocks in order, each
-    block's outputs right after it; across screens, a batch of one screen at a time.
+    block's outputs right after it; across screens, a batch of one screen at a time. ``jobs`` > 1:
+    the screens are shared out among that many processes (:mod:`.replay_jobs`; the same results),
+    unless ``on_block`` or ``on_outputs`` must hear the replay (they run in this process).
     """
+    if jobs > 1 and on_block is None and on_outputs is None:
+        from .replay_jobs import replay_jobs
+
+        return replay_jobs(paths, config, progress, baselines, batch, jobs)
+    result, done = replay_share(paths, config, on_block, on_outputs, progress, baselines, batch)
+    return collect(result, [done])
+
+
+Done = list[tuple[int, list[Output]]]  # (message index in the whole replay, the outputs of its block)
+
+
+def replay_share(paths: Sequence[str | Path], config: MonitorConfig | None, on_block: OnBlock | None,
+                 on_outputs: OnOutputs | None, progress: Progress | None, baselines: BaselineStore | None,
+                 batch: int, share: Callable[[str | None], bool] | None = None) -> tuple[ReplayResult, Done]:
+    """:func:`replay` of the screens ``share(topic's screen id)`` accepts (None: all); its outputs not yet
+    collected into the result, each with its message's index in the whole replay."""
     result = ReplayResult(Pipeline(config, baselines=baselines))
-    run = _Run(result, Batcher(result.pipeline, batch), on_block, on_outputs)
+    run = _Run(result, Batcher(result.pipeline, batch), on_block, on_outputs, share)
     sizes = [Path(p).stat().st_size for p in paths] if progress is not None else [0] * len(paths)
     for i, path in enumerate(paths):
         shown = None if progress is None else _overall(progress, sum(sizes[:i]), sum(sizes), Path(path).name)
         result.files.append(_replay_file(run, Path(path), shown))
-    for _, outputs in sorted(run.done, key=lambda d: d[0]):
+    return result, run.done
+
+
+def collect(result: ReplayResult, done: Sequence[Done]) -> ReplayResult:
+    """``result`` with the outputs of ``done`` (one list per share of the screens) in the recording's order."""
+    for _, outputs in sorted((d for part in done for d in part), key=lambda d: d[0]):
         result.features += [o for o in outputs if isinstance(o, Features)]
         result.alerts += [o for o in outputs if not isinstance(o, Features)]
     return result
@@ -138,8 +161,9 @@ class _Run:
     batcher: Batcher[_Message]
     on_block: OnBlock | None
     on_outputs: OnOutputs | None
+    share: Callable[[str | None], bool] | None = None  # the screens this run analyses (None: all)
     file: FileReport = field(default_factory=lambda: FileReport(Path()))
-    done: list[tuple[int, list[Output]]] = field(default_factory=list)
+    done: Done = field(default_factory=list)
     messages: int = 0
 
     def message(self, topic: str, payload: bytes, key_screen: str | None, leaf: str, encoding: str) -> None:
@@ -180,8 +204,11 @@ def _replay_file(run: _Run, path: Path, progress: Callable[[int, int], None] | N
             continue  # rejected: blocks the daemon refused as out of order (they count toward a resync)
         if len(parts) == 3:
             run.result.prefix = parts[0]
-        run.message(msg.topic, msg.data, parts[-2] if len(parts) == 3 else None, parts[-1],
-                    block_encoding(msg.encoding))
+        sid = parts[-2] if len(parts) == 3 else None
+        if run.share is not None and not run.share(sid):
+            run.messages += 1  # another share's: its index stays the same in every share
+            continue
+        run.message(msg.topic, msg.data, sid, parts[-1], block_encoding(msg.encoding))
         if progress is not None and i % 200 == 0:
             progress(reader.bytes_used, reader.file_size)
     run.take(run.batcher.flush())  # the file's blocks are its own

@@ -35,6 +35,7 @@ from collections.abc import Callable
 
 import zenoh
 
+from ..constants import worker_of
 from ..errors import ConfigError
 
 __all__ = ["canonical_screens", "group_of", "screen_matcher", "worker_of", "worker_tag", "WorkerShare", "ALL_SCREENS"]
@@ -61,14 +62,6 @@ def canonical_screens(expr: str, flag: str = "--screens") -> str:
 def group_of(screens: str) -> str:
     """The failover group of the daemons serving ``screens``: a key chunk (hex) that names it."""
     return hashlib.sha256(canonical_screens(screens).encode()).hexdigest()[:12]
-
-
-def worker_of(screen_id: str, workers: int) -> int:
-    """Which of ``workers`` processes (0-based) serves ``screen_id``: a BLAKE2 hash of the id, modulo
-    (well mixed: ids that differ in one character spread over the workers too)."""
-    if workers <= 1:
-        return 0
-    return int.from_bytes(hashlib.blake2b(screen_id.encode(), digest_size=8).digest(), "little") % workers
 
 
 def worker_tag(worker: tuple[int, int]) -> str:

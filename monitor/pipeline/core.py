@@ -137,6 +137,13 @@ class Pipeline:
         log.info("%s: evicted (idle); %d screens kept", screen_id, len(self._screens))
         return True
 
+    def adopt(self, other: "Pipeline") -> None:
+        """Take over ``other``'s screens and refusal counts (a share of the same replay, run elsewhere:
+        no screen in both)."""
+        self._screens.update(other._screens)
+        self.rejected.update(other.rejected)
+        self.evicted += other.evicted
+
     def mark_stale(self, screen_id: str) -> list[Alert]:
         """The sensor has been silent for ``stale_after_s`` (the daemon's wall clock says so)."""
         st = self._screens.get(screen_id)

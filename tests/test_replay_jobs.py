@@ -1,0 +1,73 @@
+"""Replay on every core: ``replay(jobs=N)`` and ``python -m replay --jobs N`` give what one process gives."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from monitor.io.codec import encode
+from monitor.io.recorder import Recorder
+from monitor.io.replay import ReplayResult, replay
+from monitor.io.replay_jobs import plan
+
+from .test_batching import RECORDINGS, T0, same, troubled_blocks
+
+
+def assert_same_jobs(paths: list[Path], jobs: int) -> ReplayResult:
+    one, many = replay(paths), replay(paths, jobs=jobs)
+    assert one.features
+    same([f.to_dict() for f in one.features], [f.to_dict() for f in many.features], "features")
+    same([a.to_dict() for a in one.alerts], [a.to_dict() for a in many.alerts], "alerts")
+    assert one.pipeline.rejected == many.pipeline.rejected and one.prefix == many.prefix
+    assert [(f.blocks, f.complete, f.lost_bytes) for f in one.files] == \
+           [(f.blocks, f.complete, f.lost_bytes) for f in many.files]
+    assert one.screen_ids == many.screen_ids
+    same(one.summaries(), many.summaries(), "summaries")
+    for sid in one.screen_ids:
+        a, b = one.snapshot(sid), many.snapshot(sid)
+        assert (a.blocks, a.samples, a.gaps, a.rejected, a.alerts_raised) == \
+               (b.blocks, b.samples, b.gaps, b.rejected, b.alerts_raised)
+    return many
+
+
+def test_two_screens_on_two_jobs_are_one_replay():
+    two = next(p for p in RECORDINGS if p.stem == "two-screens")
+    assert_same_jobs([two], 2)
+
+
+def test_a_troubled_recording_and_a_file_cut_short_on_three_jobs(tmp_path):
+    path = tmp_path / "troubled.mcap"
+    with Recorder(path) as rec:
+        for topic, item in troubled_blocks():
+            if isinstance(item, bytes):
+                rec.write(topic, T0, item)
+            else:
+                rec.write(topic, item.t0, encode(item, "json"), item.seq)
+    many = assert_same_jobs([path], 3)
+    assert {"bad_json", "id_mismatch", "out_of_order", "mixed_input"} <= set(many.pipeline.rejected)
+    cut = tmp_path / "cut.mcap"  # no summary: the screens go by their hash
+    data = path.read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    many = assert_same_jobs([cut, *RECORDINGS[:2]], 2)
+    assert not many.files[0].complete
+
+
+def test_the_plan_balances_blocks_and_the_command_takes_jobs(tmp_path):
+    assert plan([{"a": 30, "b": 10, "c": 10, "d": 10}], 2) == {"a": 0, "b": 1, "c": 1, "d": 1}
+    two = next(p for p in RECORDINGS if p.stem == "two-screens")
+    copy = tmp_path / "two.mcap"
+    shutil.copy(two, copy)
+    runs = [subprocess.run([sys.executable, "-m", "replay", str(copy), "--json", "--quiet", "--jobs", jobs],
+                           capture_output=True, text=True, timeout=120) for jobs in ("1", "2")]
+    assert all(r.returncode == 0 for r in runs) and runs[0].stdout == runs[1].stdout and runs[0].stdout
+
+
+@pytest.mark.parametrize("jobs", ["-1", "x"])
+def test_bad_jobs_is_one_line(jobs):
+    r = subprocess.run([sys.executable, "-m", "replay", str(RECORDINGS[0]), "--jobs", jobs],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--jobs" in r.stderr, r.stderr
