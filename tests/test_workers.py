@@ -197,3 +197,47 @@ def test_the_views_of_a_workers_daemon_show_every_workers_screens(tmp_path):
                           for t, ts, b in bodies)
     assert all(b["screen_id"] == t.split("/")[1] and len(b["x"]) == 100
                for t in got if t.endswith("/centroid") for _, b in got[t])
+
+
+class _Heard:
+    """A view that keeps what it hears; ``watching``: the screens whose signals it shows."""
+
+    def __init__(self, watching=()):
+        self.watching, self.blocks, self.outputs = set(watching), [], []
+
+    def on_block(self, topic, block, payload):
+        self.blocks.append(block.screen_id)
+
+    def on_outputs(self, outputs):
+        self.outputs += outputs
+
+    def close(self):
+        pass
+
+    def wants_every_block(self, screen_id):
+        return screen_id in self.watching
+
+
+def test_the_view_feed_hands_every_block_only_of_the_screens_a_view_shows():
+    from monitor.io.contract import encode_block
+    from monitor.live.view_feed import ViewFeed
+    from monitor.physics.simulator import simulate
+    from monitor.records import Features
+
+    port = free_port()
+    blocks = [b for sid in ("shown", "other") for b in simulate(MODEL, Scenario(screen_id=sid, duration_s=2, t0=T0))]
+    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
+            zenoh.open(zenoh_config(connect=[loopback(port)])) as sensor:
+        quiet, shows = _Heard(), _Heard({"shown"})
+        feeds = [ViewFeed(router, "screens", [quiet]), ViewFeed(router, "screens", [shows])]
+        time.sleep(1.0)
+        for b in blocks:  # 20 blocks a screen, in well under a second
+            sensor.put(f"screens/{b.screen_id}/centroid", encode_block(b))
+        sensor.put("screens/shown/features", b"{not json")  # refused, counted, never passed on
+        assert wait_until(lambda: shows.blocks.count("shown") == 20, 10)
+        time.sleep(0.5)
+        for f in feeds:
+            f.close()
+    # the others: one a second (the 20 blocks took under two seconds to send)
+    assert 1 <= shows.blocks.count("other") <= 2 and all(1 <= quiet.blocks.count(s) <= 2 for s in ("shown", "other"))
+    assert feeds[1].refused == 1 and not any(isinstance(o, Features) for o in shows.outputs)

@@ -91,6 +91,10 @@ class FoxgloveView:
             else:
                 self._log(key(self.prefix, o.screen_id, "features"), "features", o.time, _json(o.to_dict()))
 
+    def wants_every_block(self, screen_id: str) -> bool:
+        ch = self._channels.get(key(self.prefix, screen_id, "centroid"))
+        return ch is not None and ch.has_sinks()  # a client subscribed to its signals
+
     def close(self) -> None:
         """Stop the server (clients are disconnected) and close its channels."""
         self._server.stop()

@@ -151,6 +151,9 @@ class OpcUaView:
         for a in events:
             await self._space.alert(a)
 
+    def wants_every_block(self, screen_id: str) -> bool:
+        return False  # the last data time only
+
     def close(self) -> None:
         """Stop the server and its loop; the thread is joined. A second call does nothing."""
         if self._closed:

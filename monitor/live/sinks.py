@@ -31,6 +31,11 @@ class Sink(Protocol):
     def close(self) -> None:
         """The daemon stops: release ports and threads."""
 
+    def wants_every_block(self, screen_id: str) -> bool:
+        """Whether the view shows ``screen_id``'s signals right now (a page or client has it open). The
+        daemon and replay hand over every block anyway; the views of ``run --workers``, which hear the
+        fleet over Zenoh, get each other screen's blocks at most once a second (:mod:`.view_feed`)."""
+
 
 def call_sinks(sinks: Sequence[Sink], method: str, *args: Any, failed: int = 0) -> int:
     """``method(*args)`` on every sink; returns how many raised (logged every 100th, ``failed`` so far)."""

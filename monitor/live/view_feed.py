@@ -5,7 +5,11 @@ The workers analyse; the views (the dashboard, Foxglove, OPC UA: each a
 any Zenoh client does: the sensors' CentroidBlocks on ``<prefix>/*/centroid`` and the workers'
 features and alerts on ``<prefix>/*/features``, ``<prefix>/*/alerts`` (``_monitor`` included). An
 accelerometer screen's fusion is its worker's alone: its features and alerts reach the views, its
-signals do not. The Zenoh callbacks only queue (bounded: beyond ``max_queue`` a sample is dropped
+signals do not. Decoding every block of a fleet would cost as much as a worker's intake, so a
+screen's blocks are handed over in full only while a view shows its signals
+(:meth:`~monitor.live.sinks.Sink.wants_every_block`: a screen page open, a Foxglove client
+subscribed), and otherwise one block a second (its last data time, a sketch of its signals). The Zenoh
+callbacks only queue (bounded: beyond ``max_queue`` a sample is dropped
 and counted in :attr:`ViewFeed.dropped`); one thread decodes and calls the sinks, so a slow view
 holds back no worker.
 """
@@ -16,6 +20,7 @@ import json
 import logging
 import queue
 import threading
+import time
 from collections.abc import Sequence
 
 import zenoh
@@ -28,6 +33,8 @@ __all__ = ["ViewFeed"]
 
 log = logging.getLogger("monitor.views")
 LEAVES = ("centroid", "features", "alerts")
+EVERY_S = 1.0  # a screen no view shows: one block per this long (arrival time)
+SCREENS = 100_000  # screens whose last handed-over block is remembered
 
 
 class ViewFeed:
@@ -37,15 +44,30 @@ class ViewFeed:
         self.sinks = list(sinks)
         self.dropped = self.refused = self.sink_errors = 0
         self._queue: queue.Queue[tuple[str, bytes, str] | None] = queue.Queue(max_queue)
+        self._last: dict[str, float] = {}  # screen: arrival (monotonic s) of the last block handed over
         self._thread = threading.Thread(target=self._run, name="monitor-views", daemon=True)
         self._thread.start()
         self._subs = [session.declare_subscriber(f"{prefix}/*/{leaf}", self._on_sample) for leaf in LEAVES]
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
+        k = str(sample.key_expr)
+        if k.endswith("/centroid") and not self._due(k.rsplit("/", 2)[-2]):
+            return
         try:
-            self._queue.put_nowait((str(sample.key_expr), sample.payload.to_bytes(), str(sample.encoding)))
+            self._queue.put_nowait((k, sample.payload.to_bytes(), str(sample.encoding)))
         except queue.Full:
             self.dropped += 1
+
+    def _due(self, sid: str) -> bool:
+        """Whether this block of ``sid`` goes to the views (see the module)."""
+        now = time.monotonic()
+        if now - self._last.get(sid, -EVERY_S) < EVERY_S and not any(
+                getattr(v, "wants_every_block", lambda _: True)(sid) for v in self.sinks):
+            return False
+        if len(self._last) >= SCREENS and sid not in self._last:
+            self._last.clear()
+        self._last[sid] = now
+        return True
 
     def _run(self) -> None:
         while (item := self._queue.get()) is not None:

@@ -14,6 +14,7 @@ import concurrent.futures
 import os
 import socket
 import threading
+from collections import Counter
 from collections.abc import Awaitable, Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -55,6 +56,7 @@ class DashboardServer:
     def __init__(self, view: FleetView, host: str, port: int, period_s: float = 1.0):
         self.view, self.host, self.period_s = view, host, period_s
         self._subscribers: set[asyncio.Queue[bytes]] = set()
+        self._watched: Counter[str] = Counter()  # open screen pages, by screen
         self._closing = threading.Event()
         self._loop = asyncio.new_event_loop()
         self._runner = web.AppRunner(self._app(), access_log=None, shutdown_timeout=1.0)
@@ -108,6 +110,9 @@ class DashboardServer:
 
     def on_outputs(self, outputs: Sequence[Output]) -> None:
         self.view.on_outputs(outputs)
+
+    def wants_every_block(self, screen_id: str) -> bool:
+        return self._watched[screen_id] > 0  # a screen page shows its signals
 
     def close(self) -> None:
         """Stop serving: open event streams end, the port is released."""
@@ -177,6 +182,7 @@ class DashboardServer:
             raise web.HTTPNotFound(text="no such screen")
         resp = await self._open_stream(request)
         since: float | None = None
+        self._watched[sid] += 1
         try:
             while not self._closing.is_set():
                 detail = self.view.detail(sid, since)
@@ -190,4 +196,6 @@ class DashboardServer:
                 await asyncio.sleep(self.period_s)
         except (ConnectionResetError, ConnectionError):
             pass
+        finally:
+            self._watched[sid] -= 1
         return resp
