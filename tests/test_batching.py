@@ -108,14 +108,19 @@ def interleaved(*screens: list[Block]) -> list[Block]:
     return out
 
 
-def test_a_troubled_recording_is_the_same_batched(tmp_path):
-    path = tmp_path / "troubled.mcap"
+def write_troubled(path: Path) -> Path:
+    """:func:`troubled_blocks` recorded at ``path``."""
     with Recorder(path) as rec:
         for topic, item in troubled_blocks():
             if isinstance(item, bytes):
                 rec.write(topic, T0, item)
             else:
                 rec.write(topic, item.t0, encode(item, "json"), item.seq)
+    return path
+
+
+def test_a_troubled_recording_is_the_same_batched(tmp_path):
+    path = write_troubled(tmp_path / "troubled.mcap")
     for batch in (BATCH_BLOCKS, 7):
         many = assert_same([path], batch)
     rej = many.pipeline.rejected

@@ -9,12 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from monitor.io.codec import encode
-from monitor.io.recorder import Recorder
 from monitor.io.replay import ReplayResult, replay
 from monitor.io.replay_jobs import plan
 
-from .test_batching import RECORDINGS, T0, same, troubled_blocks
+from .test_batching import RECORDINGS, same, write_troubled
 
 
 def assert_same_jobs(paths: list[Path], jobs: int) -> ReplayResult:
@@ -40,13 +38,7 @@ def test_two_screens_on_two_jobs_are_one_replay():
 
 
 def test_a_troubled_recording_and_a_file_cut_short_on_three_jobs(tmp_path):
-    path = tmp_path / "troubled.mcap"
-    with Recorder(path) as rec:
-        for topic, item in troubled_blocks():
-            if isinstance(item, bytes):
-                rec.write(topic, T0, item)
-            else:
-                rec.write(topic, item.t0, encode(item, "json"), item.seq)
+    path = write_troubled(tmp_path / "troubled.mcap")
     many = assert_same_jobs([path], 3)
     assert {"bad_json", "id_mismatch", "out_of_order", "mixed_input"} <= set(many.pipeline.rejected)
     cut = tmp_path / "cut.mcap"  # no summary: the screens go by their hash
