@@ -154,6 +154,22 @@ async def _control_room_level(url: str, screen: str, level: str, timeout: float 
                 await asyncio.sleep(0.2)
 
 
+def _get(port: int, path: str) -> dict:
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=10) as r:
+        return json.loads(r.read())
+
+
+def _screen_page(port: int, sid: str, done: threading.Event) -> None:
+    """A screen page open on ``sid`` (its event stream read) from the screen's first data until ``done``."""
+    while not done.is_set():
+        try:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/events/screen/{sid}", timeout=30) as r:
+                while not done.is_set() and r.read(1024):
+                    pass
+        except OSError:  # 404 until the screen is seen
+            time.sleep(0.2)
+
+
 def test_the_views_of_a_workers_daemon_show_every_workers_screens(tmp_path):
     from .test_foxglove import _listen
 
@@ -171,6 +187,9 @@ def test_the_views_of_a_workers_daemon_show_every_workers_screens(tmp_path):
         return all(got[f"screens/{sid}/features"] for sid in ids) and any(
             a["active"] and a["kind"] == "spring_fault" for _, a in got["screens/v-00/alerts"])
 
+    done = threading.Event()
+    page = threading.Thread(target=_screen_page, args=(http, "v-01", done), daemon=True)
+    page.start()
     with zenoh.open(zenoh_config(connect=[endpoint])) as s:
         time.sleep(1.0)
         sender = threading.Thread(target=stream, args=(s, MODEL, fleet), kwargs={"speed": 4.0})
@@ -180,9 +199,12 @@ def test_the_views_of_a_workers_daemon_show_every_workers_screens(tmp_path):
         finally:
             if sender.ident is not None:
                 sender.join()
-        with urllib.request.urlopen(f"http://127.0.0.1:{http}/api/fleet", timeout=10) as r:
-            rows = {row["id"]: row for row in json.loads(r.read())["rows"]}
+        rows = {row["id"]: row for row in _get(http, "/api/fleet")["rows"]}
+        signals = {sid: _get(http, f"/api/screen/{sid}")["signals"]["t"] for sid in ("v-01", "v-02")}
+        done.set()
     assert d.stop() == 0, "".join(d.lines)
+    # the screen page open on v-01: its every block, so the last seconds of signals; v-02 one a second
+    assert len(signals["v-01"]) > 100 and signals["v-02"] == []
     # the dashboard and OPC UA: every screen, whichever worker analysed it; the faulty one at its group
     assert set(rows) == set(ids) and rows["v-00"]["location"] == "B" and location == "B"
     assert all(rows[sid]["state"] == "healthy" for sid in ids[1:])
