@@ -8,7 +8,7 @@ the other jobs' messages before decoding them and replays its own screens
 (:func:`~monitor.io.replay.replay_share`); the results come back and are merged: the pipelines'
 screens and refusal counts, the files' block counts, and the outputs in the recording's order,
 so the result is the one a single process gives. Messages without a screen id in their topic are
-the first job's. Progress is the slowest job's.
+the first job's. Progress (bytes read, the file being read) is the slowest job's.
 """
 
 from __future__ import annotations
@@ -79,9 +79,12 @@ class Share:
 
 
 def _job(k: int, share: Share, args: tuple[Any, ...], read: Any, out: Any) -> None:
-    """One job, in its own process: replay its share, send (k, result) or (k, the exception) back."""
+    """One job, in its own process: replay its share, send (k, result) or (k, the exception) back;
+    ``read``: (bytes of all the files read, index of the file being read), for the parent's progress."""
+    names = [Path(p).name for p in args[0]]
+
     def progress(done: int, total: int, name: str) -> None:
-        read.value = done
+        read[0], read[1] = done, names.index(name) if name in names else 0
 
     try:
         paths, config, baselines, batch = args
@@ -102,7 +105,7 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
         return collect(result, [done])
     ctx: Any = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")  # fork: no re-import
     total = sum(Path(p).stat().st_size for p in paths)
-    read = [ctx.Value("q", 0, lock=False) for _ in range(jobs)]
+    read = [ctx.Array("q", 2, lock=False) for _ in range(jobs)]
     out = ctx.Queue()
     procs = [ctx.Process(target=_job, args=(k, Share(planned, k, jobs), (list(paths), config, baselines, batch),
                                             read[k], out), daemon=True) for k in range(jobs)]
@@ -118,8 +121,8 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
                 if any(p.exitcode not in (None, 0) for k, p in enumerate(procs) if k not in got):
                     raise RecordingError("a replay job died (out of memory?); try --jobs 1") from None
             if progress is not None:
-                progress(min(r.value for r in read), total, Path(paths[0]).name if len(paths) == 1 else
-                         f"{len(paths)} files")
+                done, index = min((r[0], r[1]) for r in read)  # the slowest job's
+                progress(done, total, Path(paths[index]).name)
     finally:
         for p in procs:
             p.join(5.0)
