@@ -20,16 +20,21 @@ True
 Traceback (most recent call last):
 ...
 ValueError: not an alert: 'loud' is not a valid Level
+>>> Alert.from_dict({**a.to_dict(), "health": "high"})
+Traceback (most recent call last):
+...
+ValueError: not an alert: health is 'high', not float | None
 """
 
 from __future__ import annotations
 
+import typing
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any, TypeAlias, TypeVar
 
 import numpy as np
 
-from .constants import AlertKind, BaselineSource, Level, Side, State
+from .constants import AlertKind, BaselineSource, Level, Side, State, valid_screen_id
 
 __all__ = ["CentroidBlock", "AccelBlock", "Block", "Features", "Alert", "Output"]
 
@@ -38,15 +43,37 @@ _ENUMS: dict[str, Any] = {"kind": AlertKind, "level": Level, "side": Side, "stat
 
 
 def _from_dict(cls: type[R], d: Any, what: str) -> R:
-    """``cls`` from its ``to_dict()``; unknown keys are ignored, enum fields checked; ValueError names the fault."""
+    """``cls`` from its ``to_dict()``; unknown keys are ignored, every field's type checked (a view must
+    not keep a number that is a string); ValueError names the fault."""
     try:
         values = {f.name: d[f.name] for f in fields(cls) if f.name in d}
         for name, enum in _ENUMS.items():
             if values.get(name) is not None:
                 values[name] = enum(values[name])
+        hints = typing.get_type_hints(cls)
+        for name, value in values.items():
+            if not _fits(value, hints[name]):
+                raise ValueError(f"{name} is {value!r:.40}, not {getattr(hints[name], '__name__', hints[name])}")
+        if not valid_screen_id(values.get("screen_id")):
+            raise ValueError(f"screen_id {values.get('screen_id')!r:.80} is not a screen id")
         return cls(**values)
     except (TypeError, ValueError, KeyError) as exc:
         raise ValueError(f"not {what}: {exc}") from None
+
+
+def _fits(value: Any, tp: Any) -> bool:
+    """Whether a decoded JSON value is of field type ``tp`` (str, float, bool, an enum, X | None, dict, list)."""
+    args = typing.get_args(tp)
+    if type(None) in args:
+        return value is None or any(_fits(value, a) for a in args if a is not type(None))
+    origin = typing.get_origin(tp)
+    if origin is dict:
+        return isinstance(value, dict) and all(isinstance(k, str) and _fits(v, args[1]) for k, v in value.items())
+    if origin is list:
+        return isinstance(value, list) and all(_fits(v, args[0]) for v in value)
+    if tp is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    return isinstance(value, tp)
 
 
 @dataclass

@@ -87,6 +87,8 @@ class ViewFeed:
             return
         d = json.loads(payload)
         out: list[Output] = [Features.from_dict(d) if leaf == "features" else Alert.from_dict(d)]
+        if out[0].screen_id != k.rsplit("/", 2)[-2]:
+            raise ValueError(f"screen_id {out[0].screen_id!r} under another screen's key")
         self.sink_errors += call_sinks(self.sinks, "on_outputs", out, failed=self.sink_errors)
 
     def close(self) -> None:

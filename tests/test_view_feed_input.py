@@ -1,0 +1,59 @@
+"""What the views of a ``run --workers`` daemon hear over Zenoh is anyone's: a malformed message is refused.
+
+A real Zenoh router and client on loopback, a :class:`~monitor.live.view_feed.ViewFeed` feeding the
+real dashboard, read back over HTTP.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import urllib.request
+
+import pytest
+import zenoh
+
+from monitor.constants import AlertKind, Level
+from monitor.live.dashboard import start_dashboard
+from monitor.live.transport import free_port, loopback, zenoh_config
+from monitor.live.view_feed import ViewFeed
+from monitor.records import Alert, Features
+
+from .zenoh_helpers import wait_until
+
+T0 = 1765000000.0
+
+
+def _features(sid: str, **changes) -> dict:
+    d = {f: None for f in Features.__dataclass_fields__}
+    d.update(screen_id=sid, time=T0, state="healthy", reason="", pp={}, phasor={}, noise_rms={}, baseline="model",
+             health=0.97, commissioning="", sensors={}, sensor_disagreement={})
+    return {**d, **changes}
+
+
+@pytest.mark.parametrize("bad", [{"health": "bad"}, {"time": "soon"}, {"pp": {"x": "1"}}, {"screen_id": ["x"]},
+                                 {"phasor": {"x": [1.0, None]}}, {"commissioning": 3}])
+def test_features_of_the_wrong_types_are_refused(bad):
+    with pytest.raises(ValueError, match="not features"):
+        Features.from_dict(_features("s1", **bad))
+    assert Features.from_dict(_features("s1")).health == 0.97
+
+
+def test_a_malformed_message_on_zenoh_leaves_the_dashboard_of_a_workers_daemon_working():
+    port = free_port()
+    dash = start_dashboard(("127.0.0.1", free_port()), None, True)
+    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
+            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+        feed = ViewFeed(router, "screens", [dash])
+        time.sleep(1.0)
+        other.put("screens/zzz/features", json.dumps(_features("zzz", health="bad")))
+        other.put("screens/yyy/features", json.dumps(_features("s9")))  # another screen's id under this key
+        alert = Alert("ok", T0, AlertKind.SPRING_FAULT, Level.ALARM, True, "B", None, "0.6", "weak")
+        other.put("screens/ok/alerts", json.dumps(alert.to_dict()))  # health a string
+        other.put("screens/ok/features", json.dumps(_features("ok")))
+        assert wait_until(lambda: feed.refused + len(dash.view.rows()) >= 4, 10)
+        with urllib.request.urlopen(f"{dash.url}api/fleet", timeout=10) as resp:
+            fleet = json.loads(resp.read())
+        feed.close()
+    assert [r["id"] for r in fleet["rows"]] == ["ok"] and fleet["rows"][0]["alerts"] == []
+    assert feed.refused == 3 and feed.sink_errors == 0
