@@ -71,3 +71,17 @@ def test_bad_jobs_is_one_line(jobs):
     r = subprocess.run([sys.executable, "-m", "replay", str(RECORDINGS[0]), "--jobs", jobs],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--jobs" in r.stderr, r.stderr
+
+
+def test_a_corrupt_chunk_is_a_warning_not_a_traceback_on_any_jobs(tmp_path):
+    two = next(p for p in RECORDINGS if p.stem == "two-screens")
+    data = bytearray(two.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + 64] = bytes(b ^ 0x5A for b in data[mid:mid + 64])  # inside a compressed chunk
+    bad = tmp_path / "corrupt.mcap"
+    bad.write_bytes(bytes(data))
+    runs = [subprocess.run([sys.executable, "-m", "replay", str(bad), "--json", "--quiet", "--jobs", jobs],
+                           capture_output=True, text=True, timeout=120) for jobs in ("1", "2")]
+    for r in runs:
+        assert r.returncode == 0 and "Traceback" not in r.stderr and "was cut short" in r.stderr, r.stderr
+    assert runs[0].stdout == runs[1].stdout and runs[0].stdout

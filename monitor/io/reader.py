@@ -4,7 +4,7 @@ A recording whose writer was killed has no footer and may end inside a chunk.
 :class:`RecordingReader` yields every message of every complete chunk, then
 stops and says what it could not use (``lost_bytes``, and :meth:`loss`: the
 time after which data is missing, which is true also when the lost data was never
-written); it never raises for a truncated file. A file that is not MCAP raises
+written); it never raises for a truncated file, nor for one whose chunk is corrupt (it stops there). A file that is not MCAP raises
 :class:`RecordingError` at once.
 """
 
@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import zstandard
 from mcap.exceptions import EndOfFile, InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
@@ -86,7 +87,7 @@ class RecordingReader:
                 if self.bytes_used == 0:
                     raise RecordingError(f"{self.path} is not an MCAP file") from exc
                 self.error = f"bad trailing data: {exc}"
-            except (EndOfFile, McapError, struct.error, ValueError, EOFError) as exc:
+            except (EndOfFile, McapError, struct.error, ValueError, EOFError, zstandard.ZstdError) as exc:
                 if self.bytes_used == 0 and self.file_size < 8:
                     raise RecordingError(f"{self.path} is not an MCAP file") from exc
                 self.error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
