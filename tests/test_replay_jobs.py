@@ -85,3 +85,34 @@ def test_a_corrupt_chunk_is_a_warning_not_a_traceback_on_any_jobs(tmp_path):
     for r in runs:
         assert r.returncode == 0 and "Traceback" not in r.stderr and "was cut short" in r.stderr, r.stderr
     assert runs[0].stdout == runs[1].stdout and runs[0].stdout
+
+
+LOCKED_STORE = """
+import sys, threading
+from monitor.errors import MonitorError
+from monitor.io.replay import replay
+
+class LockedStore:  # a program's own baselines store: in memory, behind a lock (cannot be pickled)
+    def __init__(self):
+        self.lock, self.baselines = threading.Lock(), {}
+    def load(self, sid):
+        with self.lock:
+            return self.baselines.get(sid)
+    def save(self, sid, baseline):
+        with self.lock:
+            self.baselines[sid] = baseline
+
+try:
+    replay([sys.argv[1]], baselines=LockedStore(), jobs=2)
+except MonitorError as exc:
+    sys.exit(f"error: {exc}")
+"""
+
+
+def test_a_job_whose_result_cannot_come_back_is_an_error_not_a_hang():
+    two = next(p for p in RECORDINGS if p.stem == "two-screens")
+    try:
+        r = subprocess.run([sys.executable, "-c", LOCKED_STORE, str(two)], capture_output=True, text=True, timeout=120)
+    except subprocess.TimeoutExpired:
+        pytest.fail("replay(jobs=2) waited for ever for a job that had ended")
+    assert r.returncode == 1 and "ended without its result" in r.stderr and "--jobs 1" in r.stderr, r.stderr

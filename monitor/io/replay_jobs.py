@@ -109,14 +109,20 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
     for p in procs:
         p.start()
     got: dict[int, Any] = {}
+    ended: set[int] = set()  # jobs seen ended without their result at the last empty look
     try:
         while len(got) < jobs:
             try:
                 k, part = out.get(timeout=0.2)
                 got[k] = part
             except queue.Empty:
-                if any(p.exitcode not in (None, 0) for k, p in enumerate(procs) if k not in got):
-                    raise RecordingError("a replay job died (out of memory?); try --jobs 1") from None
+                now = {k for k, p in enumerate(procs) if k not in got and p.exitcode is not None}
+                lost, ended = ended & now, now
+                if lost:  # ended, and nothing came since: the result is not coming
+                    k = min(lost)
+                    raise RecordingError(f"replay job {k + 1} of {jobs} ended without its result (exit code "
+                                         f"{procs[k].exitcode}: out of memory, or a result that cannot be pickled, "
+                                         "e.g. a baselines store holding a lock); try --jobs 1") from None
             if progress is not None:
                 progress(min(r.value for r in read), total, Path(paths[0]).name if len(paths) == 1 else
                          f"{len(paths)} files")
