@@ -241,3 +241,16 @@ def test_the_view_feed_hands_every_block_only_of_the_screens_a_view_shows():
     # the others: one a second (the 20 blocks took under two seconds to send)
     assert 1 <= shows.blocks.count("other") <= 2 and all(1 <= quiet.blocks.count(s) <= 2 for s in ("shown", "other"))
     assert feeds[1].refused == 1 and not any(isinstance(o, Features) for o in shows.outputs)
+
+
+def test_ctrl_c_while_the_workers_start_stops_them_without_a_traceback(tmp_path):
+    d = Proc("run", "--listen", loopback(free_port()), "--no-record", "--workers", "2")
+    assert wait_until(lambda: len(_children(d.proc.pid)) == 2, 60)
+    time.sleep(0.5)  # the workers are importing (they say they monitor a few seconds later)
+    assert not any("workers monitoring" in line for line in d.lines)
+    os.kill(d.proc.pid, signal.SIGINT)  # as Ctrl-C does: to the parent and to the workers still starting
+    for pid in _children(d.proc.pid):
+        os.kill(pid, signal.SIGINT)
+    assert d.proc.wait(60) in (0, 130)
+    time.sleep(0.5)  # the pump has read the last lines
+    assert not any("Traceback" in line or "KeyboardInterrupt" in line for line in d.lines), "".join(d.lines)

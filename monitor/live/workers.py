@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import logging
 import multiprocessing as mp
+import signal
 import tempfile
 import threading
 import time
@@ -68,7 +69,13 @@ class _Pool:
     def _start(self, k: int) -> BaseProcess:
         p = self.ctx.Process(target=self.target, args=(k, self.n, self.endpoint, self.ready[k], *self.args),
                              name=f"monitor-worker-{k + 1}of{self.n}")
-        p.start()
+        # Ctrl-C (SIGINT to the terminal's process group) is the parent's, which stops the workers: a worker
+        # is born with it blocked, so one still starting up is not interrupted with a traceback
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            p.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         return p
 
     def wait_ready(self, stop: threading.Event) -> bool:
