@@ -28,6 +28,7 @@ ValueError: not an alert: health is 'high', not float | None
 
 from __future__ import annotations
 
+import functools
 import typing
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any, TypeAlias, TypeVar
@@ -50,7 +51,7 @@ def _from_dict(cls: type[R], d: Any, what: str) -> R:
         for name, enum in _ENUMS.items():
             if values.get(name) is not None:
                 values[name] = enum(values[name])
-        hints = typing.get_type_hints(cls)
+        hints = _hints(cls)
         for name, value in values.items():
             if not _fits(value, hints[name]):
                 raise ValueError(f"{name} is {value!r:.40}, not {getattr(hints[name], '__name__', hints[name])}")
@@ -59,6 +60,12 @@ def _from_dict(cls: type[R], d: Any, what: str) -> R:
         return cls(**values)
     except (TypeError, ValueError, KeyError) as exc:
         raise ValueError(f"not {what}: {exc}") from None
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    """The field types of ``cls`` (evaluating them costs a third of a millisecond: once)."""
+    return typing.get_type_hints(cls)
 
 
 def _fits(value: Any, tp: Any) -> bool:
