@@ -116,3 +116,19 @@ def test_a_job_whose_result_cannot_come_back_is_an_error_not_a_hang():
     except subprocess.TimeoutExpired:
         pytest.fail("replay(jobs=2) waited for ever for a job that had ended")
     assert r.returncode == 1 and "ended without its result" in r.stderr and "--jobs 1" in r.stderr, r.stderr
+
+
+def test_more_screens_than_a_pipeline_keeps_are_refused_as_in_one_process(tmp_path):
+    import numpy as np
+
+    from monitor.pipeline.core import MAX_SCREENS
+    from monitor.records import CentroidBlock
+
+    path = tmp_path / "crowd.mcap"
+    with Recorder(path) as rec:
+        for i in range(MAX_SCREENS + 20):
+            b = CentroidBlock(f"c{i:05d}", 0, T0, 1000.0, np.zeros((6, 100)))
+            rec.write(f"screens/{b.screen_id}/centroid", b.t0, encode(b, "json"), b.seq)
+    one, many = replay([path]), replay([path], jobs=2)
+    assert one.pipeline.rejected["too_many_screens"] == 20
+    assert many.pipeline.rejected == one.pipeline.rejected and many.screen_ids == one.screen_ids

@@ -8,7 +8,8 @@ the other jobs' messages before decoding them and replays its own screens
 (:func:`~monitor.io.replay.replay_share`); the results come back and are merged: the pipelines'
 screens and refusal counts, the files' block counts, and the outputs in the recording's order,
 so the result is the one a single process gives. Messages without a screen id in their topic are
-the first job's. Progress is the slowest job's.
+the first job's. Progress is the slowest job's. A recording of more screens than one pipeline keeps
+(``MAX_SCREENS``, as its summaries count them) replays in one process, which refuses the same ones.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from mcap.reader import make_reader
 from ..constants import worker_of
 from ..errors import RecordingError
 from ..pipeline.config import MonitorConfig
+from ..pipeline.core import MAX_SCREENS
 from ..pipeline.stage import BaselineStore
 from .replay import BLOCK_SCHEMAS, Progress, ReplayResult, collect, replay_share
 
@@ -97,6 +99,8 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
     planned = plan(counts, jobs)
     if all(counts):
         jobs = min(jobs, len(planned))  # every screen known: no job without one
+    if len(planned) > MAX_SCREENS:
+        jobs = 1  # one pipeline refuses the screens beyond MAX_SCREENS, by first sight: so must this replay
     if jobs <= 1:
         result, done = replay_share(paths, config, None, None, progress, baselines, batch)
         return collect(result, [done])
