@@ -136,6 +136,17 @@ def test_what_workers_cannot_do_is_one_line(extra, needle):
     assert got.returncode == 2 and got.stderr.count("\n") == 1 and needle in got.stderr, got.stderr
 
 
+def test_a_zenoh_config_with_a_password_or_acl_is_refused_with_workers_in_one_line(tmp_path):
+    users = tmp_path / "users.txt"
+    users.write_text("op:secret\n")
+    conf = tmp_path / "auth.json5"
+    conf.write_text('{transport: {auth: {usrpwd: {user: "op", password: "secret", dictionary_file: "%s"}}}}' % users)
+    got = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", "--workers", "2", "--listen",
+                          loopback(free_port()), "--zenoh-config", str(conf), "--duration", "5"],
+                         capture_output=True, text=True, timeout=60)  # the workers could never connect
+    assert got.returncode == 2 and got.stderr.count("\n") == 1 and "transport/auth" in got.stderr, got.stderr
+
+
 async def _control_room_level(url: str, screen: str, level: str, timeout: float = 60.0) -> str:
     """Poll the OPC UA server until ``screen``'s AlertLevel is ``level``; returns its Location."""
     from asyncua import Client

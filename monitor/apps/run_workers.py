@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import signal
 import threading
@@ -16,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, MonitorError
 from .argtypes import number, record_raw_expr
 
 if TYPE_CHECKING:
@@ -25,6 +26,7 @@ if TYPE_CHECKING:
 __all__ = ["daemon_options", "add_raw_options", "check_workers", "worker_main"]
 
 SECURITY_FLAGS = {"tls_cert": "--tls-cert", "users_file": "--users-file", "acl": "--acl", "user": "--user"}
+FILE_SECURITY = (("transport", "auth"), ("access_control",))  # what those flags set, in a --zenoh-config file
 
 
 def daemon_options(args: argparse.Namespace) -> DaemonOptions:
@@ -54,9 +56,14 @@ def add_raw_options(p: argparse.ArgumentParser) -> None:
 def check_workers(args: argparse.Namespace) -> None:
     """What ``--workers N`` (N > 1) cannot be combined with yet: one line naming it."""
     given = [flag for name, flag in SECURITY_FLAGS.items() if getattr(args, name, None)]
+    if getattr(args, "zenoh_config", None):  # the same settings in a Zenoh file: the workers would be refused
+        from ..live.transport import file_sets
+
+        given += [f"--zenoh-config's {'/'.join(keys)}" for keys in FILE_SECURITY
+                  if file_sets(Path(args.zenoh_config), *keys)]
     if given:
         raise ConfigError(f"--workers {args.workers} with {', '.join(given)}: not supported (the workers reach "
-                          "their router over a local socket the ACL and TLS settings do not cover); use "
+                          "their router over a local socket the ACL, TLS and password settings do not fit); use "
                           "--workers 1, or several daemons behind `monitor router`")
 
 
@@ -82,7 +89,11 @@ def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namesp
     conf = zenoh_config(connect=[endpoint], mode="client")
     if args.failover:
         set_lease(conf, FAILOVER_LEASE_S)
-    mon = serve(conf, MonitorConfig.load(args.config), replace(daemon_options(args), worker=(k, n)), stop,
-                ready=ready.set)
+    try:
+        mon = serve(conf, MonitorConfig.load(args.config), replace(daemon_options(args), worker=(k, n)), stop,
+                    ready=ready.set)
+    except MonitorError as exc:  # one line, as a lone daemon's; the parent logs the exit and starts it again
+        logging.getLogger("monitor.workers").error("%s", exc)
+        raise SystemExit(1) from None
     for line in mon.summary_lines():
         print(line, flush=True)
