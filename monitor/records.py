@@ -28,7 +28,6 @@ ValueError: not an alert: health is 'high', not float | None
 
 from __future__ import annotations
 
-import functools
 import typing
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any, TypeAlias, TypeVar
@@ -40,6 +39,7 @@ from .constants import AlertKind, BaselineSource, Level, Side, State, valid_scre
 __all__ = ["CentroidBlock", "AccelBlock", "Block", "Features", "Alert", "Output"]
 
 R = TypeVar("R", "Features", "Alert")
+_HINTS: dict[type, dict[str, Any]] = {}  # Features, Alert: their field types
 _ENUMS: dict[str, Any] = {"kind": AlertKind, "level": Level, "side": Side, "state": State, "baseline": BaselineSource}
 
 
@@ -62,10 +62,12 @@ def _from_dict(cls: type[R], d: Any, what: str) -> R:
         raise ValueError(f"not {what}: {exc}") from None
 
 
-@functools.cache
 def _hints(cls: type) -> dict[str, Any]:
     """The field types of ``cls`` (evaluating them costs a third of a millisecond: once)."""
-    return typing.get_type_hints(cls)
+    hints = _HINTS.get(cls)
+    if hints is None:
+        hints = _HINTS[cls] = typing.get_type_hints(cls)
+    return hints
 
 
 def _fits(value: Any, tp: Any) -> bool:
