@@ -63,3 +63,64 @@ def test_bad_jobs_is_one_line(jobs):
     r = subprocess.run([sys.executable, "-m", "replay", str(RECORDINGS[0]), "--jobs", jobs],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--jobs" in r.stderr, r.stderr
+
+
+def test_a_corrupt_chunk_is_a_warning_not_a_traceback_on_any_jobs(tmp_path):
+    two = next(p for p in RECORDINGS if p.stem == "two-screens")
+    data = bytearray(two.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + 64] = bytes(b ^ 0x5A for b in data[mid:mid + 64])  # inside a compressed chunk
+    bad = tmp_path / "corrupt.mcap"
+    bad.write_bytes(bytes(data))
+    runs = [subprocess.run([sys.executable, "-m", "replay", str(bad), "--json", "--quiet", "--jobs", jobs],
+                           capture_output=True, text=True, timeout=120) for jobs in ("1", "2")]
+    for r in runs:
+        assert r.returncode == 0 and "Traceback" not in r.stderr and "was cut short" in r.stderr, r.stderr
+    assert runs[0].stdout == runs[1].stdout and runs[0].stdout
+
+
+LOCKED_STORE = """
+import sys, threading
+from monitor.errors import MonitorError
+from monitor.io.replay import replay
+
+class LockedStore:  # a program's own baselines store: in memory, behind a lock (cannot be pickled)
+    def __init__(self):
+        self.lock, self.baselines = threading.Lock(), {}
+    def load(self, sid):
+        with self.lock:
+            return self.baselines.get(sid)
+    def save(self, sid, baseline):
+        with self.lock:
+            self.baselines[sid] = baseline
+
+try:
+    replay([sys.argv[1]], baselines=LockedStore(), jobs=2)
+except MonitorError as exc:
+    sys.exit(f"error: {exc}")
+"""
+
+
+def test_a_job_whose_result_cannot_come_back_is_an_error_not_a_hang():
+    two = next(p for p in RECORDINGS if p.stem == "two-screens")
+    try:
+        r = subprocess.run([sys.executable, "-c", LOCKED_STORE, str(two)], capture_output=True, text=True, timeout=120)
+    except subprocess.TimeoutExpired:
+        pytest.fail("replay(jobs=2) waited for ever for a job that had ended")
+    assert r.returncode == 1 and "ended without its result" in r.stderr and "--jobs 1" in r.stderr, r.stderr
+
+
+def test_more_screens_than_a_pipeline_keeps_are_refused_as_in_one_process(tmp_path):
+    import numpy as np
+
+    from monitor.pipeline.core import MAX_SCREENS
+    from monitor.records import CentroidBlock
+
+    path = tmp_path / "crowd.mcap"
+    with Recorder(path) as rec:
+        for i in range(MAX_SCREENS + 20):
+            b = CentroidBlock(f"c{i:05d}", 0, T0, 1000.0, np.zeros((6, 100)))
+            rec.write(f"screens/{b.screen_id}/centroid", b.t0, encode(b, "json"), b.seq)
+    one, many = replay([path]), replay([path], jobs=2)
+    assert one.pipeline.rejected["too_many_screens"] == 20
+    assert many.pipeline.rejected == one.pipeline.rejected and many.screen_ids == one.screen_ids

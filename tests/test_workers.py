@@ -136,6 +136,17 @@ def test_what_workers_cannot_do_is_one_line(extra, needle):
     assert got.returncode == 2 and got.stderr.count("\n") == 1 and needle in got.stderr, got.stderr
 
 
+def test_a_zenoh_config_with_a_password_or_acl_is_refused_with_workers_in_one_line(tmp_path):
+    users = tmp_path / "users.txt"
+    users.write_text("op:secret\n")
+    conf = tmp_path / "auth.json5"
+    conf.write_text('{transport: {auth: {usrpwd: {user: "op", password: "secret", dictionary_file: "%s"}}}}' % users)
+    got = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", "--workers", "2", "--listen",
+                          loopback(free_port()), "--zenoh-config", str(conf), "--duration", "5"],
+                         capture_output=True, text=True, timeout=60)  # the workers could never connect
+    assert got.returncode == 2 and got.stderr.count("\n") == 1 and "transport/auth" in got.stderr, got.stderr
+
+
 async def _control_room_level(url: str, screen: str, level: str, timeout: float = 60.0) -> str:
     """Poll the OPC UA server until ``screen``'s AlertLevel is ``level``; returns its Location."""
     from asyncua import Client
@@ -263,3 +274,15 @@ def test_the_view_feed_hands_every_block_only_of_the_screens_a_view_shows():
     # the others: one a second (the 20 blocks took under two seconds to send)
     assert 1 <= shows.blocks.count("other") <= 2 and all(1 <= quiet.blocks.count(s) <= 2 for s in ("shown", "other"))
     assert feeds[1].refused == 1 and not any(isinstance(o, Features) for o in shows.outputs)
+
+
+def test_ctrl_c_while_the_workers_start_stops_them_without_a_traceback(tmp_path):
+    d = Proc("run", "--listen", loopback(free_port()), "--no-record", "--workers", "2")
+    assert wait_until(lambda: len(_children(d.proc.pid)) == 2, 60)
+    time.sleep(0.5)  # the workers are importing (here they say they monitor a few seconds later)
+    os.kill(d.proc.pid, signal.SIGINT)  # as Ctrl-C does: to the parent and to the workers still starting
+    for pid in _children(d.proc.pid):
+        os.kill(pid, signal.SIGINT)
+    assert d.proc.wait(60) in (0, 130)
+    time.sleep(0.5)  # the pump has read the last lines
+    assert not any("Traceback" in line or "KeyboardInterrupt" in line for line in d.lines), "".join(d.lines)

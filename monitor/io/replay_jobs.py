@@ -8,7 +8,9 @@ the other jobs' messages before decoding them and replays its own screens
 (:func:`~monitor.io.replay.replay_share`); the results come back and are merged: the pipelines'
 screens and refusal counts, the files' block counts, and the outputs in the recording's order,
 so the result is the one a single process gives. Messages without a screen id in their topic are
-the first job's. Progress (bytes read, the file being read) is the slowest job's.
+the first job's. Progress (bytes read, the file being read) is the slowest job's. A recording of
+more screens than one pipeline keeps (``MAX_SCREENS``, as its summaries count them) replays in one
+process, which refuses the same ones.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from mcap.reader import make_reader
 from ..constants import worker_of
 from ..errors import RecordingError
 from ..pipeline.config import MonitorConfig
+from ..pipeline.core import MAX_SCREENS
 from ..pipeline.stage import BaselineStore
 from .replay import BLOCK_SCHEMAS, Progress, ReplayResult, collect, replay_share
 
@@ -100,6 +103,8 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
     planned = plan(counts, jobs)
     if all(counts):
         jobs = min(jobs, len(planned))  # every screen known: no job without one
+    if len(planned) > MAX_SCREENS:
+        jobs = 1  # one pipeline refuses the screens beyond MAX_SCREENS, by first sight: so must this replay
     if jobs <= 1:
         result, done = replay_share(paths, config, None, None, progress, baselines, batch)
         return collect(result, [done])
@@ -112,14 +117,20 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
     for p in procs:
         p.start()
     got: dict[int, Any] = {}
+    ended: set[int] = set()  # jobs seen ended without their result at the last empty look
     try:
         while len(got) < jobs:
             try:
                 k, part = out.get(timeout=0.2)
                 got[k] = part
             except queue.Empty:
-                if any(p.exitcode not in (None, 0) for k, p in enumerate(procs) if k not in got):
-                    raise RecordingError("a replay job died (out of memory?); try --jobs 1") from None
+                now = {k for k, p in enumerate(procs) if k not in got and p.exitcode is not None}
+                lost, ended = ended & now, now
+                if lost:  # ended, and nothing came since: the result is not coming
+                    k = min(lost)
+                    raise RecordingError(f"replay job {k + 1} of {jobs} ended without its result (exit code "
+                                         f"{procs[k].exitcode}: out of memory, or a result that cannot be pickled, "
+                                         "e.g. a baselines store holding a lock); try --jobs 1") from None
             if progress is not None:
                 done, index = min((r[0], r[1]) for r in read)  # the slowest job's
                 progress(done, total, Path(paths[index]).name)
