@@ -9,10 +9,12 @@ from pathlib import Path
 
 import pytest
 
+from monitor.io.codec import encode
+from monitor.io.recorder import Recorder
 from monitor.io.replay import ReplayResult, replay
 from monitor.io.replay_jobs import plan
 
-from .test_batching import RECORDINGS, same, write_troubled
+from .test_batching import RECORDINGS, T0, same, write_troubled
 
 
 def assert_same_jobs(paths: list[Path], jobs: int) -> ReplayResult:

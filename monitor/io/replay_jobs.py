@@ -18,6 +18,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import queue
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -81,17 +82,25 @@ class Share:
         return self.planned.get(sid, worker_of(sid, self.jobs)) == self.k
 
 
-def _job(k: int, share: Share, args: tuple[Any, ...], read: Any, out: Any) -> None:
-    """One job, in its own process: replay its share, send (k, result) or (k, the exception) back;
-    ``read``: (bytes of all the files read, index of the file being read), for the parent's progress."""
+@dataclass(frozen=True)
+class _Read:
+    """A job's progress: bytes of all the files read, index of the file being read."""
+
+    done: int
+    index: int
+
+
+def _job(k: int, share: Share, args: tuple[Any, ...], show: bool, out: Any) -> None:
+    """One job, in its own process: replay its share, send (k, result) or (k, the exception) back, and
+    with ``show`` (k, :class:`_Read`) as it goes (every file's end among them)."""
     names = [Path(p).name for p in args[0]]
 
     def progress(done: int, total: int, name: str) -> None:
-        read[0], read[1] = done, names.index(name) if name in names else 0
+        out.put((k, _Read(done, names.index(name) if name in names else 0)))
 
     try:
         paths, config, baselines, batch = args
-        out.put((k, replay_share(paths, config, None, None, progress, baselines, batch, share)))
+        out.put((k, replay_share(paths, config, None, None, progress if show else None, baselines, batch, share)))
     except BaseException as exc:  # noqa: BLE001 - the parent raises it
         out.put((k, exc))
 
@@ -109,31 +118,13 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
         result, done = replay_share(paths, config, None, None, progress, baselines, batch)
         return collect(result, [done])
     ctx: Any = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")  # fork: no re-import
-    total = sum(Path(p).stat().st_size for p in paths)
-    read = [ctx.Array("q", 2, lock=False) for _ in range(jobs)]
     out = ctx.Queue()
     procs = [ctx.Process(target=_job, args=(k, Share(planned, k, jobs), (list(paths), config, baselines, batch),
-                                            read[k], out), daemon=True) for k in range(jobs)]
+                                            progress is not None, out), daemon=True) for k in range(jobs)]
     for p in procs:
         p.start()
-    got: dict[int, Any] = {}
-    ended: set[int] = set()  # jobs seen ended without their result at the last empty look
     try:
-        while len(got) < jobs:
-            try:
-                k, part = out.get(timeout=0.2)
-                got[k] = part
-            except queue.Empty:
-                now = {k for k, p in enumerate(procs) if k not in got and p.exitcode is not None}
-                lost, ended = ended & now, now
-                if lost:  # ended, and nothing came since: the result is not coming
-                    k = min(lost)
-                    raise RecordingError(f"replay job {k + 1} of {jobs} ended without its result (exit code "
-                                         f"{procs[k].exitcode}: out of memory, or a result that cannot be pickled, "
-                                         "e.g. a baselines store holding a lock); try --jobs 1") from None
-            if progress is not None:
-                done, index = min((r[0], r[1]) for r in read)  # the slowest job's
-                progress(done, total, Path(paths[index]).name)
+        got = _gather(procs, out, progress, [Path(p) for p in paths])
     finally:
         for p in procs:
             p.join(5.0)
@@ -143,6 +134,33 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
         if isinstance(part, BaseException):
             raise part
     return _merge([got[k] for k in range(jobs)])
+
+
+def _gather(procs: list[Any], out: Any, progress: Progress | None, paths: list[Path]) -> dict[int, Any]:
+    """Every job's result (or exception), showing the slowest job's progress meanwhile."""
+    jobs, total = len(procs), sum(p.stat().st_size for p in paths)
+    got: dict[int, Any] = {}
+    reads = [_Read(0, 0)] * jobs
+    ended: set[int] = set()  # jobs seen ended without their result at the last empty look
+    while len(got) < jobs:
+        try:
+            k, part = out.get(timeout=0.2)
+        except queue.Empty:
+            now = {k for k, p in enumerate(procs) if k not in got and p.exitcode is not None}
+            lost, ended = ended & now, now
+            if lost:  # ended, and nothing came since: the result is not coming
+                k = min(lost)
+                raise RecordingError(f"replay job {k + 1} of {jobs} ended without its result (exit code "
+                                     f"{procs[k].exitcode}: out of memory, or a result that cannot be pickled, "
+                                     "e.g. a baselines store holding a lock); try --jobs 1") from None
+            continue
+        if not isinstance(part, _Read):
+            got[k] = part
+        elif progress is not None:
+            reads[k] = part
+            slowest = min(reads, key=lambda r: (r.done, r.index))
+            progress(slowest.done, total, paths[slowest.index].name)
+    return got
 
 
 def _merge(parts: list[tuple[ReplayResult, Any]]) -> ReplayResult:
