@@ -114,11 +114,15 @@ def test_a_killed_worker_is_started_again_and_serves_its_screens(tmp_path):
         stream(s, MODEL, _fleet(ids, T0 + 100, 12), speed=0)  # the restarted worker's screens start afresh
         assert wait_until(lambda: sorted(r["screen_id"] for r in statuses(s)) == ids and all(
             r["blocks"] >= 120 for r in statuses(s)), 60)
+        again = [pid for pid in _children(d.proc.pid) if pid not in victim]
+        os.kill(again[0], signal.SIGKILL)  # it dies young, as in a crash loop: its restart waits twice as long
+        d.wait_for("starting it again in 2 s", 30)
+        assert wait_until(lambda: len(_children(d.proc.pid)) == 2, 30)
     workers = _children(d.proc.pid)
     d.kill()  # the parent killed: its workers stop by themselves, finishing their files
     assert wait_until(lambda: not any(Path(f"/proc/{pid}").exists() for pid in workers), 30)
     complete = [_complete(f) for f in sorted(tmp_path.glob("*.mcap"))]
-    assert sorted(complete) == [False, True, True]  # only the SIGKILLed worker's file is cut short
+    assert complete.count(False) == 2 and True in complete  # only the SIGKILLed workers' files are cut short
 
 
 def _complete(path: Path) -> bool:

@@ -39,7 +39,8 @@ __all__ = ["serve_workers", "WorkerTarget", "READY_TIMEOUT_S", "STOP_TIMEOUT_S"]
 
 READY_TIMEOUT_S = 60.0  # a worker that has not started monitoring by then is reported
 STOP_TIMEOUT_S = 10.0  # a worker still running this long after SIGTERM is killed
-RESTART_AFTER_S = 1.0  # a dead worker is started again after this
+RESTART_AFTER_S = (1.0, 60.0)  # a dead worker is started again after 1 s, doubling while it dies young
+YOUNG_S = 30.0  # a worker that dies younger than this has its next restart put off twice as long
 
 log = logging.getLogger("monitor.workers")
 
@@ -63,8 +64,11 @@ class _Pool:
         self.ctx = mp.get_context("spawn")  # a fresh interpreter: no Zenoh session inherited from the parent
         self.n, self.endpoint, self.target, self.args = n, endpoint, target, args
         self.ready = [self.ctx.Event() for _ in range(n)]
+        self.started = [0.0] * n  # monotonic s
         self.procs: list[BaseProcess] = [self._start(k) for k in range(n)]
         self.restarts = 0
+        self._delay = [RESTART_AFTER_S[0] / 2] * n  # the last delay before worker k's start
+        self._due: dict[int, float] = {}  # dead workers: when they start again
 
     def _start(self, k: int) -> BaseProcess:
         p = self.ctx.Process(target=self.target, args=(k, self.n, self.endpoint, self.ready[k], *self.args),
@@ -76,6 +80,7 @@ class _Pool:
             p.start()
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        self.started[k] = time.monotonic()
         return p
 
     def wait_ready(self, stop: threading.Event) -> bool:
@@ -87,14 +92,22 @@ class _Pool:
         return True
 
     def watch(self) -> None:
-        """Start again any worker that has died."""
+        """Start again any worker that has died: after 1 s, twice as long each time it died young
+        (within ``YOUNG_S`` of its start: a crash loop), at most a minute."""
+        now = time.monotonic()
         for k, p in enumerate(self.procs):
-            if p.exitcode is not None:
-                self.restarts += 1
-                log.error("worker %d of %d died (exit code %s); starting it again (restart %d)", k + 1, self.n,
-                          p.exitcode, self.restarts)
+            if p.exitcode is None:
+                continue
+            if k not in self._due:
+                young = now - self.started[k] < YOUNG_S
+                self._delay[k] = min(2 * self._delay[k], RESTART_AFTER_S[1]) if young else RESTART_AFTER_S[0]
+                self._due[k] = now + self._delay[k]
+                log.error("worker %d of %d died (exit code %s); starting it again in %.0f s (restart %d)", k + 1,
+                          self.n, p.exitcode, self._delay[k], self.restarts + 1)
                 self.ready[k].clear()
-                time.sleep(RESTART_AFTER_S)
+            elif now >= self._due[k]:
+                del self._due[k]
+                self.restarts += 1
                 self.procs[k] = self._start(k)
 
     def stop(self) -> None:
