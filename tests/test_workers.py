@@ -224,14 +224,13 @@ def test_the_views_of_a_workers_daemon_show_every_workers_screens(tmp_path):
     assert set(rows) == set(ids) and rows["v-00"]["location"] == "B" and location == "B"
     assert all(rows[sid]["state"] == "healthy" for sid in ids[1:])
     # Foxglove: the signals as sent, and the very features and alerts the workers recorded
-    recorded = Counter()
-    for f in tmp_path.glob("*.mcap"):
-        for m in RecordingReader(f):
-            if m.topic.endswith(("/features", "/alerts")):
-                recorded[(m.topic, m.log_time_ns, m.data)] += 1
-    bodies = {(t, ts, json.dumps(b)) for t in got if t.endswith(("/features", "/alerts")) for ts, b in got[t]}
-    assert bodies and all(any(k[0] == t and k[1] == ts and json.loads(k[2]) == json.loads(b) for k in recorded)
-                          for t, ts, b in bodies)
+    def canonical(body: object) -> str:
+        return json.dumps(body, sort_keys=True)
+
+    recorded = {(m.topic, m.log_time_ns, canonical(json.loads(m.data))) for f in tmp_path.glob("*.mcap")
+                for m in RecordingReader(f) if m.topic.endswith(("/features", "/alerts"))}
+    bodies = {(t, ts, canonical(b)) for t in got if t.endswith(("/features", "/alerts")) for ts, b in got[t]}
+    assert bodies and bodies <= recorded
     assert all(b["screen_id"] == t.split("/")[1] and len(b["x"]) == 100
                for t in got if t.endswith("/centroid") for _, b in got[t])
 

@@ -71,17 +71,15 @@ def read_and_decode(path: Path) -> int:
 
 def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> dict[str, tuple[float, float, float, int]]:
     """Per encoding's file, best wall s of: :func:`read_and_decode`, replay, replay in ``jobs`` jobs; blocks."""
+    blocks = {enc: read_and_decode(path) for enc, path in paths.items()}  # also warms the files' pages
     best: dict[str, list[float]] = {enc: [float("inf")] * 3 for enc in paths}
-    blocks = {}
     for _ in range(repeats):
         for enc, path in paths.items():
             for i, run in enumerate((lambda: read_and_decode(path), lambda: replay([path]),
                                      lambda: replay([path], jobs=jobs))):
                 t = time.perf_counter()
-                got = run()
+                run()
                 best[enc][i] = min(best[enc][i], time.perf_counter() - t)
-                if i == 0:
-                    blocks[enc] = int(got)  # type: ignore[call-overload]
     return {enc: (floor, one, many, blocks[enc]) for enc, (floor, one, many) in best.items()}
 
 

@@ -81,8 +81,7 @@ def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namesp
     from ..pipeline.config import MonitorConfig
     from .cli_common import setup_logging
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the parent, which stops the workers
-    stop = threading.Event()
+    stop = threading.Event()  # (SIGINT stays blocked from birth: Ctrl-C is the parent's, which stops the workers)
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     threading.Thread(target=_orphaned, args=(os.getppid(), stop), name="monitor-parent-watch", daemon=True).start()
     setup_logging(args.log_level, tag=f"w{k + 1}/{n}")

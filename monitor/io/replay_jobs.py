@@ -79,7 +79,10 @@ class Share:
     def __call__(self, sid: str | None) -> bool:
         if sid is None:
             return self.k == 0
-        return self.planned.get(sid, worker_of(sid, self.jobs)) == self.k
+        k = self.planned.get(sid)
+        if k is None:  # a screen the summaries did not count: by its hash, worked out once
+            k = self.planned[sid] = worker_of(sid, self.jobs)
+        return k == self.k
 
 
 @dataclass(frozen=True)

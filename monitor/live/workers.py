@@ -125,10 +125,9 @@ class _Pool:
 
 def serve_workers(conf: zenoh.Config, n: int, target: WorkerTarget, args: tuple[Any, ...],
                   stop: threading.Event, duration_s: float | None = None, prefix: str = "screens",
-                  views: Sequence[Sink] = ()) -> int:
+                  views: Sequence[Sink] = ()) -> None:
     """Run ``n`` workers (``target``) behind a router of ``conf`` until ``stop`` or ``duration_s``, the
-    ``views`` fed over Zenoh (:class:`~monitor.live.view_feed.ViewFeed`, ``prefix``); returns how many
-    times a worker had to be started again."""
+    ``views`` fed over Zenoh (:class:`~monitor.live.view_feed.ViewFeed`, ``prefix``)."""
     with tempfile.TemporaryDirectory(prefix="monitor-workers-") as folder:
         Path(folder).chmod(0o700)  # only this user reaches the workers' socket
         endpoint = f"unixsock-stream/{folder}/router.sock"
@@ -149,4 +148,3 @@ def serve_workers(conf: zenoh.Config, n: int, target: WorkerTarget, args: tuple[
                 pool.stop()
                 if feed is not None:
                     feed.close()
-    return pool.restarts
