@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import logging
 from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Any
 
 import foxglove
@@ -86,10 +87,10 @@ class FoxgloveView:
     def on_outputs(self, outputs: Sequence[Output]) -> None:
         for o in outputs:
             if isinstance(o, Alert):
-                self._log(key(self.prefix, o.screen_id, "alerts"), "alerts", o.time, _json(o.to_dict()))
-                self._log(LOG_TOPIC, "log", o.time, _json(log_entry(o)))
+                self._log(key(self.prefix, o.screen_id, "alerts"), "alerts", o.time, _json(o.to_dict))
+                self._log(LOG_TOPIC, "log", o.time, _json(partial(log_entry, o)))
             else:
-                self._log(key(self.prefix, o.screen_id, "features"), "features", o.time, _json(o.to_dict()))
+                self._log(key(self.prefix, o.screen_id, "features"), "features", o.time, _json(o.to_dict))
 
     def wants_every_block(self, screen_id: str) -> bool:
         ch = self._channels.get(key(self.prefix, screen_id, "centroid"))
@@ -103,5 +104,6 @@ class FoxgloveView:
         self._channels.clear()
 
 
-def _json(body: Any) -> Callable[[], bytes]:
-    return lambda: json.dumps(body).encode()
+def _json(body: Callable[[], Any]) -> Callable[[], bytes]:
+    """The message, built and encoded only when called (a client subscribed)."""
+    return lambda: json.dumps(body()).encode()
