@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Iterator
-from contextlib import ExitStack, contextmanager
+from contextlib import ExitStack, closing, contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -38,7 +38,8 @@ def add_view_options(p: argparse.ArgumentParser) -> None:
 @contextmanager
 def open_views(args: argparse.Namespace, config: MonitorConfig,
                forget_after_s: float) -> Iterator[list[Sink]]:
-    """Start the servers asked for; yield them for ``serve(views=...)``; close them after.
+    """Start the servers asked for; yield them for ``serve(views=...)``; close them after (a second
+    close does nothing: the daemon's stop has usually closed them already).
 
     ``forget_after_s``: the dashboard drops a screen silent this long (the daemon's ``--evict-after``).
     """
@@ -48,26 +49,18 @@ def open_views(args: argparse.Namespace, config: MonitorConfig,
     with ExitStack() as stack:
         views: list[Sink] = []
         if args.http:
-            views.append(stack.enter_context(_closing(open_dashboard(args.http, config, True, forget_after_s))))
+            views.append(stack.enter_context(closing(open_dashboard(args.http, config, True, forget_after_s))))
         if args.foxglove:
             from ..live.foxglove_view import FoxgloveView
 
             host, port = args.foxglove
-            views.append(stack.enter_context(_closing(FoxgloveView(host, port, args.prefix))))
+            views.append(stack.enter_context(closing(FoxgloveView(host, port, args.prefix))))
         if args.opcua:
             from ..live.opcua_view import OpcUaView
 
-            views.append(stack.enter_context(_closing(OpcUaView(args.opcua, _path(cert), _path(key)))))
+            views.append(stack.enter_context(closing(OpcUaView(args.opcua, _path(cert), _path(key)))))
         yield views
 
 
 def _path(value: str | None) -> Path | None:
     return Path(value) if value else None
-
-
-@contextmanager
-def _closing(view: Sink) -> Iterator[Sink]:
-    try:
-        yield view
-    finally:
-        view.close()  # idempotent: the daemon's stop has usually closed it already
