@@ -189,3 +189,30 @@ async def _is(node, value) -> bool:
         return await node.read_value() == value
     except ua.UaStatusCodeError:  # not made yet: the first update comes within a period
         return False
+
+
+def test_alert_level_stays_while_another_sensor_of_the_screen_is_still_faulty():
+    from monitor.records import Alert
+
+    url = f"opc.tcp://127.0.0.1:{free_port()}"
+    view = OpcUaView(url, period_s=0.2)
+
+    def sensor(name: str, active: bool) -> Alert:
+        return Alert("s1", T0, "sensor_fault", "warning", active, name, None, None, f"sensor {name}")
+
+    # s1: two sensors faulty, one of them clears; then s2's alert, written after s1's last value
+    view.on_outputs([sensor("feed-left", True), sensor("feed-right", True), sensor("feed-right", False)])
+    view.on_outputs([Alert("s2", T0, "spring_fault", "alarm", True, "B", "feed", 0.6, "spring group B")])
+
+    async def levels() -> tuple[str, str]:
+        async with Client(url) as c:
+            idx = await c.get_namespace_index(NAMESPACE)
+            await _wait(lambda: _is(c.get_node(f"ns={idx};s=s2.AlertLevel"), "alarm"), 10)
+            return (await c.get_node(f"ns={idx};s=s1.AlertLevel").read_value(),
+                    await c.get_node(f"ns={idx};s=s2.AlertLevel").read_value())
+
+    try:
+        got = asyncio.run(levels())
+    finally:
+        view.close()
+    assert got == ("warning", "alarm")  # feed-left's sensor fault is still active

@@ -56,7 +56,7 @@ class OpcUaView:
         self._pending: dict[str, dict[str, Any]] = {}
         self._last_data: dict[str, float] = {}  # per screen: the LastDataTime last written (UNIX s)
         self._events: deque[Alert] = deque()
-        self._active: dict[str, dict[str, str]] = {}  # screen -> alert kind -> level (worker thread only)
+        self._active: dict[str, dict[str, str]] = {}  # screen -> alert slot -> level (worker thread only)
         pair = None if cert is None or key is None else (_read(cert, "--opcua-cert"), _read(key, "--opcua-key"))
         self._loop = asyncio.new_event_loop()
         self._thread = threading.Thread(target=self._loop.run_forever, name="opcua-server", daemon=True)
@@ -113,9 +113,9 @@ class OpcUaView:
     def _on_alert(self, a: Alert) -> None:
         active = self._active.setdefault(a.screen_id, {})
         if a.active:
-            active[str(a.kind)] = str(a.level)
+            active[a.slot] = str(a.level)
         else:
-            active.pop(str(a.kind), None)
+            active.pop(a.slot, None)
         level = max(active.values(), key=LEVELS.index, default="none")
         self._put(a.screen_id, AlertLevel=level)
         with self._lock:
