@@ -10,14 +10,16 @@ import json
 import time
 import urllib.request
 
+import numpy as np
 import pytest
 import zenoh
 
 from monitor.constants import AlertKind, Level
+from monitor.io.contract import encode_block
 from monitor.live.dashboard import start_dashboard
 from monitor.live.transport import free_port, loopback, zenoh_config
 from monitor.live.view_feed import ViewFeed
-from monitor.records import Alert, Features
+from monitor.records import Alert, CentroidBlock, Features
 
 from .zenoh_helpers import wait_until
 
@@ -51,9 +53,10 @@ def test_a_malformed_message_on_zenoh_leaves_the_dashboard_of_a_workers_daemon_w
         alert = Alert("ok", T0, AlertKind.SPRING_FAULT, Level.ALARM, True, "B", None, "0.6", "weak")
         other.put("screens/ok/alerts", json.dumps(alert.to_dict()))  # health a string
         other.put("screens/ok/features", json.dumps(_features("ok")))
-        assert wait_until(lambda: feed.refused + len(dash.view.rows()) >= 4, 10)
+        other.put("screens/xxx/centroid", encode_block(CentroidBlock("s7", 0, T0, 1000.0, np.zeros((6, 250)))))
+        assert wait_until(lambda: feed.refused + len(dash.view.rows()) >= 5, 10)
         with urllib.request.urlopen(f"{dash.url}api/fleet", timeout=10) as resp:
             fleet = json.loads(resp.read())
         feed.close()
     assert [r["id"] for r in fleet["rows"]] == ["ok"] and fleet["rows"][0]["alerts"] == []
-    assert feed.refused == 3 and feed.sink_errors == 0
+    assert feed.refused == 4 and feed.sink_errors == 0

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 import zenoh
 
 from ..io.codec import encoding_of, parse
+from ..io.feed import check_block
 from ..records import Alert, CentroidBlock, Features, Output
 from .sinks import Sink, call_sinks
 
@@ -79,15 +80,16 @@ class ViewFeed:
                     log.warning("views: %s refused (%s; logged every 100th)", item[0][:80], exc)
 
     def _hand(self, k: str, payload: bytes, encoding: str) -> None:
-        leaf = k.rsplit("/", 1)[-1]
+        sid, leaf = k.rsplit("/", 2)[-2:]
         if leaf == "centroid":
             block = parse(leaf, payload, encoding_of(encoding))
+            check_block(block, sid)  # as a worker does: a block naming another screen is refused
             if isinstance(block, CentroidBlock):
                 self.sink_errors += call_sinks(self.sinks, "on_block", k, block, payload, failed=self.sink_errors)
             return
         d = json.loads(payload)
         out: list[Output] = [Features.from_dict(d) if leaf == "features" else Alert.from_dict(d)]
-        if out[0].screen_id != k.rsplit("/", 2)[-2]:
+        if out[0].screen_id != sid:
             raise ValueError(f"screen_id {out[0].screen_id!r} under another screen's key")
         self.sink_errors += call_sinks(self.sinks, "on_outputs", out, failed=self.sink_errors)
 
