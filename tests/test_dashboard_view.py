@@ -85,6 +85,17 @@ def test_monitor_alert_and_clear_leave_the_view_right(faulty_run):
     assert view.fleet()["monitor_alerts"] == []
 
 
+def test_one_sensor_s_clear_leaves_another_sensor_s_fault_on_the_row():
+    from monitor.constants import AlertKind, Level
+
+    view = FleetView()
+    left = Alert("s1", 1.0, AlertKind.SENSOR_FAULT, Level.WARNING, True, "feed-left", None, None, "dead")
+    right = replace(left, location="feed-right", level=Level.ALARM)
+    view.on_outputs([left, right, replace(right, time=2.0, active=False)])
+    (row,) = view.rows()
+    assert row["level"] == "warning" and row["alerts"] == ["sensor_fault"]
+
+
 def _events(port: int, path: str, n: int, got: list[dict]) -> None:
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=20)
     conn.request("GET", path)

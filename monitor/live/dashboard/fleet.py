@@ -105,10 +105,10 @@ class FleetView:
 
     @staticmethod
     def _note(active: dict[str, Alert], a: Alert) -> None:
-        if a.active:
-            active[str(a.kind)] = a
+        if a.active:  # by slot, as the pipeline keeps them: one sensor's clear leaves another's fault
+            active[a.slot] = a
         else:
-            active.pop(str(a.kind), None)
+            active.pop(a.slot, None)
 
     # --- the server's thread --------------------------------------------------
     def _row(self, sid: str, s: _Screen, now: float) -> dict[str, Any]:
@@ -120,7 +120,7 @@ class FleetView:
             "health": _r(f.health) if f else None, "health_sigma": _r(f.health_sigma) if f else None,
             "health_paper": _r(f.health_paper) if f else None, "location_paper": f.location_paper if f else None,
             "mass_factor": _r(f.mass_factor) if f else None, "time": f.time if f else None,
-            "level": max(levels, key=LEVELS.index) if levels else None, "alerts": sorted(s.active),
+            "level": max(levels, key=LEVELS.index) if levels else None, "alerts": sorted({str(a.kind) for a in s.active.values()}),
             "last_data": s.last_data, "age_s": round(now - s.arrival, 1) if self.live else None}
         return row
 
