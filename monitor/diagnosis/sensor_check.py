@@ -232,10 +232,10 @@ class SensorJudge:
             rock = self._rocking
             least = min(rock.get(k, math.inf) for k in ties)
             ties = [k for k in ties if rock.get(k, math.inf) <= 2.0 * least]
-        if len(ties) > 1 and self._dc:
+        if len(ties) > 1 and len(self._dc) > 2:  # a median of the others needs two others at least
             dev = {k: float(np.linalg.norm(self._dc[k] - np.median([v for n, v in self._dc.items() if n != k],
                                                                    axis=0))) / max(self._n, 1)
-                   for k in ties if k in self._dc and len(self._dc) > 2}
+                   for k in ties if k in self._dc}
             order = sorted(dev, key=dev.__getitem__, reverse=True)
             if len(order) > 1 and dev[order[0]] > DC_APART and dev[order[0]] > 2.0 * dev[order[1]]:
                 ties = [order[0]]

@@ -81,6 +81,5 @@ def parse_block_pb(payload: bytes) -> CentroidBlock:
 
 def encode_block_pb(b: CentroidBlock) -> bytes:
     """The protobuf bytes of a block (samples as float32)."""
-    rows = b.data.tolist()
-    return bytes(CentroidBlockMessage(screen_id=b.screen_id, seq=b.seq, t0=b.t0, fs=b.fs,
-                                      **dict(zip(CHANNELS, rows))).SerializeToString())
+    return CentroidBlockMessage(screen_id=b.screen_id, seq=b.seq, t0=b.t0, fs=b.fs,
+                                **dict(zip(CHANNELS, b.data.tolist()))).SerializeToString()

@@ -100,8 +100,7 @@ class ScreenPipeline:
             except InvalidBlock as exc:
                 results.append(exc)
                 continue
-            accel = isinstance(block, AccelBlock)
-            if accel or adm.alerts or adm.restart or adm.new_rate:
+            if isinstance(block, AccelBlock) or adm.alerts or adm.restart or adm.new_rate:
                 self._demodulate(run)
             out = self._start(block, adm)
             results.append(out)
