@@ -35,9 +35,9 @@ def msg(sid: str, t0: float, size: int = 3, leaf: str = "centroid"):
 def test_the_ring_drops_the_oldest_blocks_of_all_screens_first_and_counts_them():
     ring = RawRing(lambda sid: False, ring_s=60.0, screen_bytes=100, total_bytes=10)
     for t in (1.0, 2.0):
-        assert not ring.route("screens/old/centroid", t, msg("old", t))
+        assert not ring.route(msg("old", t))
     for t in (3.0, 4.0, 5.0):
-        assert not ring.route("screens/new/centroid", t, msg("new", t))
+        assert not ring.route(msg("new", t))
     assert ring.held_bytes <= 10 and ring.dropped == 2  # both of old's: older than any of new's
     assert ring.on_alert("old", 5.0) == [] and [m[1] for m in ring.on_alert("new", 5.0)] == [3.0, 4.0, 5.0]
 
@@ -46,8 +46,8 @@ def test_out_of_order_blocks_are_held_and_written_in_the_order_they_came():
     ring = RawRing(lambda sid: False, ring_s=10.0)
     order = [msg("s", 5.0), msg("s", 6.0), msg("s", 2.0, leaf="rejected"), msg("s", 7.0, leaf="accel"),
              msg("s", 7.0, leaf="fused")]
-    assert not any(ring.route(m[0], m[1], m) for m in order)
-    assert ring.route("screens/s/features", 7.0, msg("s", 7.0, leaf="features"))
+    assert not any(ring.route(m) for m in order)
+    assert ring.route(msg("s", 7.0, leaf="features"))
     assert ring.on_alert("s", 7.0) == order
 
 

@@ -10,8 +10,8 @@ blocks first, across screens) is counted in ``dropped``. Raw blocks are what the
 on topics ending in :data:`RAW_LEAVES`; everything else passes.
 
 >>> ring = RawRing(lambda sid: sid.startswith("north-"), ring_s=1.0, label="north-$*")
->>> def put(sid, t0): return ring.route(f"screens/{sid}/centroid", t0, (f"screens/{sid}/centroid", t0, b"x", 0, "json"))
->>> put("north-1", 0.0), ring.route("screens/s1/features", 0.0, ("", 0.0, b"", 0, "json"))
+>>> def put(sid, t0): return ring.route((f"screens/{sid}/centroid", t0, b"x", 0, "json"))
+>>> put("north-1", 0.0), ring.route(("screens/s1/features", 0.0, b"", 0, "json"))
 (True, True)
 >>> [put("s1", t) for t in (0.0, 0.5, 1.0, 1.5)]  # held: nothing written
 [False, False, False, False]
@@ -25,7 +25,7 @@ on topics ending in :data:`RAW_LEAVES`; everything else passes.
 Bounded in bytes: the oldest blocks go first, counted, here 2 of 4 (3 bytes each, 6 at most):
 
 >>> small = RawRing(lambda sid: False, ring_s=60.0, screen_bytes=6, total_bytes=100)
->>> [small.route("p/a/accel", t, ("p/a/accel", t, b"abc", 0, "json")) for t in (1.0, 2.0, 3.0, 4.0)]
+>>> [small.route(("p/a/accel", t, b"abc", 0, "json")) for t in (1.0, 2.0, 3.0, 4.0)]
 [False, False, False, False]
 >>> [m[1] for m in small.on_alert("a", 4.0)], small.dropped
 ([3.0, 4.0], 2)
@@ -80,8 +80,9 @@ class RawRing:
         """The policy as the :data:`POLICY_METADATA` record states it."""
         return {"continuous": self.label, "ring_s": f"{self.ring_s:g}"}
 
-    def route(self, topic: str, t0: float, msg: Message) -> bool:
-        """True: write ``msg`` (on ``topic``, of time ``t0``) now; False: the ring holds it."""
+    def route(self, msg: Message) -> bool:
+        """True: write ``msg`` now; False: the ring holds it."""
+        topic, t0 = msg[0], msg[1]
         end = topic.rfind("/")
         if topic[end + 1:] not in RAW_LEAVES:
             return True

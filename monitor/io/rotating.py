@@ -100,7 +100,7 @@ class RotatingRecorder:
     def write(self, topic: str, time_s: float, data: bytes, sequence: int = 0, encoding: str = "json") -> None:
         if self.raw is not None:
             with self._lock:
-                if not self.raw.route(topic, time_s, (topic, time_s, data, sequence, encoding)):
+                if not self.raw.route((topic, time_s, data, sequence, encoding)):
                     return  # held in the ring
         self._do(lambda r: r.write(topic, time_s, data, sequence, encoding))
 
