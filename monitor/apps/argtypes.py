@@ -100,13 +100,19 @@ def screen_id(text: str) -> str:
 
 
 def screens_expr(text: str) -> str:
-    """``--screens``: a Zenoh key expression for the screen id (``north-$*``, ``*``, ``**``), canonical."""
+    """``--screens``: a Zenoh key expression for the screen id (``north-$*``, ``*``, ``**``), canonical.
+
+    >>> screens_expr("a: b")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards *, $* or **
+    """
     from ..live.subset import canonical_screens
 
     try:
         return canonical_screens(text)
-    except MonitorError as exc:
-        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
+    except MonitorError as exc:  # argparse names the option itself: drop canonical_screens's "--screens 'x': "
+        raise argparse.ArgumentTypeError(str(exc).removeprefix(f"--screens {text!r}: ")) from None
 
 
 def record_raw_expr(text: str) -> str:
