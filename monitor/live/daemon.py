@@ -96,9 +96,10 @@ class Monitor:
     # --- zenoh threads: keep these tiny -----------------------------------
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
-            if self.opts.worker[1] > 1 and not self.owns(str(sample.key_expr)):
-                return  # another worker process's screen
-            self._queue.put_nowait(item_of(sample))
+            k = str(sample.key_expr)
+            if not self.owns(k):
+                return  # another worker process's screen (--workers N)
+            self._queue.put_nowait(item_of(sample, k))
         except queue.Full:
             self.counters.dropped_queue_full += 1
         except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead

@@ -144,9 +144,10 @@ def payload_of(sample: zenoh.Sample) -> bytes:
     return Oversized(size) if size > MAX_PAYLOAD_BYTES else sample.payload.to_bytes()
 
 
-def item_of(sample: zenoh.Sample) -> Item:
-    """What the subscriber callback queues: (key, payload, arrival, the block encoding its Zenoh encoding names)."""
-    return str(sample.key_expr), payload_of(sample), time.monotonic(), encoding_of(str(sample.encoding))
+def item_of(sample: zenoh.Sample, k: str) -> Item:
+    """What the subscriber callback queues of ``sample`` on key ``k``: (key, payload, arrival, the block
+    encoding its Zenoh encoding names)."""
+    return k, payload_of(sample), time.monotonic(), encoding_of(str(sample.encoding))
 
 
 Item = tuple[str, bytes, float, str]  # key, payload, arrival (monotonic s), block encoding (json, protobuf)

@@ -87,9 +87,11 @@ class WorkerShare:
         self._owned: dict[str, bool] = {}
 
     def __call__(self, key: str) -> bool:
+        if self.n == 1:
+            return True  # a lone daemon: every key, nothing to remember
         mine = self._owned.get(key)
         if mine is None:
-            mine = self.n == 1 or worker_of(key.rsplit("/", 2)[-2], self.n) == self.k
+            mine = worker_of(key.rsplit("/", 2)[-2], self.n) == self.k
             if len(self._owned) >= self.CACHE:
                 self._owned.clear()
             self._owned[key] = mine
