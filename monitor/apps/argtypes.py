@@ -1,7 +1,6 @@
 """Validated command-line argument types and output-path checks.
 
-Each helper is an argparse ``type=``: a bad value becomes argparse's one-line
-usage error naming the option, exit code 2.
+Each helper is an argparse ``type=``: a bad value becomes argparse's one-line usage error naming the option.
 
 >>> number(lo=0, lo_open=True)("2.5")
 2.5
@@ -25,8 +24,8 @@ from typing import NoReturn
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "record_raw_expr", "http_address", "host_port", "opcua_url",
-           "check_output", "check_inputs", "check_folder", "write_atomic", "LOG_LEVELS"]
+__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "record_raw_expr", "http_address",
+           "host_port", "opcua_url", "check_output", "check_inputs", "check_folder", "write_atomic", "LOG_LEVELS"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 
@@ -101,7 +100,6 @@ def screen_id(text: str) -> str:
 
 def screens_expr(text: str) -> str:
     """``--screens``: a Zenoh key expression for the screen id (``north-$*``, ``*``, ``**``), canonical.
-
     >>> screens_expr("a: b")
     Traceback (most recent call last):
     ...

@@ -1,8 +1,7 @@
 """The live monitor: Zenoh in, pipeline, Zenoh and MCAP out.
 
-The Zenoh subscriber callback only copies the key, the payload and its encoding
-(JSON or protobuf, from the sample's Zenoh encoding) into a bounded queue
-(counted when full); one worker thread runs the pipeline, publishes
+The Zenoh subscriber callback only copies the key, the payload and its encoding (JSON or
+protobuf, from the sample's Zenoh encoding) into a bounded queue (counted when full); one worker thread runs the pipeline, publishes
 features and alerts, records, answers status queries and watches for silent
 sensors; a watchdog restarts it should it ever die. A failing recorder is an
 alert (``recorder_failed`` on ``<prefix>/_monitor/alerts``), never a stop.
