@@ -6,12 +6,11 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 import sys
 import time
 
-from monitor.apps.argtypes import (Parser, check_folder, check_inputs, check_output, integer, number, screen_id,
-                                   write_atomic)
+from monitor.apps.argtypes import Parser, cores, integer, number, screen_id
+from monitor.apps.outputs import check_folder, check_inputs, check_output, write_atomic
 from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
 from monitor.apps.dashboard_cli import add_http_option, open_dashboard
 from monitor.errors import MonitorError
@@ -129,7 +128,7 @@ def run_replay(args: argparse.Namespace) -> int:
         from monitor.io.baseline_store import BaselineFiles
 
         store = BaselineFiles(args.state_dir, read_only=True)
-    result = replay(args.files, cfg, on_block, on_outputs, show, store, jobs=args.jobs or os.cpu_count() or 1)
+    result = replay(args.files, cfg, on_block, on_outputs, show, store, jobs=args.jobs or cores())
     empty = nothing_usable(result)
     if empty is not None:
         print(f"error: {empty}", file=sys.stderr)

@@ -60,3 +60,32 @@ def test_a_malformed_message_on_zenoh_leaves_the_dashboard_of_a_workers_daemon_w
         feed.close()
     assert [r["id"] for r in fleet["rows"]] == ["ok"] and fleet["rows"][0]["alerts"] == []
     assert feed.refused == 4 and feed.sink_errors == 0
+
+
+class _Slow:
+    """A view that takes its time over every output (a stalled page or client)."""
+
+    def __init__(self):
+        self.seen = 0
+
+    def on_outputs(self, outputs):
+        time.sleep(0.05)
+        self.seen += len(outputs)
+
+
+def test_a_flood_of_large_messages_is_bounded_in_bytes_and_later_messages_still_reach_the_views():
+    port = free_port()
+    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
+            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+        slow = _Slow()
+        feed = ViewFeed(router, "screens", [slow], max_bytes=4 << 20)
+        time.sleep(1.0)
+        big = json.dumps(_features("flood", reason="x" * 500_000))  # 0.5 MB of features, 200 of them
+        for _ in range(200):
+            other.put("screens/flood/features", big)
+            assert feed._queue.bytes <= 4 << 20  # never more than the bound held
+        assert wait_until(lambda: feed.dropped > 0, 10)
+        other.put("screens/ok/features", json.dumps(_features("ok")))  # another key still has room
+        assert wait_until(lambda: feed._queue.qsize() == 0, 30)
+        feed.close()
+    assert slow.seen >= 2 and feed.dropped >= 150  # a quarter of 4 MB on one key: two large ones at a time

@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 import urllib.request
@@ -22,6 +23,7 @@ from monitor.io.replay import replay
 from monitor.live.publisher import stream
 from monitor.live.subset import worker_of
 from monitor.live.transport import free_port, loopback, zenoh_config
+from monitor.live.workers import SOCKET_FOLDER_PREFIX
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 
@@ -101,7 +103,10 @@ def test_two_workers_split_the_fleet_answer_once_each_and_record_what_replay_rep
 
 def test_a_killed_worker_is_started_again_and_serves_its_screens(tmp_path):
     ids = [f"k-{i:02d}" for i in range(6)]
+    before = set(Path(tempfile.gettempdir()).glob(SOCKET_FOLDER_PREFIX + "*"))
     d, endpoint = _workers(tmp_path)
+    socket_folders = set(Path(tempfile.gettempdir()).glob(SOCKET_FOLDER_PREFIX + "*")) - before
+    assert len(socket_folders) == 1
     with zenoh.open(zenoh_config(connect=[endpoint])) as s:
         stream(s, MODEL, _fleet(ids, T0, 12), speed=0)
         assert wait_until(lambda: len(statuses(s)) == len(ids), 60)
@@ -123,6 +128,7 @@ def test_a_killed_worker_is_started_again_and_serves_its_screens(tmp_path):
     assert wait_until(lambda: not any(Path(f"/proc/{pid}").exists() for pid in workers), 30)
     complete = [_complete(f) for f in sorted(tmp_path.glob("*.mcap"))]
     assert complete.count(False) == 2 and True in complete  # only the SIGKILLed workers' files are cut short
+    assert not any(f.exists() for f in socket_folders)  # the killed parent's socket folder removed by its workers
 
 
 def _complete(path: Path) -> bool:
@@ -149,6 +155,20 @@ def test_a_zenoh_config_with_a_password_or_acl_is_refused_with_workers_in_one_li
                           loopback(free_port()), "--zenoh-config", str(conf), "--duration", "5"],
                          capture_output=True, text=True, timeout=60)  # the workers could never connect
     assert got.returncode == 2 and got.stderr.count("\n") == 1 and "transport/auth" in got.stderr, got.stderr
+
+
+def test_a_port_in_use_is_one_line_naming_the_users_endpoint_only(tmp_path):
+    import socket
+
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", 0))
+        held.listen()
+        endpoint = loopback(held.getsockname()[1])
+        got = subprocess.run([sys.executable, "-m", "monitor", "run", "--workers", "2", "--listen", endpoint,
+                              "--record-dir", str(tmp_path / "rec")], capture_output=True, text=True, timeout=60)
+    assert got.returncode == 2 and got.stderr.count("\n") == 1, got.stderr
+    assert f"--listen {endpoint}: address already in use" in got.stderr and "unixsock" not in got.stderr
+    assert not (tmp_path / "rec").exists()  # nothing written
 
 
 async def _control_room_level(url: str, screen: str, level: str, timeout: float = 60.0) -> str:

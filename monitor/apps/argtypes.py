@@ -1,4 +1,4 @@
-"""Validated command-line argument types and output-path checks.
+"""Validated command-line argument types (file and folder checks: :mod:`.outputs`).
 
 Each helper is an argparse ``type=``: a bad value becomes argparse's one-line usage error naming the option.
 
@@ -17,15 +17,14 @@ import ipaddress
 import math
 import os
 import re
-from collections.abc import Callable, Iterable
-from pathlib import Path
+from collections.abc import Callable
 from typing import NoReturn
 
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
 __all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "record_raw_expr", "http_address",
-           "host_port", "opcua_url", "check_output", "check_inputs", "check_folder", "write_atomic", "LOG_LEVELS"]
+           "host_port", "opcua_url", "cores", "LOG_LEVELS"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 
@@ -143,28 +142,29 @@ def http_address(text: str) -> tuple[str, int]:
     ...
     argparse.ArgumentTypeError: must be HOST:PORT, e.g. 127.0.0.1:8080 (an IP address or localhost, port 1-65535), got '8080'
     """
-    host, sep, port = text.rpartition(":")
-    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host
-    try:
-        ok = sep == ":" and port.isdigit() and 1 <= int(port) <= 65535 and (
-            host == "localhost" or bool(ipaddress.ip_address(host)))
-    except ValueError:
-        ok = False
-    if not ok:
+    got = _host_port(text, None, ip_only=True)
+    if got is None:
         raise argparse.ArgumentTypeError(f"must be HOST:PORT, e.g. 127.0.0.1:8080 (an IP address or localhost, "
                                          f"port 1-65535), got {text!r}")
-    return host, int(port)
+    return got
 
 
 _HOST = re.compile(r"[A-Za-z0-9.-]+|\[[0-9A-Fa-f:.]+\]")  # a name, an IPv4 address or a bracketed IPv6 one
 
 
-def _host_port(text: str, default_host: str | None) -> tuple[str, int] | None:
+def _host_port(text: str, default_host: str | None, ip_only: bool = False) -> tuple[str, int] | None:
+    """(host, port) of HOST:PORT, or None; ``ip_only``: the host an IP address or ``localhost``."""
     host, _, port = text.rpartition(":")
     host = host or default_host or ""
     if not (_HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536):
         return None
-    return host.strip("[]"), int(port)
+    host = host.strip("[]")
+    if ip_only and host != "localhost":
+        try:
+            ipaddress.ip_address(host)
+        except ValueError:
+            return None
+    return host, int(port)
 
 
 def host_port(text: str) -> tuple[str, int]:
@@ -193,59 +193,10 @@ def opcua_url(text: str) -> str:
     return text
 
 
-def check_inputs(paths: Iterable[str | Path], option: str = "files") -> list[Path]:
-    """Refuse a file given twice (compared by resolved path)."""
-    seen: dict[Path, str] = {}
-    for p in paths:
-        r = Path(p).resolve()
-        if r in seen:
-            raise MonitorError(f"{option}: {p} is given twice (same file as {seen[r]})")
-        seen[r] = str(p)
-    return [Path(p) for p in paths]
-
-
-def check_output(path: str | Path, option: str, inputs: Iterable[str | Path] = (), force: bool = False,
-                 force_flag: str = "--force") -> Path:
-    """Refuse an output that is one of the inputs (always) or an existing file (unless ``force``)."""
-    out = Path(path)
-    resolved = out.resolve()
-    for p in inputs:
-        if Path(p).resolve() == resolved or (Path(p).is_dir() and resolved.parent == Path(p).resolve()
-                                             and out.suffix == ".mcap"):
-            raise MonitorError(f"{option} {path} is one of the inputs; choose another path")
-    if out.is_dir():
-        raise MonitorError(f"{option} {path} is a folder")
-    if out.exists() and not force:
-        raise MonitorError(f"{option} {path} exists; use {force_flag} to overwrite it")
-    return out
-
-
-def check_folder(path: str | Path, option: str) -> Path:
-    """A folder the command will write into: refused if a file or not writable; a missing one must be
-    creatable (its nearest existing parent writable). Nothing is created here: a start that fails
-    later leaves nothing behind."""
-    d = Path(path)
-    if d.exists() and not d.is_dir():
-        raise MonitorError(f"{option} {path} is a file, not a folder")
-    probe = d
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise MonitorError(f"{option} {path}: cannot create the folder ({probe} is a file)")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise MonitorError(f"{option} {path}: {'the folder' if probe == d else probe} is not writable")
-    return d
-
-
-def write_atomic(path: str | Path, write: Callable[[Path], object]) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``.
-
-    A crash or an error leaves ``path`` as it was (the temporary file is removed).
-    """
-    final = Path(path)
-    tmp = final.with_name(f".{final.stem}.{os.getpid()}.part{final.suffix}")
+def cores() -> int:
+    """The processors this process may run on (its affinity: a container or ``taskset`` may allow
+    fewer than the machine has); what ``--jobs 0`` means."""
     try:
-        write(tmp)
-        os.replace(tmp, final)
-    finally:
-        tmp.unlink(missing_ok=True)
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):  # no affinity on this system
+        return os.cpu_count() or 1

@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import os
 import resource
 import subprocess
 import sys
@@ -27,6 +26,7 @@ from ..io.replay import BLOCK_SCHEMAS, replay
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate
+from .argtypes import cores
 from .simulate import write_simulation
 
 __all__ = ["EncodingReport", "bench_encodings", "decode_costs", "replay_processes", "format_encodings",
@@ -109,7 +109,7 @@ def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: i
         for enc, path in paths.items():
             write_simulation(model, scenarios, path, encoding=enc)
         replayed = replay_processes(paths, repeats)
-        jobs = os.cpu_count() or 1
+        jobs = cores()
         floor = replay_floor(paths, repeats, jobs)
     return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor, jobs)
 

@@ -19,13 +19,13 @@ from ..io.contract import DEFAULT_PREFIX
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
-from .argtypes import LOG_LEVELS, Parser, check_folder, check_output, integer, key_segment, number, \
-    screen_id, screens_expr
+from .argtypes import LOG_LEVELS, Parser, integer, key_segment, number, screen_id, screens_expr
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option
 from .run_workers import add_raw_options
 from .security_config import add_security_config
 from .sim_args import check_drive, check_encoding, scenarios_from_args
+from .outputs import check_folder, check_output
 from .progress import terminal_progress
 from .router import add_router
 from .status import add_status

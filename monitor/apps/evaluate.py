@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
@@ -28,6 +27,7 @@ from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from ..physics.simulator import simulate
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
+from .argtypes import cores
 
 __all__ = ["evaluate", "grid", "run_case", "score", "format_table", "format_text", "Case", "Outcome"]
 
@@ -150,7 +150,7 @@ def evaluate(quick: bool = False, noise_um: float = DEFAULT_NOISE_UM, seed: int 
     cases = grid(quick, noise_um, seed)
     cfg = config or MonitorConfig()
     t = time.monotonic()
-    jobs = jobs or os.cpu_count() or 1
+    jobs = jobs or cores()
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:
             outcomes = _collect(ex.map(run_case, cases, itertools.repeat(duration_s), itertools.repeat(cfg),

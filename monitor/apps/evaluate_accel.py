@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -30,6 +29,7 @@ from ..physics.simulator import simulate
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
 from ..records import Alert
+from .argtypes import cores
 from .evaluate import Case, Outcome, grid, run_case
 
 __all__ = ["evaluate_accel", "SENSOR_FAULTS", "run_sensor_fault", "format_accel", "compare_as_built", "format_compare"]
@@ -88,7 +88,7 @@ def evaluate_accel(quick: bool = False, sensitivity_error: float = 0.003, durati
     faults: list[tuple[str, tuple[str, ...], str | None]] = [
         (f, (s,), g) for (f, s), g in itertools.product(SENSOR_FAULTS, (None, "B"))]
     faults.append(("dead", ("feed-left", "feed-right"), None))
-    with ProcessPoolExecutor(jobs or os.cpu_count() or 1) as ex:
+    with ProcessPoolExecutor(jobs or cores()) as ex:
         futures: list[Future[Any]] = [ex.submit(_pair, c, duration_s, cfg, sensitivity_error) for c in cases]
         futures += [ex.submit(run_sensor_fault, f, s, g) for f, s, g in faults]
         done: list[Any] = []

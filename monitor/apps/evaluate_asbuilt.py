@@ -15,7 +15,6 @@ from __future__ import annotations
 import copy
 import itertools
 import math
-import os
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -30,6 +29,7 @@ from ..physics.simulator import simulate
 from ..pipeline.config import MonitorConfig, PipelineSettings
 from ..pipeline.core import Pipeline
 from ..records import Alert, Features, Output
+from .argtypes import cores
 
 __all__ = ["AsBuiltCase", "AsBuiltOutcome", "run_screen", "evaluate_as_built", "score_as_built", "format_as_built"]
 
@@ -115,7 +115,7 @@ def evaluate_as_built(seeds: int = 20, loads: Sequence[float] = LOADS, healths: 
                       **kw: Any) -> list[AsBuiltOutcome]:
     """Every (seed 1..``seeds``, load) screen through :func:`run_screen`, in ``jobs`` processes."""
     screens = [(s, lo) for s in range(1, seeds + 1) for lo in loads]
-    jobs = jobs or os.cpu_count() or 1
+    jobs = jobs or cores()
     parts: list[list[AsBuiltOutcome]] = []
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as ex:

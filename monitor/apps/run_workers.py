@@ -78,12 +78,14 @@ def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namesp
     """Worker k of n: a daemon on a client session of the parent's router at ``endpoint`` until SIGTERM."""
     from ..live.serve import serve
     from ..live.transport import FAILOVER_LEASE_S, set_lease, zenoh_config
+    from ..live.workers import remove_socket_folder
     from ..pipeline.config import MonitorConfig
     from .cli_common import setup_logging
 
     stop = threading.Event()  # (SIGINT stays blocked from birth: Ctrl-C is the parent's, which stops the workers)
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    threading.Thread(target=_orphaned, args=(os.getppid(), stop), name="monitor-parent-watch", daemon=True).start()
+    parent = os.getppid()
+    threading.Thread(target=_orphaned, args=(parent, stop), name="monitor-parent-watch", daemon=True).start()
     setup_logging(args.log_level, tag=f"w{k + 1}/{n}")
     conf = zenoh_config(connect=[endpoint], mode="client")
     if args.failover:
@@ -96,3 +98,6 @@ def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namesp
         raise SystemExit(1) from None
     for line in mon.summary_lines():
         print(line, flush=True)
+    if os.getppid() != parent:  # the parent died without stopping us: its socket's folder is left to us
+        remove_socket_folder(endpoint)
+

@@ -72,3 +72,7 @@ class Transferred:
         rhs = np.stack([-(lin.dd_h @ g[..., None])[..., 0],
                         (d_ref @ self.cal.v) + (lin.dd_mu @ (big_h - g)[..., None])[..., 0]], axis=-1)
         return np.linalg.solve(ds, rhs)
+
+    def take(self, rows: np.ndarray) -> Transferred:
+        """The hypotheses ``rows`` (indices, repeats allowed)."""
+        return Transferred(self.lin.take(rows), self.cal, self.omega)

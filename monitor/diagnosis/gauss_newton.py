@@ -50,6 +50,10 @@ class Linearised:
         """(n, 6, 2): dG/dh, dG/dμ = −D⁻¹ (∂D) G."""
         return np.linalg.solve(solved[0], -np.stack([(self.dd_h @ g[..., None])[..., 0], g @ self.dd_mu.T], axis=-1))
 
+    def take(self, rows: np.ndarray) -> Linearised:
+        """The hypotheses ``rows`` (indices, repeats allowed)."""
+        return Linearised(self.d0[rows], self.dd_h[rows], self.dd_mu, self.rhs[rows])
+
 
 class Response(Protocol):
     """What the Gauss-Newton iterate needs of a model: responses and their derivatives in (h, μ)."""
@@ -57,6 +61,8 @@ class Response(Protocol):
     def evaluate(self, h: np.ndarray, mu: np.ndarray) -> tuple[Solved, np.ndarray]: ...
 
     def jacobian(self, solved: Solved, g: np.ndarray) -> np.ndarray: ...
+
+    def take(self, rows: np.ndarray) -> Response: ...
 
 
 class GaussNewton:
@@ -103,24 +109,28 @@ class GaussNewton:
         return step
 
     def line_search(self, step: np.ndarray) -> None:
-        """Step halving: χ² never rises, h and μ stay in bounds."""
-        improved = np.zeros(len(step), bool)
+        """Step halving: χ² never rises, h and μ stay in bounds. Each hypothesis takes the first of
+        its step, ½, ¼ … 1/32 of it that does not raise its χ² (else stays); the full steps are
+        tried at once, then all the halvings of those they did not improve, in one more batch."""
         x = np.stack([self.h, self.mu], axis=1)
-        for _ in range(6):
-            x1 = np.minimum(np.maximum(x + step[:, :2], self.LO), self.HI)
-            c1 = self.c + step[:, 2] + 1j * step[:, 3]
-            d1, g1 = self.lin.evaluate(x1[:, 0], x1[:, 1])
+        rows, improved = np.arange(len(step)), np.zeros(len(step), bool)
+        h, mu, c, chi, g = self.h.copy(), self.mu.copy(), self.c.copy(), self.chi.copy(), self.g.copy()
+        d = [a.copy() for a in self.d]
+        for scales in (np.ones(1), 0.5 ** np.arange(1, 6)):
+            r, k = np.repeat(rows, len(scales)), len(scales)
+            st = step[r] * np.tile(scales, len(rows))[:, None]
+            x1 = np.minimum(np.maximum(x[r] + st[:, :2], self.LO), self.HI)
+            c1 = self.c[r] + st[:, 2] + 1j * st[:, 3]
+            d1, g1 = self.lin.take(r).evaluate(x1[:, 0], x1[:, 1])
             chi1 = self._chi(c1, g1)
-            ok = chi1 <= self.chi + 1e-9
-            improved |= ok
-            if ok.all():
-                self.h, self.mu, self.c, self.chi, self.d, self.g = x1[:, 0], x1[:, 1], c1, chi1, d1, g1
+            ok = (chi1 <= self.chi[r] + 1e-9).reshape(len(rows), k)
+            hit = ok.any(axis=1)
+            at, won = rows[hit], (np.arange(len(rows)) * k + np.argmax(ok, axis=1))[hit]
+            h[at], mu[at], c[at], chi[at], g[at] = x1[won, 0], x1[won, 1], c1[won], chi1[won], g1[won]
+            for a, a1 in zip(d, d1):
+                a[at] = a1[won]
+            improved[at], rows = True, rows[~hit]
+            if not len(rows):
                 break
-            self.h, self.mu = np.where(ok, x1[:, 0], self.h), np.where(ok, x1[:, 1], self.mu)
-            self.c, self.chi = np.where(ok, c1, self.c), np.where(ok, chi1, self.chi)
-            self.d = tuple(np.where(ok.reshape((-1,) + (1,) * (a.ndim - 1)), a, b) for a, b in zip(d1, self.d))
-            self.g = np.where(ok[:, None], g1, self.g)
-            x = np.stack([self.h, self.mu], axis=1)
-            step[ok] = 0.0
-            step = step / 2
+        self.h, self.mu, self.c, self.chi, self.g, self.d = h, mu, c, chi, g, tuple(d)
         self.done |= ~improved

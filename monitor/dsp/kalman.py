@@ -86,9 +86,12 @@ class Resonator:
 
 def analytic_gain(a: np.ndarray, b: np.ndarray, omega: float) -> complex:
     """e^{iωk} part of z = p + i·q for x_k = a x_{k−1} + b cos(ωk)."""
-    z = np.exp(1j * omega)
-    x = np.linalg.solve(np.eye(2) * z - a, b * z)  # state per unit input e^{iωk}
-    return complex(x[0] + 1j * x[1]) / 2
+    z = complex(math.cos(omega), math.sin(omega))
+    (a00, a01), (a10, a11) = a.tolist()
+    b0, b1 = float(b[0]) * z, float(b[1]) * z
+    det = (z - a00) * (z - a11) - a01 * a10  # the state per unit input e^{iωk}: (zI − a)⁻¹ b z, 2×2
+    x0, x1 = ((z - a11) * b0 + a01 * b1) / det, (a10 * b0 + (z - a00) * b1) / det
+    return (x0 + 1j * x1) / 2
 
 
 @lru_cache(maxsize=64)

@@ -19,7 +19,6 @@ steadiness measures that tell start-up and run-down apart from steady running.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -44,35 +43,59 @@ class Segment:
 
 
 class Rolling:
-    """The last ``window_s`` seconds of segments (by their own sample times)."""
+    """The last ``window_s`` seconds of segments (by their own sample times), kept as arrays: a
+    segment's fields are written into preallocated rows, the window is the live range of rows."""
 
-    def __init__(self, window_s: float):
+    def __init__(self, window_s: float, capacity: int = 128):
         self.window_s = window_s
-        self._items: deque[Segment] = deque()
+        self._t, self._dt, self._n = np.empty(capacity), np.empty(capacity), np.empty(capacity, np.int64)
+        self._ph: np.ndarray | None = None  # (capacity, channels) once the first segment came
+        self._noise: np.ndarray | None = None
+        self._a = self._b = 0  # the live rows: [a, b)
 
     def update(self, seg: Segment) -> None:
-        self._items.append(seg)
-        while self._items and self._items[-1].t - self._items[0].t >= self.window_s - 1e-9:
-            self._items.popleft()
+        if self._ph is None or self._noise is None or self._ph.shape[1] != len(seg.phasor):
+            self._ph = np.empty((len(self._t), len(seg.phasor)), complex)
+            self._noise = np.empty((len(self._t), len(seg.phasor)))
+            self._a = self._b = 0
+        if self._b == len(self._t):
+            self._make_room()
+        b = self._b
+        self._t[b], self._dt[b], self._n[b], self._ph[b], self._noise[b] = seg.t, seg.dt, seg.n, seg.phasor, seg.noise2
+        self._b = b = b + 1
+        while self._a < b and self._t[b - 1] - self._t[self._a] >= self.window_s - 1e-9:
+            self._a += 1
+
+    def _make_room(self) -> None:
+        """Move the live rows to the front (twice the room when they fill more than half)."""
+        live, cap = self._b - self._a, len(self._t)
+        size = cap * 2 if live > cap // 2 else cap
+        for name in ("_t", "_dt", "_n", "_ph", "_noise"):
+            old = getattr(self, name)
+            new = np.empty((size,) + old.shape[1:], old.dtype)
+            new[:live] = old[self._a:self._b]
+            setattr(self, name, new)
+        self._a, self._b = 0, live
 
     def clear(self) -> None:
-        self._items.clear()
+        self._a = self._b = 0
 
     def __len__(self) -> int:
-        return len(self._items)
+        return self._b - self._a
 
     @property
     def span(self) -> float:
         """Seconds covered, first segment's start to last one's end (segments of equal length)."""
-        if not self._items:
+        if self._b == self._a:
             return 0.0
-        return self._items[-1].t - self._items[0].t + self._items[-1].dt
+        return float(self._t[self._b - 1] - self._t[self._a] + self._dt[self._b - 1])
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Times (k,), sample counts (k,), phasors (k, 6), noise energies (k, 6)."""
-        items = self._items
-        return (np.array([s.t for s in items]), np.array([s.n for s in items]),
-                np.array([s.phasor for s in items]), np.array([s.noise2 for s in items]))
+        """Times (k,), sample counts (k,), phasors (k, 6), noise energies (k, 6): copies."""
+        a, b = self._a, self._b
+        if self._ph is None or self._noise is None:
+            return np.empty(0), np.empty(0, np.int64), np.empty((0, 6), complex), np.empty((0, 6))
+        return self._t[a:b].copy(), self._n[a:b].copy(), self._ph[a:b].copy(), self._noise[a:b].copy()
 
 
 @dataclass

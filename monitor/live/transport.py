@@ -128,13 +128,18 @@ def endpoints(conf: zenoh.Config, key: str) -> str:
     return ", ".join(eps) or "none"
 
 
+SOCKET_FOLDER_PREFIX = "monitor-workers-"  # the private folder of a --workers router's socket, in the temp dir
+
+
 def open_session(conf: zenoh.Config) -> zenoh.Session:
     """``zenoh.open(conf)``; what Zenoh refuses becomes a one-line :class:`SessionError`."""
     try:
         return zenoh.open(conf)
     except zenoh.ZError as exc:
         msg = _clean(exc)
-        listen, connect = endpoints(conf, "listen/endpoints"), endpoints(conf, "connect/endpoints")
+        listen = ", ".join(e for e in endpoints(conf, "listen/endpoints").split(", ")
+                           if f"/{SOCKET_FOLDER_PREFIX}" not in e)  # the user's, not a --workers router's socket
+        connect = endpoints(conf, "connect/endpoints")
         if "Address already in use" in msg:
             raise SessionError(f"--listen {listen}: address already in use (another monitor running there?)") from None
         if "Unable to connect" in msg:

@@ -9,9 +9,10 @@ signals do not. Decoding every block of a fleet would cost as much as a worker's
 screen's blocks are handed over in full only while a view shows its signals
 (:meth:`~monitor.live.sinks.Sink.wants_every_block`: a screen page open, a Foxglove client
 subscribed), and otherwise one block a second (its last data time, a sketch of its signals). The Zenoh
-callbacks only queue (bounded: beyond ``max_queue`` a sample is dropped
-and counted in :attr:`ViewFeed.dropped`); one thread decodes and calls the sinks, so a slow view
-holds back no worker.
+callbacks only queue (bounded as a daemon's intake is, :class:`~monitor.live.ingest.ByteQueue`:
+beyond ``max_queue`` samples or ``max_bytes`` of payload, or a quarter of either on one key, a sample is
+dropped and counted in :attr:`ViewFeed.dropped`; a payload over the contract's size is queued as a
+marker and refused); one thread decodes and calls the sinks, so a slow view holds back no worker.
 """
 
 from __future__ import annotations
@@ -25,9 +26,10 @@ from collections.abc import Sequence
 
 import zenoh
 
-from ..io.codec import encoding_of, parse
+from ..io.codec import parse
 from ..io.feed import check_block
 from ..records import Alert, CentroidBlock, Features, Output
+from .ingest import ByteQueue, Item, item_of
 from .sinks import Sink, call_sinks
 
 __all__ = ["ViewFeed"]
@@ -41,10 +43,11 @@ SCREENS = 100_000  # screens whose last handed-over block is remembered
 class ViewFeed:
     """Subscribes on ``session`` and hands ``sinks`` what the fleet publishes under ``prefix``."""
 
-    def __init__(self, session: zenoh.Session, prefix: str, sinks: Sequence[Sink], max_queue: int = 20000):
+    def __init__(self, session: zenoh.Session, prefix: str, sinks: Sequence[Sink], max_queue: int = 20000,
+                 max_bytes: float = 64 << 20):
         self.sinks = list(sinks)
         self.dropped = self.refused = self.sink_errors = 0
-        self._queue: queue.Queue[tuple[str, bytes, str] | None] = queue.Queue(max_queue)
+        self._queue = ByteQueue(max_queue, max_bytes)
         self._last: dict[str, float] = {}  # screen: arrival (monotonic s) of the last block handed over
         self._thread = threading.Thread(target=self._run, name="monitor-views", daemon=True)
         self._thread.start()
@@ -55,7 +58,7 @@ class ViewFeed:
         if k.endswith("/centroid") and not self._due(k.rsplit("/", 2)[-2]):
             return
         try:
-            self._queue.put_nowait((k, sample.payload.to_bytes(), str(sample.encoding)))
+            self._queue.put_nowait(item_of(sample, k))
         except queue.Full:
             self.dropped += 1
 
@@ -71,18 +74,19 @@ class ViewFeed:
         return True
 
     def _run(self) -> None:
-        while (item := self._queue.get()) is not None:
+        while (item := self._queue.get())[0]:  # an empty key: the end (a sample's key is never empty)
             try:
-                self._hand(*item)
+                self._hand(item)
             except Exception as exc:  # noqa: BLE001 - a bad message costs itself, never the views
                 self.refused += 1
                 if self.refused % 100 == 1:
                     log.warning("views: %s refused (%s; logged every 100th)", item[0][:80], exc)
 
-    def _hand(self, k: str, payload: bytes, encoding: str) -> None:
+    def _hand(self, item: Item) -> None:
+        k, payload, _, encoding = item
         sid, leaf = k.rsplit("/", 2)[-2:]
         if leaf == "centroid":
-            block = parse(leaf, payload, encoding_of(encoding))
+            block = parse(leaf, payload, encoding)
             check_block(block, sid)  # as a worker does: a block naming another screen is refused
             if isinstance(block, CentroidBlock):
                 self.sink_errors += call_sinks(self.sinks, "on_block", k, block, payload, failed=self.sink_errors)
@@ -97,6 +101,6 @@ class ViewFeed:
         """Stop listening, hand over what is queued, close the views."""
         for sub in self._subs:
             sub.undeclare()
-        self._queue.put(None)
+        self._queue.put(("", b"", 0.0, ""))  # the end (no key is empty)
         self._thread.join(timeout=5.0)
         call_sinks(self.sinks, "close")

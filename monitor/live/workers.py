@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import logging
 import multiprocessing as mp
+import shutil
 import signal
 import tempfile
 import threading
@@ -32,10 +33,11 @@ from typing import Any
 import zenoh
 
 from .sinks import Sink
-from .transport import endpoints, open_session
+from .transport import SOCKET_FOLDER_PREFIX, endpoints, open_session
 from .view_feed import ViewFeed
 
-__all__ = ["serve_workers", "WorkerTarget", "READY_TIMEOUT_S", "STOP_TIMEOUT_S"]
+__all__ = ["serve_workers", "remove_socket_folder", "WorkerTarget", "READY_TIMEOUT_S", "STOP_TIMEOUT_S",
+           "SOCKET_FOLDER_PREFIX"]
 
 READY_TIMEOUT_S = 60.0  # a worker that has not started monitoring by then is reported
 STOP_TIMEOUT_S = 10.0  # a worker still running this long after SIGTERM is killed
@@ -123,12 +125,20 @@ class _Pool:
                 p.join()
 
 
+def remove_socket_folder(endpoint: str) -> None:
+    """Remove the router socket's private folder (``unixsock-stream/<folder>/router.sock``): what a
+    worker does when its parent was killed (kill -9) and could not."""
+    folder = Path(endpoint.split("/", 1)[1]).parent
+    if folder.name.startswith(SOCKET_FOLDER_PREFIX):
+        shutil.rmtree(folder, ignore_errors=True)  # every worker tries; the first one removes it
+
+
 def serve_workers(conf: zenoh.Config, n: int, target: WorkerTarget, args: tuple[Any, ...],
                   stop: threading.Event, duration_s: float | None = None, prefix: str = "screens",
                   views: Sequence[Sink] = ()) -> None:
     """Run ``n`` workers (``target``) behind a router of ``conf`` until ``stop`` or ``duration_s``, the
     ``views`` fed over Zenoh (:class:`~monitor.live.view_feed.ViewFeed`, ``prefix``)."""
-    with tempfile.TemporaryDirectory(prefix="monitor-workers-") as folder:
+    with tempfile.TemporaryDirectory(prefix=SOCKET_FOLDER_PREFIX) as folder:
         Path(folder).chmod(0o700)  # only this user reaches the workers' socket
         endpoint = f"unixsock-stream/{folder}/router.sock"
         public = endpoints(conf, "listen/endpoints")
