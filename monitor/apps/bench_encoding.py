@@ -2,21 +2,27 @@
 
 - decoding one block into numpy (the codec's own parse, validation included);
 - replay as a user runs it: ``python -m replay FILE --quiet`` as a subprocess (start-up, imports,
-  reading, decoding, the pipeline), on the same simulated data written in each encoding; wall and
-  CPU time, best of ``repeats`` runs taken in turn;
+  reading, decoding, the pipeline), on the same simulated data written in each encoding, the two
+  encodings' runs taken in turn;
 - replay against its floor, in this process: wall time of reading the file and decoding every block
   into numpy on one core (:func:`read_and_decode`, what any consumer of the recording must spend)
   beside wall time of the whole replay of the same file, in one process and in one job per core
-  (``replay(jobs=...)``), best of ``repeats`` each, in turn.
+  (``replay(jobs=...)``), the three taken in turn.
+
+This machine's speed drifts from one second to the next (it is shared), so each comparison is made
+pair by pair: every round times the things compared back to back, a round's ratio is taken, and the
+median over ``repeats`` rounds is printed (the times printed are medians too).
 """
 
 from __future__ import annotations
 
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,9 +45,11 @@ class EncodingReport:
     decode: dict[str, tuple[int, float]]  # encoding: (payload bytes, s per decode)
     screens: int
     seconds: float
-    replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes)
-    floor: dict[str, tuple[float, float, float, int]]  # encoding: (read-and-decode, replay, replay in jobs: wall s; blocks)
+    replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes); "ratio": json ÷ protobuf
+    floor: dict[str, tuple[float, float, float, int]]  # encoding: (read-and-decode wall s, replay and replay in
+    # jobs ÷ it, blocks)
     jobs: int = 1
+    repeats: int = 1  # rounds; the figures are their medians
 
 
 def decode_costs(model: ScreenModel, n: int = 100, repeats: int = 2000) -> dict[str, tuple[int, float]]:
@@ -70,22 +78,33 @@ def read_and_decode(path: Path) -> int:
 
 
 def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> dict[str, tuple[float, float, float, int]]:
-    """Per encoding's file, best wall s of: :func:`read_and_decode`, replay, replay in ``jobs`` jobs; blocks."""
+    """Per encoding's file, medians over ``repeats`` rounds of: :func:`read_and_decode` (wall s), replay's
+    and replay in ``jobs`` jobs' ratios to it (each round's own floor); and the blocks."""
     blocks = {enc: read_and_decode(path) for enc, path in paths.items()}  # also warms the files' pages
-    best: dict[str, list[float]] = {enc: [float("inf")] * 3 for enc in paths}
+    rounds: dict[str, list[tuple[float, float, float]]] = {enc: [] for enc in paths}
     for _ in range(repeats):
         for enc, path in paths.items():
-            for i, run in enumerate((lambda: read_and_decode(path), lambda: replay([path]),
-                                     lambda: replay([path], jobs=jobs))):
-                t = time.perf_counter()
-                run()
-                best[enc][i] = min(best[enc][i], time.perf_counter() - t)
-    return {enc: (floor, one, many, blocks[enc]) for enc, (floor, one, many) in best.items()}
+            floor, one, many = (_wall(run) for run in (lambda: read_and_decode(path), lambda: replay([path]),
+                                                        lambda: replay([path], jobs=jobs)))
+            rounds[enc].append((floor, one / floor, many / floor))
+    out = {}
+    for enc, got in rounds.items():
+        floor, one, many = (statistics.median(col) for col in zip(*got))
+        out[enc] = (floor, one, many, blocks[enc])
+    return out
+
+
+def _wall(run: Callable[[], object]) -> float:
+    t = time.perf_counter()
+    run()
+    return time.perf_counter() - t
 
 
 def replay_processes(paths: dict[str, Path], repeats: int) -> dict[str, tuple[float, float, int]]:
-    """(best wall s, its CPU s, file bytes) of ``python -m replay PATH --quiet`` for each encoding's file."""
-    best: dict[str, tuple[float, float, int]] = {}
+    """(median wall s, median CPU s, file bytes) of ``python -m replay PATH --quiet`` for each encoding's
+    file, the encodings' runs in turn ``repeats`` times; and under ``"ratio"`` the median of each round's
+    json ÷ protobuf wall and CPU times (0 for the bytes)."""
+    runs: dict[str, list[tuple[float, float]]] = {enc: [] for enc in paths}
     for _ in range(repeats):
         for enc, path in paths.items():
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -94,13 +113,15 @@ def replay_processes(paths: dict[str, Path], repeats: int) -> dict[str, tuple[fl
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             wall = time.perf_counter() - t
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            used = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
-            if enc not in best or wall < best[enc][0]:
-                best[enc] = (wall, used, path.stat().st_size)
-    return best
+            runs[enc].append((wall, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime))
+    out = {enc: (statistics.median(w for w, _ in got), statistics.median(c for _, c in got), paths[enc].stat().st_size)
+           for enc, got in runs.items()}
+    pairs = list(zip(runs["json"], runs["protobuf"]))
+    out["ratio"] = (statistics.median(j[0] / b[0] for j, b in pairs), statistics.median(j[1] / b[1] for j, b in pairs), 0)
+    return out
 
 
-def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: int = 2) -> EncodingReport:
+def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: int = 5) -> EncodingReport:
     """Both figures; the replayed data: ``screens`` simulated screens of ``seconds`` each."""
     scenarios = [Scenario(screen_id=f"e{i}", duration_s=seconds, seed=i, t0=1765000000.0, fault_group="B",
                           fault_health=0.65, onset_s=seconds / 2) for i in range(screens)]
@@ -111,23 +132,22 @@ def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: i
         replayed = replay_processes(paths, repeats)
         jobs = cores()
         floor = replay_floor(paths, repeats, jobs)
-    return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor, jobs)
+    return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor, jobs, repeats)
 
 
 def format_encodings(r: EncodingReport) -> list[str]:
     lines = [f"\nencodings: one {r.block}-sample CentroidBlock decoded into numpy (validation included)"]
     lines += [f"  {enc:9} {size:6d} bytes  {1e6 * s:6.1f} us" for enc, (size, s) in r.decode.items()]
     lines.append(f"replay, whole process (python -m replay FILE), {r.screens} screens x {r.seconds:g} s, "
-                 "the same data in each encoding")
+                 f"the same data in each encoding; medians of {r.repeats} rounds")
     lines += [f"  {enc:9} {wall:6.2f} s wall  {used:6.2f} s CPU  {size / 1e6:6.2f} MB file"
-              for enc, (wall, used, size) in r.replay.items()]
-    (jw, jc, _), (pw, pc, _) = r.replay["json"], r.replay["protobuf"]
-    lines.append(f"  protobuf vs json: {jw / pw:.2f}x faster by wall time, {jc / pc:.2f}x by CPU")
+              for enc, (wall, used, size) in r.replay.items() if enc != "ratio"]
+    wall, cpu, _ = r.replay["ratio"]
+    lines.append(f"  protobuf vs json: {wall:.2f}x faster by wall time, {cpu:.2f}x by CPU (each round's ratio)")
     lines.append("replay against its floor (reading the file and decoding every block into numpy on one core), "
-                 f"wall, in process; replay in one process and in {r.jobs} jobs")
-    lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:5.2f} s  replay {one:5.2f} s = {one / floor:4.2f}x  "
-              f"{r.jobs} jobs {many:5.2f} s = {many / floor:4.2f}x the floor"
-              for enc, (floor, one, many, blocks) in r.floor.items()]
-    (jf, _, jm, _), (pf, _, pm, _) = r.floor["json"], r.floor["protobuf"]
-    lines.append(f"  in process, {r.jobs} jobs: protobuf vs json {jm / pm:.2f}x faster; the floors: {jf / pf:.2f}x")
+                 f"wall, in process; replay in one process and in {r.jobs} jobs; each round's ratio to its own "
+                 f"floor, medians of {r.repeats} rounds")
+    lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:5.2f} s  replay {one:4.2f}x  {r.jobs} jobs {many:4.2f}x "
+              "the floor" for enc, (floor, one, many, blocks) in r.floor.items()]
+    lines.append(f"  the floors: protobuf's {r.floor['json'][0] / r.floor['protobuf'][0]:.2f}x faster than json's")
     return lines

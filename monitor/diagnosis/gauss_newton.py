@@ -22,6 +22,7 @@ Solved = tuple[np.ndarray, ...]  # what a response keeps of one evaluation (arra
 
 H_MIN = 0.05  # lowest health fitted
 MU_RANGE = (0.5, 1.6)  # material-mass factors fitted
+HALVINGS = 0.5 ** np.arange(1, 6)  # the line search's fractions of a step that did not improve χ²
 
 
 def chi2_best_scale(z: np.ndarray, w: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,24 +114,34 @@ class GaussNewton:
         its step, ½, ¼ … 1/32 of it that does not raise its χ² (else stays); the full steps are
         tried at once, then all the halvings of those they did not improve, in one more batch."""
         x = np.stack([self.h, self.mu], axis=1)
-        rows, improved = np.arange(len(step)), np.zeros(len(step), bool)
-        h, mu, c, chi, g = self.h.copy(), self.mu.copy(), self.c.copy(), self.chi.copy(), self.g.copy()
+        x1, c1, d1, g1, chi1 = self._trial(self.lin, x, self.c, step)
+        ok = chi1 <= self.chi + 1e-9
+        if ok.all():  # the common case: every full step improves
+            self.h, self.mu, self.c, self.chi, self.d, self.g = x1[:, 0], x1[:, 1], c1, chi1, d1, g1
+            return
+        rows = np.flatnonzero(~ok)  # the full step did not improve these: their halvings, at once
+        r = np.repeat(rows, len(HALVINGS))
+        x2, c2, d2, g2, chi2 = self._trial(self.lin.take(r), x[r], self.c[r],
+                                           (step[rows][:, None, :] * HALVINGS[:, None]).reshape(-1, 4))
+        ok2 = (chi2 <= self.chi[r] + 1e-9).reshape(len(rows), len(HALVINGS))
+        hit = ok2.any(axis=1)
+        won = (np.arange(len(rows)) * len(HALVINGS) + np.argmax(ok2, axis=1))[hit]
+        at = rows[hit]
+        pick = np.flatnonzero(ok)
+        h, mu = np.where(ok, x1[:, 0], self.h), np.where(ok, x1[:, 1], self.mu)
+        c, chi = np.where(ok, c1, self.c), np.where(ok, chi1, self.chi)
+        g = np.where(ok[:, None], g1, self.g)
         d = [a.copy() for a in self.d]
-        for scales in (np.ones(1), 0.5 ** np.arange(1, 6)):
-            r, k = np.repeat(rows, len(scales)), len(scales)
-            st = step[r] * np.tile(scales, len(rows))[:, None]
-            x1 = np.minimum(np.maximum(x[r] + st[:, :2], self.LO), self.HI)
-            c1 = self.c[r] + st[:, 2] + 1j * st[:, 3]
-            d1, g1 = self.lin.take(r).evaluate(x1[:, 0], x1[:, 1])
-            chi1 = self._chi(c1, g1)
-            ok = (chi1 <= self.chi[r] + 1e-9).reshape(len(rows), k)
-            hit = ok.any(axis=1)
-            at, won = rows[hit], (np.arange(len(rows)) * k + np.argmax(ok, axis=1))[hit]
-            h[at], mu[at], c[at], chi[at], g[at] = x1[won, 0], x1[won, 1], c1[won], chi1[won], g1[won]
-            for a, a1 in zip(d, d1):
-                a[at] = a1[won]
-            improved[at], rows = True, rows[~hit]
-            if not len(rows):
-                break
+        for a, a1, a2 in zip(d, d1, d2):
+            a[pick], a[at] = a1[pick], a2[won]
+        h[at], mu[at], c[at], chi[at], g[at] = x2[won, 0], x2[won, 1], c2[won], chi2[won], g2[won]
         self.h, self.mu, self.c, self.chi, self.g, self.d = h, mu, c, chi, g, tuple(d)
-        self.done |= ~improved
+        self.done[rows[~hit]] = True  # no step lowers χ²
+
+    def _trial(self, lin: Response, x: np.ndarray, c: np.ndarray, step: np.ndarray) -> tuple[
+            np.ndarray, np.ndarray, Solved, np.ndarray, np.ndarray]:
+        """(h, μ), c, the solved response, G and χ² after ``step`` from ``x``, ``c`` (h, μ kept in bounds)."""
+        x1 = np.minimum(np.maximum(x + step[:, :2], self.LO), self.HI)
+        c1 = c + step[:, 2] + 1j * step[:, 3]
+        d1, g1 = lin.evaluate(x1[:, 0], x1[:, 1])
+        return x1, c1, d1, g1, self._chi(c1, g1)

@@ -91,11 +91,15 @@ class Rolling:
         return float(self._t[self._b - 1] - self._t[self._a] + self._dt[self._b - 1])
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Times (k,), sample counts (k,), phasors (k, 6), noise energies (k, 6): copies."""
+        """Times (k,), sample counts (k,), phasors (k, 6), noise energies (k, 6): read-only views, valid
+        until the next :meth:`update` (copy to keep them)."""
         a, b = self._a, self._b
         if self._ph is None or self._noise is None:
             return np.empty(0), np.empty(0, np.int64), np.empty((0, 6), complex), np.empty((0, 6))
-        return self._t[a:b].copy(), self._n[a:b].copy(), self._ph[a:b].copy(), self._noise[a:b].copy()
+        views = self._t[a:b], self._n[a:b], self._ph[a:b], self._noise[a:b]
+        for v in views:
+            v.flags.writeable = False
+        return views
 
 
 @dataclass
@@ -123,14 +127,18 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
         sw = wts.sum()
         tm, pm = wts @ t / sw, wts @ phase / sw
         dt, dp = t - tm, phase - pm
-        slope = float((wts * dt) @ dp / max((wts * dt) @ dt, 1e-30))  # rad/s
-        rest = dp - slope * dt  # the phase less its straight line
-        # a wandering speed bends the phase: what a slow chirp does not explain is not steady running
-        if len(t) > 2:
-            sq = np.sqrt(wts)
-            v = np.stack([dt * dt, dt, np.ones_like(dt)], axis=1)
-            coef = np.linalg.lstsq(v * sq[:, None], rest * sq, rcond=None)[0]
-            rest = rest - v @ coef
+        wdt = wts * dt
+        sdd = max(float(wdt @ dt), 1e-30)
+        slope = float(wdt @ dp) / sdd  # rad/s
+        rest = dp - slope * dt  # the phase less its straight line (weighted: orthogonal to 1 and dt)
+        # a wandering speed bends the phase: what a slow chirp does not explain is not steady running.
+        # The weighted least-squares quadratic, by its one new direction: dt² less its own straight line
+        q = dt * dt
+        q = q - (wts @ q) / sw - (wdt @ q) / sdd * dt
+        wq = wts * q
+        qq = float(wq @ q)
+        if qq > 1e-12 * float(wts @ (dt * dt) ** 2):  # not when the window has fewer than 3 weighed times
+            rest = rest - (float(wq @ rest) / qq) * q
         phase_rms = float(np.sqrt(wts @ rest**2 / sw))
         # every segment referred to the window's end through the main channel's own phase, so a
         # wandering speed smears no amplitude and no phase between channels
