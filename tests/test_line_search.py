@@ -28,8 +28,8 @@ def _commissioned(est: ModelEstimator, omega: float, rng: np.random.Generator):
     for _ in range(20):
         mu, om = rng.uniform(0.85, 1.15), omega * rng.uniform(0.98, 1.02)
         v = np.full(6, 1e-16)
-        windows.append(Window(screen.harmonic({}, mu, om) + np.sqrt(v / 2) * (rng.normal(size=6) + 1j * rng.normal(size=6)),
-                              v, om))
+        noise = np.sqrt(v / 2) * (rng.normal(size=6) + 1j * rng.normal(size=6))
+        windows.append(Window(screen.harmonic({}, mu, om) + noise, v, om))
     return calibrate(est, windows)[0]
 
 
