@@ -7,6 +7,7 @@ real dashboard, read back over HTTP.
 from __future__ import annotations
 
 import json
+import threading
 import time
 import urllib.request
 
@@ -15,7 +16,7 @@ import pytest
 import zenoh
 
 from monitor.constants import AlertKind, Level
-from monitor.io.contract import encode_block
+from monitor.io.contract import MAX_PAYLOAD_BYTES, encode_block
 from monitor.live.dashboard import start_dashboard
 from monitor.live.transport import free_port, loopback, zenoh_config
 from monitor.live.view_feed import ViewFeed
@@ -89,3 +90,68 @@ def test_a_flood_of_large_messages_is_bounded_in_bytes_and_later_messages_still_
         assert wait_until(lambda: feed._queue.qsize() == 0, 30)
         feed.close()
     assert slow.seen >= 2 and feed.dropped >= 150  # a quarter of 4 MB on one key: two large ones at a time
+
+
+class _Kept(_Slow):
+    """A slow view that keeps what it was handed and whether it was closed."""
+
+    def __init__(self):
+        super().__init__()
+        self.blocks, self.closed = 0, 0
+
+    def on_block(self, topic, block, payload):
+        self.blocks += 1
+
+    def close(self):
+        self.closed += 1
+
+
+def test_a_payload_over_the_contract_s_size_is_refused_on_every_leaf_and_never_reaches_a_view(caplog):
+    port = free_port()
+    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
+            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+        kept = _Kept()
+        feed = ViewFeed(router, "screens", [kept])
+        time.sleep(1.0)
+        huge = b"x" * (MAX_PAYLOAD_BYTES + 1)
+        for leaf in ("centroid", "features", "alerts"):
+            other.put(f"screens/big/{leaf}", huge)
+        other.put("screens/ok/features", json.dumps(_features("ok")))
+        assert wait_until(lambda: feed.refused + kept.seen >= 4, 20)
+        feed.close()
+    assert feed.refused == 3 and kept.seen == 1 and kept.blocks == 0 and feed.dropped == 0
+    assert feed._queue.bytes == 0  # the markers held no payload
+    assert f"a payload of {MAX_PAYLOAD_BYTES + 1} bytes (over 4 MB), never decoded" in caplog.text  # said so, once
+
+
+class _Held(_Kept):
+    """A view held on its first message until ``release`` is set (a stalled client)."""
+
+    def __init__(self):
+        super().__init__()
+        self.holding, self.release = threading.Event(), threading.Event()
+
+    def on_outputs(self, outputs):
+        self.holding.set()
+        self.release.wait(30)
+        self.seen += len(outputs)
+
+
+def test_closing_with_a_full_queue_hands_over_every_queued_message_then_closes_the_views():
+    port = free_port()
+    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
+            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+        held = _Held()
+        feed = ViewFeed(router, "screens", [held], max_queue=8)
+        time.sleep(1.0)
+        sent = 60
+        for i in range(sent):
+            other.put(f"screens/s{i % 12}/features", json.dumps(_features(f"s{i % 12}")))
+            if i == 0:
+                assert held.holding.wait(10)  # the first is with the view: the queue fills with the next 8
+        assert wait_until(lambda: feed.dropped + feed._queue.qsize() == sent - 1, 20)
+        assert feed._queue.qsize() == 8  # full: the end must wait for room
+        threading.Timer(0.5, held.release.set).start()  # the view moves on while close() waits
+        feed.close()
+    assert not feed._thread.is_alive() and held.closed == 1
+    assert held.seen == 9 and held.seen + feed.dropped == sent and feed.refused == 0

@@ -29,7 +29,7 @@ import zenoh
 from ..io.codec import parse
 from ..io.feed import check_block
 from ..records import Alert, CentroidBlock, Features, Output
-from .ingest import ByteQueue, Item, item_of
+from .ingest import ByteQueue, Item, Oversized, item_of
 from .sinks import Sink, call_sinks
 
 __all__ = ["ViewFeed"]
@@ -38,6 +38,7 @@ log = logging.getLogger("monitor.views")
 LEAVES = ("centroid", "features", "alerts")
 EVERY_S = 1.0  # a screen no view shows: one block per this long (arrival time)
 SCREENS = 100_000  # screens whose last handed-over block is remembered
+END: Item = ("", b"", 0.0, "")  # what close() queues last (a sample's key is never empty)
 
 
 class ViewFeed:
@@ -74,7 +75,7 @@ class ViewFeed:
         return True
 
     def _run(self) -> None:
-        while (item := self._queue.get())[0]:  # an empty key: the end (a sample's key is never empty)
+        while (item := self._queue.get()) is not END:
             try:
                 self._hand(item)
             except Exception as exc:  # noqa: BLE001 - a bad message costs itself, never the views
@@ -84,6 +85,8 @@ class ViewFeed:
 
     def _hand(self, item: Item) -> None:
         k, payload, _, encoding = item
+        if isinstance(payload, Oversized):
+            raise ValueError(f"{payload!r}, never decoded")
         sid, leaf = k.rsplit("/", 2)[-2:]
         if leaf == "centroid":
             block = parse(leaf, payload, encoding)
@@ -101,6 +104,9 @@ class ViewFeed:
         """Stop listening, hand over what is queued, close the views."""
         for sub in self._subs:
             sub.undeclare()
-        self._queue.put(("", b"", 0.0, ""))  # the end (no key is empty)
+        # the end takes an item's room only, never the bytes' or a key's share: it waits for the thread to
+        # take one item when the queue is full, and is never refused (ByteQueue.put would be, were its
+        # byte count past the bound: callbacks on two threads can both pass its check)
+        queue.Queue.put(self._queue, END)
         self._thread.join(timeout=5.0)
         call_sinks(self.sinks, "close")
