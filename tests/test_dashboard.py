@@ -136,7 +136,8 @@ def test_replay_serves_the_recording(browser, tmp_path):  # noqa: F811
     assert "s2: FAULTY group C" in out
 
 
-@pytest.mark.parametrize("value", ["8080", "127.0.0.1:0", "127.0.0.1:99999", "example.com:80", "127.0.0.1:x"])
+@pytest.mark.parametrize("value", ["8080", "127.0.0.1:0", "127.0.0.1:99999", "example.com:80", "127.0.0.1:x",
+                                   "127.0.0.1:²", "::1:8080"])
 def test_bad_http_address_is_one_line(value):
     r = _run("-m", "monitor", "run", "--http", value, "--no-record", "--duration", "1")
     assert r.returncode == 2

@@ -156,7 +156,7 @@ def _host_port(text: str, default_host: str | None, ip_only: bool = False) -> tu
     """(host, port) of HOST:PORT, or None; ``ip_only``: the host an IP address or ``localhost``."""
     host, _, port = text.rpartition(":")
     host = host or default_host or ""
-    if not (_HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536):
+    if not (_HOST.fullmatch(host) and port.isascii() and port.isdigit() and 0 < int(port) < 65536):
         return None
     host = host.strip("[]")
     if ip_only and host != "localhost":
