@@ -100,4 +100,3 @@ def worker_main(k: int, n: int, endpoint: str, ready: Any, args: argparse.Namesp
         print(line, flush=True)
     if os.getppid() != parent:  # the parent died without stopping us: its socket's folder is left to us
         remove_socket_folder(endpoint)
-

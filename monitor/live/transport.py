@@ -138,7 +138,7 @@ def open_session(conf: zenoh.Config) -> zenoh.Session:
     except zenoh.ZError as exc:
         msg = _clean(exc)
         listen = ", ".join(e for e in endpoints(conf, "listen/endpoints").split(", ")
-                           if f"/{SOCKET_FOLDER_PREFIX}" not in e)  # the user's, not a --workers router's socket
+                           if f"/{SOCKET_FOLDER_PREFIX}" not in e) or "none"  # the user's, not the workers' socket
         connect = endpoints(conf, "connect/endpoints")
         if "Address already in use" in msg:
             raise SessionError(f"--listen {listen}: address already in use (another monitor running there?)") from None
