@@ -47,7 +47,7 @@ class EncodingReport:
     seconds: float
     replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes); "ratio": json ÷ protobuf
     floor: dict[str, tuple[float, float, float, int]]  # encoding: (read-and-decode wall s, replay and replay in
-    # jobs ÷ it, blocks)
+    # jobs ÷ it, blocks); "ratio": json ÷ protobuf floor
     jobs: int = 1
     repeats: int = 1  # rounds; the figures are their medians
 
@@ -79,7 +79,8 @@ def read_and_decode(path: Path) -> int:
 
 def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> dict[str, tuple[float, float, float, int]]:
     """Per encoding's file, medians over ``repeats`` rounds of: :func:`read_and_decode` (wall s), replay's
-    and replay in ``jobs`` jobs' ratios to it (each round's own floor); and the blocks."""
+    and replay in ``jobs`` jobs' ratios to it (each round's own floor); and the blocks. Under ``"ratio"``
+    the median of each round's json ÷ protobuf floor (0 for the rest)."""
     blocks = {enc: read_and_decode(path) for enc, path in paths.items()}  # also warms the files' pages
     rounds: dict[str, list[tuple[float, float, float]]] = {enc: [] for enc in paths}
     for _ in range(repeats):
@@ -91,6 +92,7 @@ def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> dict[str, t
     for enc, got in rounds.items():
         floor, one, many = (statistics.median(col) for col in zip(*got))
         out[enc] = (floor, one, many, blocks[enc])
+    out["ratio"] = (statistics.median(j[0] / b[0] for j, b in zip(rounds["json"], rounds["protobuf"])), 0.0, 0.0, 0)
     return out
 
 
@@ -136,6 +138,17 @@ def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: i
 
 
 def format_encodings(r: EncodingReport) -> list[str]:
+    """The report's lines; the ratios are the medians of each round's (``"ratio"``), not ratios of medians.
+
+    >>> replayed = {"json": (1.9, 2.7, 36_000_000), "protobuf": (1.7, 2.4, 28_000_000), "ratio": (1.1, 1.2, 0)}
+    >>> floor = {"json": (0.6, 2.5, 1.7, 12000), "protobuf": (0.4, 3.2, 2.0, 12000), "ratio": (1.4, 0, 0, 0)}
+    >>> r = EncodingReport(100, {"json": (8000, 36e-6), "protobuf": (2400, 26e-6)}, 2, 600.0, replayed, floor, 2, 5)
+    >>> for line in format_encodings(r)[-3:]:
+    ...     print(line)
+      json       12000 blocks  floor  0.60 s  replay 2.50x  2 jobs 1.70x the floor
+      protobuf   12000 blocks  floor  0.40 s  replay 3.20x  2 jobs 2.00x the floor
+      the floors: protobuf's 1.40x faster than json's (each round's ratio)
+    """
     lines = [f"\nencodings: one {r.block}-sample CentroidBlock decoded into numpy (validation included)"]
     lines += [f"  {enc:9} {size:6d} bytes  {1e6 * s:6.1f} us" for enc, (size, s) in r.decode.items()]
     lines.append(f"replay, whole process (python -m replay FILE), {r.screens} screens x {r.seconds:g} s, "
@@ -148,6 +161,6 @@ def format_encodings(r: EncodingReport) -> list[str]:
                  f"wall, in process; replay in one process and in {r.jobs} jobs; each round's ratio to its own "
                  f"floor, medians of {r.repeats} rounds")
     lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:5.2f} s  replay {one:4.2f}x  {r.jobs} jobs {many:4.2f}x "
-              "the floor" for enc, (floor, one, many, blocks) in r.floor.items()]
-    lines.append(f"  the floors: protobuf's {r.floor['json'][0] / r.floor['protobuf'][0]:.2f}x faster than json's")
+              "the floor" for enc, (floor, one, many, blocks) in r.floor.items() if enc != "ratio"]
+    lines.append(f"  the floors: protobuf's {r.floor['ratio'][0]:.2f}x faster than json's (each round's ratio)")
     return lines
