@@ -10,6 +10,7 @@ import json
 import threading
 import time
 import urllib.request
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -25,6 +26,15 @@ from monitor.records import Alert, CentroidBlock, Features
 from .zenoh_helpers import wait_until
 
 T0 = 1765000000.0
+
+
+@contextmanager
+def _router_and_client():
+    """A Zenoh router (where a ``--workers`` daemon's views live) and a client on loopback."""
+    port = free_port()
+    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
+            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+        yield router, other
 
 
 def _features(sid: str, **changes) -> dict:
@@ -43,10 +53,8 @@ def test_features_of_the_wrong_types_are_refused(bad):
 
 
 def test_a_malformed_message_on_zenoh_leaves_the_dashboard_of_a_workers_daemon_working():
-    port = free_port()
     dash = start_dashboard(("127.0.0.1", free_port()), None, True)
-    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
-            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+    with _router_and_client() as (router, other):
         feed = ViewFeed(router, "screens", [dash])
         time.sleep(1.0)
         other.put("screens/zzz/features", json.dumps(_features("zzz", health="bad")))
@@ -75,9 +83,7 @@ class _Slow:
 
 
 def test_a_flood_of_large_messages_is_bounded_in_bytes_and_later_messages_still_reach_the_views():
-    port = free_port()
-    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
-            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+    with _router_and_client() as (router, other):
         slow = _Slow()
         feed = ViewFeed(router, "screens", [slow], max_bytes=4 << 20)
         time.sleep(1.0)
@@ -107,9 +113,7 @@ class _Kept(_Slow):
 
 
 def test_a_payload_over_the_contract_s_size_is_refused_on_every_leaf_and_never_reaches_a_view(caplog):
-    port = free_port()
-    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
-            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+    with _router_and_client() as (router, other):
         kept = _Kept()
         feed = ViewFeed(router, "screens", [kept])
         time.sleep(1.0)
@@ -138,9 +142,7 @@ class _Held(_Kept):
 
 
 def test_closing_with_a_full_queue_hands_over_every_queued_message_then_closes_the_views():
-    port = free_port()
-    with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
-            zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
+    with _router_and_client() as (router, other):
         held = _Held()
         feed = ViewFeed(router, "screens", [held], max_queue=8)
         time.sleep(1.0)

@@ -48,6 +48,7 @@ class Rolling:
 
     def __init__(self, window_s: float, capacity: int = 128):
         self.window_s = window_s
+        capacity = max(capacity, 1)
         self._t, self._dt, self._n = np.empty(capacity), np.empty(capacity), np.empty(capacity, np.int64)
         self._ph: np.ndarray | None = None  # (capacity, channels) once the first segment came
         self._noise: np.ndarray | None = None

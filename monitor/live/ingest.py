@@ -162,19 +162,16 @@ class ByteQueue(queue.Queue[Item]):
         self.max_bytes, self.bytes = max_bytes, 0
         self._per_key: dict[str, list[int]] = {}  # key: [items, bytes] queued
 
-    def put(self, item: Item, block: bool = True, timeout: float | None = None) -> None:
-        n, size = self._per_key.get(item[0], (0, 0))
-        if self.bytes + len(item[1]) > self.max_bytes or 4 * (size + len(item[1])) > self.max_bytes or (
-                self.maxsize > 0 and 4 * n >= self.maxsize):
-            raise queue.Full
-        super().put(item, block, timeout)
-
     def backlog_s(self) -> float:
         """How long the oldest item has waited (0 when empty), s."""
         with self.mutex:
             return time.monotonic() - self.queue[0][2] if self.queue else 0.0
 
-    def _put(self, item: Item) -> None:  # under the queue's mutex
+    def _put(self, item: Item) -> None:  # under the queue's mutex: bounds checked and item counted at once
+        n, size = self._per_key.get(item[0], (0, 0))
+        if self.bytes + len(item[1]) > self.max_bytes or 4 * (size + len(item[1])) > self.max_bytes or (
+                self.maxsize > 0 and 4 * n >= self.maxsize):
+            raise queue.Full  # out of put(), which then counts no task
         self.bytes += len(item[1])
         held = self._per_key.setdefault(item[0], [0, 0])
         held[0] += 1

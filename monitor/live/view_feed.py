@@ -104,9 +104,6 @@ class ViewFeed:
         """Stop listening, hand over what is queued, close the views."""
         for sub in self._subs:
             sub.undeclare()
-        # the end takes an item's room only, never the bytes' or a key's share: it waits for the thread to
-        # take one item when the queue is full, and is never refused (ByteQueue.put would be, were its
-        # byte count past the bound: callbacks on two threads can both pass its check)
-        queue.Queue.put(self._queue, END)
+        self._queue.put(END)  # no bytes and a key of its own: it waits for room for one item, never refused
         self._thread.join(timeout=5.0)
         call_sinks(self.sinks, "close")
