@@ -108,9 +108,9 @@ def sample_array(rows: list[Any], units: str) -> np.ndarray:
         data = np.array(rows, dtype=float)
     except (TypeError, ValueError):
         raise InvalidBlock("bad_value", "arrays must hold numbers only") from None
-    if not np.all(np.isfinite(data)):
-        raise InvalidBlock("non_finite", "arrays must hold finite numbers")
-    if np.max(np.abs(data)) > MAX_ABS_SAMPLE:
+    if not np.max(np.abs(data)) <= MAX_ABS_SAMPLE:  # one pass on every block; NaN and ±inf fail it too
+        if not np.all(np.isfinite(data)):
+            raise InvalidBlock("non_finite", "arrays must hold finite numbers")
         raise InvalidBlock("bad_value", f"samples must be within ±{MAX_ABS_SAMPLE:g} ({units})")
     return data
 
