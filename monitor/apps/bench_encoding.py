@@ -45,9 +45,11 @@ class EncodingReport:
     decode: dict[str, tuple[int, float]]  # encoding: (payload bytes, s per decode)
     screens: int
     seconds: float
-    replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes); "ratio": json ÷ protobuf
+    replay: dict[str, tuple[float, float, int]]  # encoding: (wall s, CPU s, file bytes)
     floor: dict[str, tuple[float, float, float, int]]  # encoding: (read-and-decode wall s, replay and replay in
-    # jobs ÷ it, blocks); "ratio": json ÷ protobuf floor
+    # jobs ÷ it, blocks)
+    replay_ratio: tuple[float, float]  # json ÷ protobuf, wall and CPU (medians of each round's)
+    floor_ratio: float  # json ÷ protobuf floor (median of each round's)
     jobs: int = 1
     repeats: int = 1  # rounds; the figures are their medians
 
@@ -77,10 +79,11 @@ def read_and_decode(path: Path) -> int:
     return n
 
 
-def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> dict[str, tuple[float, float, float, int]]:
+def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> tuple[
+        dict[str, tuple[float, float, float, int]], float]:
     """Per encoding's file, medians over ``repeats`` rounds of: :func:`read_and_decode` (wall s), replay's
-    and replay in ``jobs`` jobs' ratios to it (each round's own floor); and the blocks. Under ``"ratio"``
-    the median of each round's json ÷ protobuf floor (0 for the rest)."""
+    and replay in ``jobs`` jobs' ratios to it (each round's own floor); and the blocks. With them the
+    median of each round's json ÷ protobuf floor."""
     blocks = {enc: read_and_decode(path) for enc, path in paths.items()}  # also warms the files' pages
     rounds: dict[str, list[tuple[float, float, float]]] = {enc: [] for enc in paths}
     for _ in range(repeats):
@@ -92,8 +95,7 @@ def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> dict[str, t
     for enc, got in rounds.items():
         floor, one, many = (statistics.median(col) for col in zip(*got))
         out[enc] = (floor, one, many, blocks[enc])
-    out["ratio"] = (statistics.median(j[0] / b[0] for j, b in zip(rounds["json"], rounds["protobuf"])), 0.0, 0.0, 0)
-    return out
+    return out, statistics.median(j[0] / b[0] for j, b in zip(rounds["json"], rounds["protobuf"]))
 
 
 def _wall(run: Callable[[], object]) -> float:
@@ -102,10 +104,11 @@ def _wall(run: Callable[[], object]) -> float:
     return time.perf_counter() - t
 
 
-def replay_processes(paths: dict[str, Path], repeats: int) -> dict[str, tuple[float, float, int]]:
+def replay_processes(paths: dict[str, Path], repeats: int) -> tuple[
+        dict[str, tuple[float, float, int]], tuple[float, float]]:
     """(median wall s, median CPU s, file bytes) of ``python -m replay PATH --quiet`` for each encoding's
-    file, the encodings' runs in turn ``repeats`` times; and under ``"ratio"`` the median of each round's
-    json ÷ protobuf wall and CPU times (0 for the bytes)."""
+    file, the encodings' runs in turn ``repeats`` times; with them the medians of each round's
+    json ÷ protobuf wall and CPU times."""
     runs: dict[str, list[tuple[float, float]]] = {enc: [] for enc in paths}
     for _ in range(repeats):
         for enc, path in paths.items():
@@ -119,8 +122,7 @@ def replay_processes(paths: dict[str, Path], repeats: int) -> dict[str, tuple[fl
     out = {enc: (statistics.median(w for w, _ in got), statistics.median(c for _, c in got), paths[enc].stat().st_size)
            for enc, got in runs.items()}
     pairs = list(zip(runs["json"], runs["protobuf"]))
-    out["ratio"] = (statistics.median(j[0] / b[0] for j, b in pairs), statistics.median(j[1] / b[1] for j, b in pairs), 0)
-    return out
+    return out, (statistics.median(j[0] / b[0] for j, b in pairs), statistics.median(j[1] / b[1] for j, b in pairs))
 
 
 def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: int = 5) -> EncodingReport:
@@ -131,18 +133,20 @@ def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: i
         paths = {enc: Path(tmp) / f"{enc}.mcap" for enc in ENCODINGS}
         for enc, path in paths.items():
             write_simulation(model, scenarios, path, encoding=enc)
-        replayed = replay_processes(paths, repeats)
+        replayed, replay_ratio = replay_processes(paths, repeats)
         jobs = cores()
-        floor = replay_floor(paths, repeats, jobs)
-    return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor, jobs, repeats)
+        floor, floor_ratio = replay_floor(paths, repeats, jobs)
+    return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor, replay_ratio, floor_ratio,
+                          jobs, repeats)
 
 
 def format_encodings(r: EncodingReport) -> list[str]:
-    """The report's lines; the ratios are the medians of each round's (``"ratio"``), not ratios of medians.
+    """The report's lines; the ratios are the medians of each round's, not ratios of medians.
 
-    >>> replayed = {"json": (1.9, 2.7, 36_000_000), "protobuf": (1.7, 2.4, 28_000_000), "ratio": (1.1, 1.2, 0)}
-    >>> floor = {"json": (0.6, 2.5, 1.7, 12000), "protobuf": (0.4, 3.2, 2.0, 12000), "ratio": (1.4, 0, 0, 0)}
-    >>> r = EncodingReport(100, {"json": (8000, 36e-6), "protobuf": (2400, 26e-6)}, 2, 600.0, replayed, floor, 2, 5)
+    >>> replayed = {"json": (1.9, 2.7, 36_000_000), "protobuf": (1.7, 2.4, 28_000_000)}
+    >>> floor = {"json": (0.6, 2.5, 1.7, 12000), "protobuf": (0.4, 3.2, 2.0, 12000)}
+    >>> decode = {"json": (8000, 36e-6), "protobuf": (2400, 26e-6)}
+    >>> r = EncodingReport(100, decode, 2, 600.0, replayed, floor, (1.1, 1.2), 1.4, 2, 5)
     >>> for line in format_encodings(r)[-3:]:
     ...     print(line)
       json       12000 blocks  floor  0.60 s  replay 2.50x  2 jobs 1.70x the floor
@@ -154,13 +158,13 @@ def format_encodings(r: EncodingReport) -> list[str]:
     lines.append(f"replay, whole process (python -m replay FILE), {r.screens} screens x {r.seconds:g} s, "
                  f"the same data in each encoding; medians of {r.repeats} rounds")
     lines += [f"  {enc:9} {wall:6.2f} s wall  {used:6.2f} s CPU  {size / 1e6:6.2f} MB file"
-              for enc, (wall, used, size) in r.replay.items() if enc != "ratio"]
-    wall, cpu, _ = r.replay["ratio"]
+              for enc, (wall, used, size) in r.replay.items()]
+    wall, cpu = r.replay_ratio
     lines.append(f"  protobuf vs json: {wall:.2f}x faster by wall time, {cpu:.2f}x by CPU (each round's ratio)")
     lines.append("replay against its floor (reading the file and decoding every block into numpy on one core), "
                  f"wall, in process; replay in one process and in {r.jobs} jobs; each round's ratio to its own "
                  f"floor, medians of {r.repeats} rounds")
     lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:5.2f} s  replay {one:4.2f}x  {r.jobs} jobs {many:4.2f}x "
-              "the floor" for enc, (floor, one, many, blocks) in r.floor.items() if enc != "ratio"]
-    lines.append(f"  the floors: protobuf's {r.floor['ratio'][0]:.2f}x faster than json's (each round's ratio)")
+              "the floor" for enc, (floor, one, many, blocks) in r.floor.items()]
+    lines.append(f"  the floors: protobuf's {r.floor_ratio:.2f}x faster than json's (each round's ratio)")
     return lines
