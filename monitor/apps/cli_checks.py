@@ -87,7 +87,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _counts(text: str, what: str = "screen counts", most: int = 5000) -> list[int]:
-    """``100,300,500``: screen counts for ``--live``, each 1..5000."""
+    """``100,300,500``: counts 1..``most`` separated by commas (``--live``'s screens, ``--workers``).
+
+    >>> _counts("1,2", "worker counts", 64)
+    [1, 2]
+    >>> _counts("0", "worker counts", 64)
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be worker counts 1..64 separated by commas, got '0'
+    """
     try:
         counts = [int(v) for v in text.split(",")]
     except ValueError:
