@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import logging
 import math
+from bisect import bisect_left
 from collections.abc import Callable, Sequence
+from itertools import accumulate
 
 import numpy as np
 
@@ -147,11 +149,11 @@ class ScreenPipeline:
         if self.demod.k == 0:
             self.t_ref = t0
         t_ref = t0 if self.t_ref is None else self.t_ref
-        ends_at = self.demod.k + np.cumsum([d.shape[1] for d in data])
+        ends_at = list(accumulate((d.shape[1] for d in data), initial=self.demod.k))[1:]  # per block: no numpy
         out: list[list[Output]] = [[] for _ in data]
         for end in self.demod.update(data[0] if len(data) == 1 else np.concatenate(data, axis=1)):
             if self.hops.update(end):
-                out[int(np.searchsorted(ends_at, end.k_end))] += self._hop(t_ref + end.t_end)
+                out[bisect_left(ends_at, end.k_end)] += self._hop(t_ref + end.t_end)
         return out
 
     def _fuse(self, block: AccelBlock, restart: bool, out: list[Output]) -> np.ndarray | None:
