@@ -29,7 +29,7 @@ from ..errors import RecordingError
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import MAX_SCREENS
 from ..pipeline.stage import BaselineStore
-from .replay import BLOCK_SCHEMAS, Progress, ReplayResult, collect, replay_share
+from .replay import BLOCK_SCHEMAS, Progress, ReplayResult, collect, replay, replay_share
 
 __all__ = ["replay_jobs", "plan", "Share"]
 
@@ -118,8 +118,7 @@ def replay_jobs(paths: Sequence[str | Path], config: MonitorConfig | None, progr
     if len(planned) > MAX_SCREENS:
         jobs = 1  # one pipeline refuses the screens beyond MAX_SCREENS, by first sight: so must this replay
     if jobs <= 1:
-        result, done = replay_share(paths, config, None, None, progress, baselines, batch)
-        return collect(result, [done])
+        return replay(paths, config, None, None, progress, baselines, batch)
     ctx: Any = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")  # fork: no re-import
     out = ctx.Queue()
     procs = [ctx.Process(target=_job, args=(k, Share(planned, k, jobs), (list(paths), config, baselines, batch),
