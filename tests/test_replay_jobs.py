@@ -11,8 +11,8 @@ import pytest
 
 from monitor.io.codec import encode
 from monitor.io.recorder import Recorder
-from monitor.io.replay import ReplayResult, replay
-from monitor.io.replay_jobs import plan
+from monitor.io.replay import ReplayResult, replay, replay_share
+from monitor.io.replay_jobs import Share, plan
 
 from .test_batching import RECORDINGS, T0, same, write_troubled
 
@@ -36,7 +36,11 @@ def assert_same_jobs(paths: list[Path], jobs: int) -> ReplayResult:
 
 def test_two_screens_on_two_jobs_are_one_replay():
     two = next(p for p in RECORDINGS if p.stem == "two-screens")
-    assert_same_jobs([two], 2)
+    many = assert_same_jobs([two], 2)
+    planned = plan([{sid: 1 for sid in many.screen_ids}], 2)
+    shares = [replay_share([two], None, None, None, None, None, 50, Share(planned, k, 2))[0] for k in (0, 1)]
+    assert [len(r.screen_ids) for r in shares] == [1, 1]  # each job replays a screen of its own, not both
+    assert sorted(r.screen_ids[0] for r in shares) == many.screen_ids
 
 
 def test_a_troubled_recording_and_a_file_cut_short_on_three_jobs(tmp_path):
