@@ -61,7 +61,7 @@ def main(screens: int = 10, seconds: float = 20.0) -> None:
     size = sum(len(p) for _, p in blocks) / len(blocks)
     print(f"{len(blocks)} JSON blocks ({screens} screens x {seconds:g} s, {size / 1e3:.1f} kB each)")
     for name, c in best.items():
-        share = "" if c is base else f", recorder {100 * (c - base) / c:.0f} % of it"
+        share = "" if name == "no recording" else f", recorder {100 * (c - base) / c:.0f} % of it"
         print(f"  {name:32} {1e6 * c:6.0f} us CPU per block{share}")
 
 
