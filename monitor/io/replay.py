@@ -187,9 +187,10 @@ class _Run:
                 self.result.pipeline.reject(got.reason, str(got), m.key_screen)
                 continue
             self.file.blocks += 1
-            shown = analysed(self.result.pipeline, m.block)
-            if self.on_block is not None and shown is not None:
-                self.on_block(m.topic, shown, m.payload)
+            if self.on_block is not None:
+                shown = analysed(self.result.pipeline, m.block)
+                if shown is not None:
+                    self.on_block(m.topic, shown, m.payload)
             self.done.append((m.order, got))
             if got and self.on_outputs is not None:
                 self.on_outputs(got)
