@@ -139,7 +139,8 @@ def _complete(path: Path) -> bool:
 
 
 @pytest.mark.parametrize("extra, needle", [(["--workers", "0"], "--workers"),
-                                           (["--workers", "2", "--acl", "--users-file", "x"], "--acl")])
+                                           (["--workers", "2", "--acl", "--users-file", "x"], "--acl"),
+                                           (["--workers", "2", "--evict-after", "-1"], "--evict-after")])
 def test_what_workers_cannot_do_is_one_line(extra, needle):
     got = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", *extra],
                          capture_output=True, text=True, timeout=60)
