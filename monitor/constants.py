@@ -14,7 +14,6 @@ each member *is* its string, so it compares equal to, formats as, serialises
 from __future__ import annotations
 
 import hashlib
-
 import re
 from enum import StrEnum
 from typing import TypeGuard

@@ -22,8 +22,7 @@ from monitor.io.reader import RecordingReader
 from monitor.io.replay import replay
 from monitor.live.publisher import stream
 from monitor.live.subset import worker_of
-from monitor.live.transport import free_port, loopback, zenoh_config
-from monitor.live.workers import SOCKET_FOLDER_PREFIX
+from monitor.live.transport import SOCKET_FOLDER_PREFIX, free_port, loopback, zenoh_config
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 

@@ -1,9 +1,9 @@
 """The live monitor: Zenoh in, pipeline, Zenoh and MCAP out.
 
 The Zenoh subscriber callback only copies the key, the payload and its encoding (JSON or
-protobuf, from the sample's Zenoh encoding) into a bounded queue (counted when full); one worker thread runs the pipeline, publishes
-features and alerts, records, answers status queries and watches for silent
-sensors; a watchdog restarts it should it ever die. A failing recorder is an
+protobuf, from the sample's Zenoh encoding) into a bounded queue (counted when full); one worker
+thread runs the pipeline, publishes features and alerts, records, answers status queries and
+watches for silent sensors; a watchdog restarts it should it ever die. A failing recorder is an
 alert (``recorder_failed`` on ``<prefix>/_monitor/alerts``), never a stop.
 Stopping (``stop()``, SIGINT or SIGTERM) drains the queue for at most
 ``STOP_DRAIN_S``, counts what is left, then finishes the MCAP file.

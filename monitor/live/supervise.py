@@ -14,8 +14,7 @@ from ..io.rotating import RotatingRecorder
 from ..records import Alert
 from .options import Counters
 
-__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "raw_ring_reply", "data_age",
-           "log_stopped"]
+__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "data_age", "log_stopped"]
 
 log = logging.getLogger("monitor.daemon")
 MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts

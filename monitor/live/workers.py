@@ -36,8 +36,7 @@ from .sinks import Sink
 from .transport import SOCKET_FOLDER_PREFIX, endpoints, open_session
 from .view_feed import ViewFeed
 
-__all__ = ["serve_workers", "remove_socket_folder", "WorkerTarget", "READY_TIMEOUT_S", "STOP_TIMEOUT_S",
-           "SOCKET_FOLDER_PREFIX"]
+__all__ = ["serve_workers", "remove_socket_folder", "WorkerTarget"]
 
 READY_TIMEOUT_S = 60.0  # a worker that has not started monitoring by then is reported
 STOP_TIMEOUT_S = 10.0  # a worker still running this long after SIGTERM is killed
