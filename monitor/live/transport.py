@@ -18,8 +18,8 @@ import zenoh
 
 from .security import Security, SessionError, apply_security
 
-__all__ = ["zenoh_config", "set_lease", "endpoints", "FAILOVER_LEASE_S", "open_session", "file_sets", "free_port", "loopback",
-           "DEFAULT_ENDPOINT", "Security", "SessionError"]
+__all__ = ["zenoh_config", "set_lease", "endpoints", "endpoint_list", "FAILOVER_LEASE_S", "open_session", "file_sets",
+           "free_port", "loopback", "DEFAULT_ENDPOINT", "SOCKET_FOLDER_PREFIX", "Security", "SessionError"]
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 _ENDPOINT = re.compile(r"^([a-z0-9-]+)/([^?#]+)([?#].*)?$")
@@ -117,15 +117,20 @@ def set_lease(conf: zenoh.Config, seconds: float) -> None:
     conf.insert_json5("transport/link/tx/lease", json.dumps(int(seconds * 1000)))
 
 
-def endpoints(conf: zenoh.Config, key: str) -> str:
-    """The endpoints ``conf`` sets at ``key`` (e.g. "listen/endpoints"), comma-separated, or "none"."""
+def endpoint_list(conf: zenoh.Config, key: str) -> list[str] | None:
+    """The endpoints ``conf`` sets at ``key`` (e.g. "listen/endpoints"; those of every mode), None if unreadable."""
     try:
         eps = json.loads(conf.get_json(key))
     except (zenoh.ZError, ValueError):
-        return "?"
-    if isinstance(eps, dict):
-        eps = [e for v in eps.values() for e in (v or [])]
-    return ", ".join(eps) or "none"
+        return None
+    return [e for v in eps.values() for e in (v or [])] if isinstance(eps, dict) else list(eps)
+
+
+def endpoints(conf: zenoh.Config, key: str) -> str:
+    """The endpoints ``conf`` sets at ``key`` but a ``--workers`` router's own socket, comma-separated,
+    "none" or "?" (unreadable)."""
+    eps = endpoint_list(conf, key)
+    return "?" if eps is None else ", ".join(e for e in eps if f"/{SOCKET_FOLDER_PREFIX}" not in e) or "none"
 
 
 SOCKET_FOLDER_PREFIX = "monitor-workers-"  # the private folder of a --workers router's socket, in the temp dir
@@ -137,9 +142,7 @@ def open_session(conf: zenoh.Config) -> zenoh.Session:
         return zenoh.open(conf)
     except zenoh.ZError as exc:
         msg = _clean(exc)
-        listen = ", ".join(e for e in endpoints(conf, "listen/endpoints").split(", ")
-                           if f"/{SOCKET_FOLDER_PREFIX}" not in e) or "none"  # the user's, not the workers' socket
-        connect = endpoints(conf, "connect/endpoints")
+        listen, connect = endpoints(conf, "listen/endpoints"), endpoints(conf, "connect/endpoints")
         if "Address already in use" in msg:
             raise SessionError(f"--listen {listen}: address already in use (another monitor running there?)") from None
         if "Unable to connect" in msg:

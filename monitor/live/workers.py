@@ -33,7 +33,7 @@ from typing import Any
 import zenoh
 
 from .sinks import Sink
-from .transport import SOCKET_FOLDER_PREFIX, endpoints, open_session
+from .transport import SOCKET_FOLDER_PREFIX, endpoint_list, endpoints, open_session
 from .view_feed import ViewFeed
 
 __all__ = ["serve_workers", "remove_socket_folder", "WorkerTarget"]
@@ -52,7 +52,7 @@ WorkerTarget = Callable[..., None]
 
 def router_config(conf: zenoh.Config, socket_endpoint: str) -> zenoh.Config:
     """``conf`` as the workers' router: mode router, also listening on ``socket_endpoint``."""
-    listen = [e for e in endpoints(conf, "listen/endpoints").split(", ") if e and e not in ("none", "?")]
+    listen = endpoint_list(conf, "listen/endpoints") or []
     conf.insert_json5("mode", '"router"')
     conf.insert_json5("listen/endpoints", json.dumps([*listen, socket_endpoint]))
     return conf
