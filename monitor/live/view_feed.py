@@ -47,6 +47,8 @@ class ViewFeed:
     def __init__(self, session: zenoh.Session, prefix: str, sinks: Sequence[Sink], max_queue: int = 20000,
                  max_bytes: float = 64 << 20):
         self.sinks = list(sinks)
+        # asked per block: bound once (a view without the method gets every block)
+        self._wants = [getattr(v, "wants_every_block", lambda _: True) for v in self.sinks]
         self.dropped = self.refused = self.sink_errors = 0
         self._queue = ByteQueue(max_queue, max_bytes)
         self._last: dict[str, float] = {}  # screen: arrival (monotonic s) of the last block handed over
@@ -66,8 +68,7 @@ class ViewFeed:
     def _due(self, sid: str) -> bool:
         """Whether this block of ``sid`` goes to the views (see the module)."""
         now = time.monotonic()
-        if now - self._last.get(sid, -EVERY_S) < EVERY_S and not any(
-                getattr(v, "wants_every_block", lambda _: True)(sid) for v in self.sinks):
+        if now - self._last.get(sid, -EVERY_S) < EVERY_S and not any(wants(sid) for wants in self._wants):
             return False
         if len(self._last) >= SCREENS and sid not in self._last:
             self._last.clear()
