@@ -22,8 +22,7 @@ from monitor.io.reader import RecordingReader
 from monitor.io.replay import replay
 from monitor.live.publisher import stream
 from monitor.live.subset import worker_of
-from monitor.live.transport import free_port, loopback, zenoh_config
-from monitor.live.workers import SOCKET_FOLDER_PREFIX
+from monitor.live.transport import SOCKET_FOLDER_PREFIX, free_port, loopback, zenoh_config
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 
@@ -139,7 +138,8 @@ def _complete(path: Path) -> bool:
 
 
 @pytest.mark.parametrize("extra, needle", [(["--workers", "0"], "--workers"),
-                                           (["--workers", "2", "--acl", "--users-file", "x"], "--acl")])
+                                           (["--workers", "2", "--acl", "--users-file", "x"], "--acl"),
+                                           (["--workers", "2", "--evict-after", "-1"], "--evict-after")])
 def test_what_workers_cannot_do_is_one_line(extra, needle):
     got = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", *extra],
                          capture_output=True, text=True, timeout=60)

@@ -33,11 +33,10 @@ from typing import Any
 import zenoh
 
 from .sinks import Sink
-from .transport import SOCKET_FOLDER_PREFIX, endpoints, open_session
+from .transport import SOCKET_FOLDER_PREFIX, endpoint_list, endpoints, open_session
 from .view_feed import ViewFeed
 
-__all__ = ["serve_workers", "remove_socket_folder", "WorkerTarget", "READY_TIMEOUT_S", "STOP_TIMEOUT_S",
-           "SOCKET_FOLDER_PREFIX"]
+__all__ = ["serve_workers", "remove_socket_folder", "WorkerTarget"]
 
 READY_TIMEOUT_S = 60.0  # a worker that has not started monitoring by then is reported
 STOP_TIMEOUT_S = 10.0  # a worker still running this long after SIGTERM is killed
@@ -53,7 +52,7 @@ WorkerTarget = Callable[..., None]
 
 def router_config(conf: zenoh.Config, socket_endpoint: str) -> zenoh.Config:
     """``conf`` as the workers' router: mode router, also listening on ``socket_endpoint``."""
-    listen = [e for e in endpoints(conf, "listen/endpoints").split(", ") if e and e not in ("none", "?")]
+    listen = endpoint_list(conf, "listen/endpoints") or []
     conf.insert_json5("mode", '"router"')
     conf.insert_json5("listen/endpoints", json.dumps([*listen, socket_endpoint]))
     return conf
