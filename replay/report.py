@@ -7,8 +7,7 @@ import time
 
 from monitor.errors import ConfigError
 from monitor.io.replay import ReplayResult
-from monitor.live.options import NO_SCREENS
-from monitor.live.subset import canonical_screens, screen_matcher
+from monitor.live.subset import continuous_screens
 from monitor.pipeline.text import format_summary
 
 __all__ = ["json_lines", "text_report", "nothing_usable", "warnings_of"]
@@ -68,8 +67,8 @@ def warnings_of(result: ReplayResult) -> list[str]:
             policies.setdefault((f.raw_policy.get("continuous", ""), f.raw_policy.get("ring_s", "?")), []).append(f.path.name)
     for (label, ring_s), names in policies.items():
         try:
-            full = screen_matcher(canonical_screens(label, "raw_policy")) if label != NO_SCREENS else None
-        except ConfigError:
+            full = continuous_screens(label, "raw_policy")[1]
+        except ConfigError:  # a foreign or damaged policy: every screen partial
             full = None
         partial = [sid for sid in result.screen_ids if full is None or not full(sid)]
         if partial:

@@ -122,7 +122,7 @@ def record_raw_expr(text: str) -> str:
     ...
     argparse.ArgumentTypeError: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards *, $* or **, or none; got 'a b'
     """
-    from ..live.options import NO_SCREENS
+    from ..live.subset import NO_SCREENS
 
     if text == NO_SCREENS:
         return text

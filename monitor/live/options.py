@@ -25,11 +25,10 @@ from pathlib import Path
 from ..errors import ConfigError
 from ..io.contract import DEFAULT_PREFIX
 from ..io.raw_policy import RawRing
-from .subset import ALL_SCREENS, canonical_screens, screen_matcher
+from .subset import ALL_SCREENS, continuous_screens
 
-__all__ = ["DaemonOptions", "Counters", "NO_SCREENS"]
+__all__ = ["DaemonOptions", "Counters"]
 
-NO_SCREENS = "none"  # --record-raw none: no screen's raw blocks continuously, only around alerts
 
 
 @dataclass
@@ -60,12 +59,10 @@ class DaemonOptions:
         if not (self.ring_bytes > 0 and self.ring_screen_bytes > 0):
             raise ConfigError(f"--ring-mb must be > 0, got {self.ring_bytes / (1 << 20)!r} MB overall, "
                               f"{self.ring_screen_bytes / (1 << 20)!r} MB per screen")
-        if self.record_raw == NO_SCREENS:
-            return RawRing(lambda screen_id: False, self.ring_s, self.ring_screen_bytes, self.ring_bytes, NO_SCREENS)
-        screens = canonical_screens(self.record_raw, "--record-raw")
+        screens, continuous = continuous_screens(self.record_raw)
         if screens in ("*", "**"):
             return None
-        return RawRing(screen_matcher(screens), self.ring_s, self.ring_screen_bytes, self.ring_bytes, screens)
+        return RawRing(continuous, self.ring_s, self.ring_screen_bytes, self.ring_bytes, screens)
 
 
 @dataclass

@@ -38,9 +38,11 @@ import zenoh
 from ..constants import worker_of
 from ..errors import ConfigError
 
-__all__ = ["canonical_screens", "group_of", "screen_matcher", "worker_of", "worker_tag", "WorkerShare", "ALL_SCREENS"]
+__all__ = ["canonical_screens", "continuous_screens", "group_of", "screen_matcher", "worker_of", "worker_tag",
+           "WorkerShare", "ALL_SCREENS", "NO_SCREENS"]
 
 ALL_SCREENS = "*"  # every screen: the daemon's default share
+NO_SCREENS = "none"  # --record-raw none: no screen's raw blocks continuously, only around alerts
 _ID_CHARS = re.compile(r"[A-Za-z0-9_-]*")
 
 
@@ -74,6 +76,15 @@ def screen_matcher(screens: str) -> Callable[[str], bool]:
     """Whether a screen id is one of ``screens`` (a canonical expression), by Zenoh's own matching."""
     expr = zenoh.KeyExpr(f"s/{screens}/centroid")
     return lambda screen_id: expr.intersects(zenoh.KeyExpr(f"s/{screen_id}/centroid"))
+
+
+def continuous_screens(label: str, flag: str = "--record-raw") -> tuple[str, Callable[[str], bool]]:
+    """A ``--record-raw`` label as (its canonical form, whether a screen's raw blocks are all recorded):
+    ``none`` is no screen; raises :class:`ConfigError` for a bad expression."""
+    if label == NO_SCREENS:
+        return NO_SCREENS, lambda screen_id: False
+    screens = canonical_screens(label, flag)
+    return screens, screen_matcher(screens)
 
 
 class WorkerShare:
