@@ -48,6 +48,7 @@ class LiveRun:
     p50_s: float
     p99_s: float
     alerts: list[tuple[str, str | None]]  # (screen, location) of the spring_fault raises
+    restarts: int = 0  # worker processes that died and were started again during the run
 
 
 def _tree(pid: int) -> list[int]:
@@ -63,10 +64,15 @@ def _tree(pid: int) -> list[int]:
 
 
 def _cpu_s(pids: list[int]) -> float:
+    """CPU seconds of a process tree: the first pid's own and its reaped children's (a worker that died
+    and was started again), and the others' own (those gone meanwhile are skipped: their parent has them)."""
     total = 0
-    for pid in pids:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        total += int(fields[11]) + int(fields[12])
+    for i, pid in enumerate(pids):
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += sum(int(f) for f in fields[11:15 if i == 0 else 13])
     return total / os.sysconf("SC_CLK_TCK")
 
 
@@ -74,9 +80,11 @@ def _rss_mb(pids: list[int]) -> float:
     """Peak resident memory, summed over the processes, MB."""
     total = 0
     for pid in pids:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
-                total += int(line.split()[1])
+        try:
+            lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+        except OSError:
+            continue  # gone meanwhile
+        total += sum(int(line.split()[1]) for line in lines if line.startswith("VmHWM:"))
     return total / 1024
 
 
@@ -128,10 +136,11 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
                 pub = subprocess.run([sys.executable, "-m", "monitor.apps.load_publisher", loopback(port),
                                       str(screens), str(seconds)], capture_output=True, text=True, check=True)
                 time.sleep(2.0)  # the last hops
-                cores = (_cpu_s(pids) - cpu0) / (time.monotonic() - t0)
+                end = _tree(proc.pid)
+                cores = (_cpu_s(end) - cpu0) / (time.monotonic() - t0)
                 status = [json.loads(r.ok.payload.to_bytes()) for r in s.get("screens/*/status", timeout=10)
                           if r.ok is not None]
-            rss = _rss_mb(pids)
+            rss = _rss_mb(end)
         finally:
             stop.set()
             proc.terminate()
@@ -145,7 +154,7 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
     return LiveRun(screens, views, workers, seconds, int(pub.stdout.strip() or 0), dropped, cores, rss,
                    min(counts.values(), default=0) if len(counts) == screens else 0,
                    int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
-                   sorted(a for a in alerts if a is not None))
+                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)))
 
 
 def format_live(runs: list[LiveRun]) -> list[str]:
@@ -156,7 +165,8 @@ def format_live(runs: list[LiveRun]) -> list[str]:
         alerts = ", ".join(f"{sid} {loc}" for sid, loc in r.alerts) or "none"
         lines.append(f"  {r.screens:7d} {r.workers:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
                      f"{r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
-                     f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}")
+                     f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}"
+                     + (f"  ({r.restarts} worker restarts)" if r.restarts else ""))
     pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and a.workers == b.workers
              and not a.views and b.views]
     for off, on in pairs:
