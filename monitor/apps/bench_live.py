@@ -49,6 +49,7 @@ class LiveRun:
     p99_s: float
     alerts: list[tuple[str, str | None]]  # (screen, location) of the spring_fault raises
     restarts: int = 0  # worker processes that died and were started again during the run
+    encoding: str = "json"  # the blocks' (json or protobuf)
 
 
 def _tree(pid: int) -> list[int]:
@@ -114,7 +115,8 @@ def _watch_fleet_page(port: int, stop: threading.Event) -> None:
         pass
 
 
-def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers: int = 1) -> LiveRun:
+def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers: int = 1,
+               encoding: str = "json") -> LiveRun:
     port = free_port()
     got: list[tuple[str, float, float]] = []  # (screen, feature time, arrival)
     alerts: list[tuple[str, str | None] | None] = []
@@ -134,7 +136,8 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
                     threading.Thread(target=_watch_fleet_page, args=(http, stop), daemon=True).start()
                 cpu0, t0 = _cpu_s(pids), time.monotonic()
                 pub = subprocess.run([sys.executable, "-m", "monitor.apps.load_publisher", loopback(port),
-                                      str(screens), str(seconds)], capture_output=True, text=True, check=True)
+                                      str(screens), str(seconds), encoding], capture_output=True, text=True,
+                                     check=True)
                 time.sleep(2.0)  # the last hops
                 end = _tree(proc.pid)
                 cores = (_cpu_s(end) - cpu0) / (time.monotonic() - t0)
@@ -154,21 +157,21 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
     return LiveRun(screens, views, workers, seconds, int(pub.stdout.strip() or 0), dropped, cores, rss,
                    min(counts.values(), default=0) if len(counts) == screens else 0,
                    int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
-                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)))
+                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding)
 
 
 def format_live(runs: list[LiveRun]) -> list[str]:
-    lines = ["\nlive: N screens at 1 kHz in real time (JSON, 100-sample blocks) into a recording daemon"]
-    lines.append(f"  {'screens':>7} {'workers':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'cores':>5} {'RSS MB':>6} "
+    lines = ["\nlive: N screens at 1 kHz in real time (100-sample blocks) into a recording daemon"]
+    lines.append(f"  {'screens':>7} {'blocks in':>9} {'workers':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'cores':>5} {'RSS MB':>6} "
                  f"{'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
     for r in runs:
         alerts = ", ".join(f"{sid} {loc}" for sid, loc in r.alerts) or "none"
-        lines.append(f"  {r.screens:7d} {r.workers:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
+        lines.append(f"  {r.screens:7d} {r.encoding:>9} {r.workers:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
                      f"{r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
                      f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}"
                      + (f"  ({r.restarts} worker restarts)" if r.restarts else ""))
     pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and a.workers == b.workers
-             and not a.views and b.views]
+             and a.encoding == b.encoding and not a.views and b.views]
     for off, on in pairs:
         lines.append(f"  {off.screens} screens: the views cost {on.cores / off.cores:.2f}x the cores "
                      f"(p99 latency {off.p99_s:.2f} -> {on.p99_s:.2f} s)")

@@ -8,6 +8,7 @@ import sys
 import time
 from typing import Any
 
+from ..io.codec import ENCODINGS
 from ..physics.scenario import DEFAULT_NOISE_UM
 from .argtypes import integer, number
 from .progress import terminal_progress
@@ -78,8 +79,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.live:
         from .bench_live import bench_live, format_live
 
-        runs = [bench_live(n, args.live_seconds, views, w) for n in args.live for w in args.workers
-                for views in (False, True)[: 1 + args.views]]
+        runs = [bench_live(n, args.live_seconds, views, w, args.live_encoding) for n in args.live
+                for w in args.workers for views in (False, True)[: 1 + args.views]]
         print("\n".join(format_live(runs)))
         return 0
     print(format_bench(bench(args.seconds, args.screens, args.recordings)))
@@ -130,6 +131,8 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
     p.add_argument("--live", type=_counts, metavar="N[,N...]", help="instead: the live load test with N screens "
                    "streamed in real time into a recording daemon (e.g. 100,300,500)")
+    p.add_argument("--live-encoding", choices=ENCODINGS, default="json",
+                   help="with --live: the blocks' encoding (default json, the contract's)")
     p.add_argument("--live-seconds", type=number(lo=15, hi=3600), default=40.0, help="s per live run (default 40)")
     p.add_argument("--views", action="store_true", help="with --live: each N again with the dashboard (a page "
                    "open), the Foxglove and the OPC UA servers on")

@@ -2,8 +2,16 @@
 
 Each screen gets the sample arrays of one of a few simulated screens (encoded once)
 and its own header (id, seq, t0 = the wall clock), so the publisher costs a bytes
-join and a Zenoh put per block. Screen 0 is faulty (group B at 60 %), the rest
-healthy. Run by ``monitor bench --live`` as ``python -m monitor.apps.load_publisher``.
+join and a Zenoh put per block. In protobuf the header is a message of its own,
+put after the pre-encoded block: where a field comes twice the last one counts, so
+the two make one ``vibscreen.CentroidBlock`` with this screen's header. Screen 0 is faulty (group B at 60 %), the
+rest healthy. Run by ``monitor bench --live`` as
+``python -m monitor.apps.load_publisher ENDPOINT SCREENS SECONDS [ENCODING]``.
+
+>>> from monitor.io.protobuf_codec import parse_block_pb
+>>> b = parse_block_pb(_join("protobuf", _header("protobuf", 3, 7, 1765000000.5), bodies(1.0, "protobuf")[0][0]))
+>>> b.screen_id, b.seq, b.t0, b.fs, b.data.shape
+('load00003', 7, 1765000000.5, 1000.0, (6, 100))
 """
 
 from __future__ import annotations
@@ -13,7 +21,8 @@ import time
 
 import zenoh
 
-from ..io.contract import encode_block
+from ..io.codec import encode, zenoh_encoding
+from ..io.protobuf_codec import CentroidBlockMessage
 from ..live.transport import open_session, zenoh_config
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
@@ -26,22 +35,33 @@ FAULTY = ("B", 0.6)  # screen 0
 DISTINCT = 4  # healthy sample sets, shared round-robin
 
 
-def bodies(seconds: float) -> list[list[bytes]]:
+def bodies(seconds: float, encoding: str = "json") -> list[list[bytes]]:
     """Per distinct screen (the faulty one first), each block's payload after its header."""
     model, out = ScreenModel(), []
     for i in range(DISTINCT + 1):
         fault = FAULTY if i == 0 else (None, 1.0)
         sc = Scenario(duration_s=seconds, fault_group=fault[0], fault_health=fault[1], seed=100 + i)
-        out.append([encode_block(b).split(b'"fs": 1000.0', 1)[1] for b in simulate(model, sc)
-                    if isinstance(b, CentroidBlock)])
+        blocks = [b for b in simulate(model, sc) if isinstance(b, CentroidBlock)]
+        out.append([encode(b).split(b'"fs": 1000.0', 1)[1] if encoding == "json" else encode(b, "protobuf")
+                    for b in blocks])
     return out
 
 
-def publish(endpoint: str, screens: int, seconds: float, prefix: str = "screens") -> int:
-    """Stream ``screens`` screens for ``seconds`` at 10 blocks/s each; returns the blocks put."""
-    data = bodies(seconds)
+def _header(encoding: str, i: int, seq: int, t0: float) -> bytes:
+    if encoding == "json":
+        return b'{"screen_id": "load%05d", "seq": %d, "t0": %s, "fs": 1000.0' % (i, seq, repr(t0).encode())
+    return CentroidBlockMessage(screen_id=f"load{i:05d}", seq=seq, t0=t0, fs=1000.0).SerializeToString()
+
+
+def _join(encoding: str, header: bytes, body: bytes) -> bytes:
+    return header + body if encoding == "json" else body + header
+
+
+def publish(endpoint: str, screens: int, seconds: float, prefix: str = "screens", encoding: str = "json") -> int:
+    """Stream ``screens`` screens for ``seconds`` at 10 blocks/s each in ``encoding``; returns the blocks put."""
+    data = bodies(seconds, encoding)
     with open_session(zenoh_config(connect=[endpoint])) as session:
-        pubs = [session.declare_publisher(f"{prefix}/load{i:05d}/centroid", encoding=zenoh.Encoding.APPLICATION_JSON,
+        pubs = [session.declare_publisher(f"{prefix}/load{i:05d}/centroid", encoding=zenoh_encoding(encoding),
                                           congestion_control=zenoh.CongestionControl.BLOCK) for i in range(screens)]
         time.sleep(1.0)  # let the routes settle
         start, sent = round(time.time(), 1), 0
@@ -49,13 +69,12 @@ def publish(endpoint: str, screens: int, seconds: float, prefix: str = "screens"
             delay = start + (k + 1) * 0.1 - time.time()
             if delay > 0:
                 time.sleep(delay)
-            t0 = repr(start + k * 0.1).encode()
             for i, pub in enumerate(pubs):
                 body = data[0 if i == 0 else 1 + i % DISTINCT][k]
-                pub.put(b'{"screen_id": "load%05d", "seq": %d, "t0": %s, "fs": 1000.0%s' % (i, k, t0, body))
+                pub.put(_join(encoding, _header(encoding, i, k, start + k * 0.1), body))
                 sent += 1
     return sent
 
 
 if __name__ == "__main__":
-    print(publish(sys.argv[1], int(sys.argv[2]), float(sys.argv[3])))
+    print(publish(sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), encoding=(sys.argv[4:] or ["json"])[0]))
