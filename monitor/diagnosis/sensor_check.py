@@ -145,6 +145,8 @@ class SensorJudge:
         for name in sorted(set(self.bad) & gone):  # taken off the unit (renamed, removed): forgotten
             if self._absent[name] >= FORGET_S * self.fs:
                 del self.bad[name], self._absent[name]
+                self.ratios.pop(name, None)
+                self._agreed.pop(name, None)
                 changes.append(Change(name, True, FORGOTTEN))
         for name in present:
             self._absent.pop(name, None)

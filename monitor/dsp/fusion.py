@@ -78,6 +78,15 @@ class Fusion:
         """Forget the filters (start, gap, new rate): the next block starts them afresh."""
         self._state.clear()
 
+    def keep(self, names: Set[str]) -> None:
+        """Forget every sensor but ``names`` (the others were taken off the unit): position, filter, DC."""
+        gone = [n for n in self._positions if n not in names]
+        for name in gone:
+            for state in (self._positions, self._state, self.dc):
+                state.pop(name, None)
+        if gone:
+            self._matrices.clear()
+
     def clean(self, names: tuple[str, ...], positions: np.ndarray, data: np.ndarray,
               mountings: Mapping[str, Mounting]) -> dict[str, np.ndarray]:
         """One block's readings ``data`` (N, 3, n) m/s² of sensors ``names`` at ``positions`` (N, 3) m,

@@ -16,12 +16,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import AlertKind, Level
-from ..diagnosis.sensor_check import NO_DATA, Change, Evidence, SensorJudge
+from ..diagnosis.sensor_check import FORGET_S, NO_DATA, Change, Evidence, SensorJudge
 from ..dsp.fusion import Fusion
+from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
 
-__all__ = ["AccelFrontEnd", "Fronted"]
+__all__ = ["AccelFrontEnd", "Fronted", "MAX_KNOWN"]
+
+MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
 
 
 class Fronted:
@@ -54,9 +57,18 @@ class AccelFrontEnd:
         self.fusion.reset()
         self.judge.reset()
 
+    def admit(self, names: tuple[str, ...]) -> None:
+        """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past
+        ``MAX_KNOWN`` sensor names: a unit renaming its sensors block after block."""
+        known = self.known | set(names)
+        if len(known) > MAX_KNOWN:
+            raise InvalidBlock("bad_sensors", f"{self.screen_id}: {len(known)} sensor names within {FORGET_S:g} s, "
+                                              f"at most {MAX_KNOWN} (the same set from block to block)")
+
     def update(self, b: AccelBlock) -> Fronted:
         clean = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
         changes = self.judge.update(b.names, self._evidence(clean), b.n)
+        self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
         disp = self.fusion.fuse(clean, self.judge.good)
         alerts = [self._alert(b.t_end, c) for c in changes]
         blind = "" if disp is not None else self._blind_reason(b.names)
@@ -75,6 +87,11 @@ class AccelFrontEnd:
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
         return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean})
+
+    @property
+    def known(self) -> set[str]:
+        """Every sensor name this screen keeps state for: good, or left out and not yet forgotten."""
+        return self.judge.good | set(self.judge.bad)
 
     @property
     def ratios(self) -> dict[str, float]:

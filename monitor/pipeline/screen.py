@@ -115,10 +115,11 @@ class ScreenPipeline:
 
     def _admit(self, block: Block) -> Admission:
         """The sequencer's word on the next block (raises ``InvalidBlock``; then nothing changed)."""
-        accel = isinstance(block, AccelBlock)
-        if self.sequencer.blocks and accel != (self.front is not None):
-            raise InvalidBlock("mixed_input", f"{self.screen_id} sends {'CentroidBlocks' if accel else 'AccelBlocks'}; "
-                                              "one screen has one kind of input")
+        if isinstance(block, AccelBlock) and self.front is not None:
+            self.front.admit(block.names)  # too many sensor names: refused, nothing changed
+        elif self.sequencer.blocks and (isinstance(block, AccelBlock) or self.front is not None):
+            raise InvalidBlock("mixed_input", f"{self.screen_id} sends {'AccelBlocks' if self.front else 'CentroidBlocks'}"
+                                              "; one screen has one kind of input")
         return self.sequencer.update(block)
 
     def _start(self, block: Block, adm: Admission) -> list[Output]:
@@ -209,8 +210,7 @@ class ScreenPipeline:
     def _learn(self, time: float, amp: WindowAmplitudes, diag: Diagnosis) -> None:
         if self.learner is None:
             return
-        dec = diag.decision
-        est = diag.estimate
+        dec, est = diag.decision, diag.estimate
         window = None if est is None else Window(
             amp.z, amp.var, 2 * math.pi * amp.frequency_hz, est.group, est.health,
             1.0 - est.chi2_fault / est.chi2_healthy if est.chi2_healthy > 0 else 0.0)

@@ -1,0 +1,68 @@
+"""Hostile and broken AccelBlocks over real Zenoh into a running monitor: refused with a reason, bounded."""
+
+from dataclasses import replace
+
+import numpy as np
+from zenoh import CongestionControl
+
+from monitor.io.accel_codec import encode_accel_block
+from monitor.io.contract import encode_block
+from monitor.physics.accelerometers import default_layout
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate
+from monitor.pipeline.core import Pipeline
+from monitor.records import AccelBlock, Features
+
+from .zenoh_helpers import Collector, live_monitor
+
+BLOCK = CongestionControl.BLOCK
+MODEL = ScreenModel()
+T0 = 1765000000.0
+CORNERS = np.array([[2.2, 0.2, 1.5], [2.2, 0.2, -1.5], [-2.2, 0.2, 1.5], [-2.2, 0.2, -1.5]])
+
+
+def test_a_unit_renaming_its_sensors_every_block_is_refused_and_another_screen_goes_on(tmp_path):
+    """Two new sensor names per block: past 32 names a screen keeps, its blocks are ``bad_sensors``; its
+    alerts name at most 32 sensors; a centroid screen beside it keeps every hop."""
+    rng = np.random.default_rng(3)
+    good = list(simulate(MODEL, Scenario(screen_id="ok", duration_s=24, seed=4, t0=T0)))
+    offline = _offline(good)
+    with live_monitor(tmp_path) as (mon, s):
+        got = Collector(s)
+        for i, b in enumerate(good):
+            s.put("screens/ok/centroid", encode_block(b), congestion_control=BLOCK)
+            names = ("keep-a", "keep-b", f"n{i}", f"m{i}")
+            hostile = AccelBlock("ren", i, T0 + 0.1 * i, 1000.0, names, CORNERS, rng.normal(0, 1, (4, 3, 100)))
+            s.put("screens/ren/accel", encode_accel_block(hostile), congestion_control=BLOCK)
+        assert got.wait(lambda c: len([f for f in c.features if f["screen_id"] == "ok"]) >= len(offline), 30)
+        assert mon.wait_idle(30)
+        (ren,) = mon.status(["ren"])
+        raised = {a["location"] for a in got.alerts if a["screen_id"] == "ren" and a["active"]}
+        ok_features = [f for f in got.features if f["screen_id"] == "ok"]
+    assert ren["rejected"].get("bad_sensors", 0) == len(good) - 15  # 2 + 2 x 15 = 32 names, then refused
+    assert 0 < len(raised) <= 32 and len(ren["active_alerts"]) <= 32  # each name's alert, up to 32 names
+    assert [f["time"] for f in ok_features] == [f.time for f in offline] and offline  # every hop of the good screen
+
+
+def test_a_renamed_sensor_once_forgotten_leaves_no_trace_in_the_features(tmp_path):
+    """feed-left becomes fl-new: a minute later feed-left is gone from ``sensors`` and ``sensor_disagreement``."""
+    blocks = [replace(b, names=tuple("fl-new" if n == "feed-left" and b.t0 >= T0 + 5 else n for n in b.names))
+              for b in simulate(MODEL, Scenario(screen_id="a1", duration_s=75, seed=11, t0=T0,
+                                                accel=default_layout(sensitivity_error=0.003)))]
+    with live_monitor(tmp_path) as (mon, s):
+        got = Collector(s)
+        pub = s.declare_publisher("screens/a1/accel", congestion_control=BLOCK)
+        for b in blocks:
+            pub.put(encode_accel_block(b))
+        assert got.wait(lambda c: any(a["location"] == "feed-left" and not a["active"] for a in c.alerts), 60)
+        assert mon.wait_idle(30)
+        last = got.features[-1]
+        pub.undeclare()
+    assert sorted(last["sensors"]) == ["discharge-left", "discharge-right", "feed-right", "fl-new"]
+    assert sorted(last["sensor_disagreement"]) == sorted(last["sensors"])
+
+
+def _offline(blocks):
+    p = Pipeline()
+    return [o for b in blocks for o in p.update(b) if isinstance(o, Features)]
