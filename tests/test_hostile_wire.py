@@ -66,3 +66,20 @@ def test_a_renamed_sensor_once_forgotten_leaves_no_trace_in_the_features(tmp_pat
 def _offline(blocks):
     p = Pipeline()
     return [o for b in blocks for o in p.update(b) if isinstance(o, Features)]
+
+
+def test_blocks_on_the_monitors_own_id_are_refused_and_never_make_a_screen(tmp_path):
+    """``_monitor`` carries the monitor's own alerts: a sensor's blocks there are ``bad_screen_id``, so no
+    features, no ``sensor_stale`` and no status appear under it."""
+    blocks = list(simulate(MODEL, Scenario(screen_id="_monitor", duration_s=14, seed=5, t0=T0)))
+    with live_monitor(tmp_path) as (mon, s):
+        got = Collector(s)
+        for b in blocks:
+            s.put("screens/_monitor/centroid", encode_block(b), congestion_control=BLOCK)
+            s.put("screens/ok/centroid", encode_block(replace(b, screen_id="ok")), congestion_control=BLOCK)
+        assert got.wait(lambda c: len(c.features) >= 1, 30) and mon.wait_idle(30)
+        replies = [r.ok for r in s.get("screens/_monitor/status", timeout=5.0)]
+        rejected, screens = dict(mon.pipeline.rejected), mon.pipeline.screen_ids
+        features = list(got.features)
+    assert rejected == {"bad_screen_id": len(blocks)} and screens == ("ok",) and replies == []
+    assert {f["screen_id"] for f in features} == {"ok"}

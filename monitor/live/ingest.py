@@ -1,6 +1,6 @@
 """The daemon's ingest helpers: one payload into the pipeline, oversized payloads, the alert budget.
 
-:func:`ingest` checks the key, refuses a payload too large to decode (the Zenoh
+:func:`ingest` checks the key (refusing the monitor's own id, ``_monitor``), refuses a payload too large to decode (the Zenoh
 callback queues an :class:`Oversized` marker instead of its bytes), refuses
 blocks too far ahead of this machine's clock, and reports the blocks refused as
 out of order (they count toward a resync, so the daemon records them for
@@ -33,6 +33,7 @@ from ..io.codec import LEAVES, encoding_of
 from ..io.feed import analysed, feed
 from ..pipeline.core import Pipeline
 from ..records import Alert, Block, CentroidBlock, Output
+from .supervise import MONITOR_ID
 
 __all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of", "item_of", "check_limits"]
 
@@ -87,6 +88,9 @@ def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s:
     if sid is None:
         pipeline.reject("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid or {prefix}/<id>/accel")
         return got
+    if sid == MONITOR_ID:  # a sensor's blocks would mix with the monitor's own alerts there
+        pipeline.reject("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
+        return Ingested(None, leaf)
     if isinstance(payload, Oversized):
         pipeline.reject("too_large", f"{payload!r}, never decoded", sid)
         return got
