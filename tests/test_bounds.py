@@ -4,6 +4,7 @@ queue, the alert budget, the stale clear's time."""
 import queue
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 
@@ -68,6 +69,22 @@ def test_alert_chatter_is_rate_limited_and_every_published_raise_is_cleared():
     other = Alert("s1", 11.0, "spring_fault", "alarm", True, "B", "feed", 0.6, "")
     assert out == [True, False] * 3 and budget.suppressed == 14
     assert budget.allow(other)  # stale chatter does not mute a spring fault
+
+
+def test_the_alert_budget_forgets_slots_idle_for_a_minute():
+    """Sensors renamed again and again (each name a slot): the budget keeps only the last minute's."""
+    now = [0.0]
+    budget = AlertBudget(10, clock=lambda: now[0])
+    for k in range(3000):
+        now[0] = k * 0.1  # a new sensor name raised and cleared every 0.1 s for 5 min
+        for active in (True, False):
+            assert budget.allow(Alert("s1", now[0], "sensor_fault", "warning", active, f"n{k}", None, None, ""))
+    standing = Alert("s1", now[0], "spring_fault", "alarm", True, "B", "feed", 0.6, "")
+    assert budget.allow(standing)
+    now[0] += 120.0
+    assert budget.allow(Alert("s1", now[0], "sensor_stale", "warning", True, None, None, None, ""))
+    assert len(budget._sent) == 2  # the standing spring fault and the new raise
+    assert budget.allow(replace(standing, active=False))  # the standing raise's clear still goes out
 
 
 def test_stale_clear_is_never_timed_before_its_raise():

@@ -1,12 +1,13 @@
 """The daemon's ingest helpers: one payload into the pipeline, oversized payloads, the alert budget.
 
-:func:`ingest` checks the key (refusing the monitor's own id, ``_monitor``), refuses a payload too large to decode (the Zenoh
-callback queues an :class:`Oversized` marker instead of its bytes), refuses
+:func:`ingest` checks the key (refusing the monitor's own id, ``_monitor``),
+refuses a payload too large to decode (the Zenoh callback queues an
+:class:`Oversized` marker instead of its bytes), refuses
 blocks too far ahead of this machine's clock, and reports the blocks refused as
 out of order (they count toward a resync, so the daemon records them for
 replay). :class:`AlertBudget` keeps alert chatter off the network and the log:
 at most ``per_minute`` raises per screen and kind, a clear only for a raise
-that went out.
+that went out; a slot idle for a minute is dropped.
 
 >>> from monitor.records import Alert
 >>> b = AlertBudget(1)
@@ -22,6 +23,7 @@ import logging
 import queue
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TypeVar
 
@@ -112,19 +114,22 @@ class AlertBudget:
     """Per screen and alert slot (the kind; a sensor fault's also its sensor): at most ``per_minute`` raises
     go out; a clear goes out when its raise did."""
 
-    def __init__(self, per_minute: int):
+    def __init__(self, per_minute: int, clock: Callable[[], float] = time.monotonic):
         self.per_minute = per_minute
         self.suppressed = 0
         self._sent: dict[tuple[str, str], deque[float]] = {}
         self._active: set[tuple[str, str]] = set()  # raised and published, not yet cleared
+        self._clock = clock
+        self._swept = clock()
 
     def allow(self, alert: Alert) -> bool:
-        k = (alert.screen_id, alert.slot)
+        k, now = (alert.screen_id, alert.slot), self._clock()
+        if now - self._swept >= 60.0:
+            self._sweep(now)
         if not alert.active:
             ok = k in self._active
             self._active.discard(k)
         else:
-            now = time.monotonic()
             sent = self._sent.setdefault(k, deque())
             while sent and now - sent[0] >= 60.0:
                 sent.popleft()
@@ -134,6 +139,13 @@ class AlertBudget:
                 self._active.add(k)
         self.suppressed += not ok
         return ok
+
+    def _sweep(self, now: float) -> None:
+        """Drop the slots with no raise in the last minute and none standing (sensors renamed long ago)."""
+        self._swept = now
+        idle = [k for k, sent in self._sent.items() if k not in self._active and (not sent or now - sent[-1] >= 60.0)]
+        for k in idle:
+            del self._sent[k]
 
     def forget(self, screen_id: str) -> None:
         """An evicted screen: its budget goes with it."""
