@@ -1,5 +1,6 @@
 """Hostile and broken AccelBlocks over real Zenoh into a running monitor: refused with a reason, bounded."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -11,10 +12,12 @@ from monitor.physics.accelerometers import default_layout
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
+from monitor.diagnosis.alerts import AlertSettings
+from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.core import Pipeline
 from monitor.records import AccelBlock, Features
 
-from .zenoh_helpers import Collector, live_monitor
+from .zenoh_helpers import Collector, live_monitor, wait_until
 
 BLOCK = CongestionControl.BLOCK
 MODEL = ScreenModel()
@@ -83,3 +86,22 @@ def test_blocks_on_the_monitors_own_id_are_refused_and_never_make_a_screen(tmp_p
         features = list(got.features)
     assert rejected == {"bad_screen_id": len(blocks)} and screens == ("ok",) and replies == []
     assert {f["screen_id"] for f in features} == {"ok"}
+
+
+def test_screens_forgotten_after_a_churn_of_ids_leave_no_publishers_behind(tmp_path):
+    """Rounds of new ids, each silent until evicted: their ``sensor_stale`` goes out, then the screens and
+    their publishers go; a screen that keeps streaming keeps its own."""
+    tiny = {c: [0.0] for c in ("x", "y", "z", "theta_x", "theta_y", "theta_z")}
+    cfg = MonitorConfig(alerts=AlertSettings(stale_after_s=0.3))
+    with live_monitor(tmp_path, config=cfg, evict_after_s=2.0) as (mon, s):
+        got = Collector(s)
+        for r in range(2):
+            for i in range(40):
+                sid = f"r{r}x{i}"
+                s.put(f"screens/{sid}/centroid", json.dumps({"screen_id": sid, "seq": 0, "t0": T0, "fs": 1000.0,
+                                                            **tiny}).encode(), congestion_control=BLOCK)
+            assert got.wait(lambda c: len({a["screen_id"] for a in c.alerts if a["screen_id"].startswith(f"r{r}x")})
+                            == 40, 20)  # each screen's stale alert published
+            assert wait_until(lambda: mon.pipeline.evicted >= 40 * (r + 1), 20)
+        assert wait_until(lambda: len(mon.outlets) == 0, 5)
+    assert not mon.pipeline.screen_ids

@@ -34,6 +34,7 @@ from ..records import Alert, Features, Output
 from .commission import answer_commission, answer_status
 from .failover import Failover
 from .options import Counters, DaemonOptions
+from .outlets import Outlets
 from .sinks import Sink, call_sinks
 from .subset import WorkerShare, canonical_screens, worker_tag
 from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, log_stopped, watchdog
@@ -44,7 +45,6 @@ __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
 STOP_DRAIN_S = 3.0  # a stop processes the backlog for at most this long
 
 log = logging.getLogger("monitor.daemon")
-JSON = zenoh.Encoding.APPLICATION_JSON
 
 
 class Monitor:
@@ -71,7 +71,7 @@ class Monitor:
         self._queue = ByteQueue(self.opts.queue_size, self.opts.max_queue_bytes)
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._publishers: dict[str, zenoh.Publisher] = {}
+        self.outlets = Outlets(session)  # features and alerts publishers, by key
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
@@ -188,10 +188,7 @@ class Monitor:
             self._to_sinks("on_outputs", outputs)
 
     def _publish(self, topic: str, body: bytes) -> None:
-        pub = self._publishers.get(topic)
-        if pub is None:
-            pub = self._publishers[topic] = self.session.declare_publisher(topic, encoding=JSON)
-        pub.put(body)
+        self.outlets.put(topic, body)
         self.counters.published[topic.rsplit("/", 1)[-1]] += 1
 
     def _tick(self, now: float) -> None:
@@ -203,6 +200,7 @@ class Monitor:
                     self.pipeline.evict(sid)
                 del self._last_arrival[sid]
                 self._budget.forget(sid)
+                self.outlets.drop(self.opts.prefix, sid)
             elif now - last >= stale_after and not backlogged:
                 with self._lock:
                     alerts = self.pipeline.mark_stale(sid)
@@ -243,8 +241,7 @@ class Monitor:
             self.failover.close()
         if self.recorder:  # even if the worker is stuck: after this nothing is written, no file opened
             self.recorder.close()
-        for pub in list(self._publishers.values()):
-            pub.undeclare()
+        self.outlets.close()
         self._to_sinks("close")
         log_stopped(self.counters, self.pipeline.rejected, drain_s)
 
