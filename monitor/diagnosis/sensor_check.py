@@ -11,7 +11,11 @@ the others move is left out as dead without any of this. One per
 verdict: a bad sensor spoils every set it is in, so it is found by leaving it
 out, never by how badly it predicts the others. A left-out sensor is taken back
 after ``agree_intervals`` verdicts in a row in which the good ones predict it
-better than ``agree_again``. A sensor missing from the blocks for ``judge_s`` is left out.
+better than ``agree_again`` (a sensor the good ones alone cannot predict: while every present sensor,
+it too, fits one rigid motion that well). A sensor missing from the blocks for ``judge_s`` is left out.
+Where no one sensor's absence explains a misfit but one pair's does (six or more good sensors), the
+pair is left out; where the good sensors disagree and leave no redundancy to tell which is wrong
+(three of them), all are. Either only when two verdicts in a row point at the same sensors.
 While the screen hardly moves (below ``min_motion``) nothing is judged.
 
 >>> from monitor.dsp.fusion import Disagreement
@@ -29,13 +33,11 @@ While the screen hardly moves (below ``min_motion``) nothing is judged.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..dsp.fusion import Disagreement
-from ..errors import ConfigError
+from .sensor_evidence import Change, Evidence, SensorSettings, Sum
 
 __all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence", "NO_DATA", "FORGOTTEN"]
 
@@ -43,64 +45,6 @@ DC_APART = 0.3  # m/s²: a sensor's gravity and offset this far from the others'
 FORGET_S = 60.0  # s: a left-out sensor absent from the blocks this long is forgotten (its alert cleared)
 FORGOTTEN = "no longer in the blocks: forgotten"
 NO_DATA = "sends no data"  # why a sensor missing from the blocks for judge_s is left out
-
-
-@dataclass(frozen=True)
-class SensorSettings:
-    """The ``[sensors]`` settings: DC removal and the sensor check."""
-
-    highpass_hz: float = 1.0  # gravity and offsets are removed below this, Hz
-    judge_s: float = 1.0  # s of samples per verdict
-    max_disagreement: float = 0.10  # relative RMS miss beyond which a sensor is left out (±5 % sensors: < 0.08)
-    agree_again: float = 0.05  # ... and below which it counts toward being taken back
-    agree_intervals: int = 5  # verdicts in a row below agree_again to take a sensor back
-    settle_s: float = 1.0  # after a (re)start, s before the first verdict (filters settle)
-    min_motion: float = 0.5  # m/s² RMS: a screen moving less (stopped) is not judged
-
-    def __post_init__(self) -> None:
-        for name in ("highpass_hz", "judge_s", "max_disagreement", "agree_again", "settle_s", "min_motion"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"[sensors] {name} must be a finite number >= 0, got {v!r}")
-        if not (0 < self.highpass_hz <= 5.0 and self.judge_s > 0 and 0 < self.agree_again <= self.max_disagreement):
-            raise ConfigError("[sensors] need 0 < highpass_hz <= 5, judge_s > 0, "
-                              "0 < agree_again <= max_disagreement")
-        if isinstance(self.agree_intervals, bool) or not isinstance(self.agree_intervals, int) or \
-                self.agree_intervals < 1:
-            raise ConfigError(f"[sensors] agree_intervals must be an integer >= 1, got {self.agree_intervals!r}")
-
-
-@dataclass(frozen=True)
-class Change:
-    name: str
-    good: bool  # False: left out from now on; True: taken back
-    reason: str  # why it was left out ("" when taken back; FORGOTTEN when gone for good)
-
-
-@dataclass(frozen=True)
-class Evidence:
-    """One block's evidence on the sensors of one screen."""
-
-    full: Disagreement | None  # the good sensors' fit to one rigid motion
-    without: Mapping[str, Disagreement]  # per good sensor: the fit of the other good ones
-    predicted: Mapping[str, Disagreement]  # per sensor: its miss against the good ones without it
-    rocking: Mapping[str, float]  # per good sensor: how much the others' motion rocks
-    level: Mapping[str, float]  # per sensor: energy of its (corrected, high-passed) reading
-    dc: Mapping[str, np.ndarray]  # per sensor: the mean of what the high-pass removed (gravity, offset), m/s²
-
-
-@dataclass
-class _Sum:
-    miss: float = 0.0
-    predicted: float = 0.0
-    own: float = 0.0
-
-    def add(self, d: Disagreement) -> None:
-        self.miss, self.predicted, self.own = self.miss + d.miss, self.predicted + d.predicted, self.own + d.own
-
-    @property
-    def ratio(self) -> float:
-        return Disagreement(self.miss, self.predicted, self.own).ratio
 
 
 @dataclass
@@ -117,7 +61,8 @@ class SensorJudge:
     _dc: dict[str, np.ndarray] = field(default_factory=dict)  # per sensor: its reading's DC (m/s²) × samples
     _rocking: dict[str, float] = field(default_factory=dict)  # per good sensor: the others' rocking, summed
     _level: dict[str, float] = field(default_factory=dict)  # per sensor: its reading's energy, summed
-    _sums: dict[tuple[str, str], _Sum] = field(default_factory=dict)  # (what, sensor) -> energies
+    _sums: dict[tuple[str, str], Sum] = field(default_factory=dict)  # (what, sensor) -> energies
+    _doubt: tuple[str, ...] = ()  # the sensors last verdict would have left out together (acted on twice)
     _n: int = 0
     _settle: int = 0
 
@@ -155,10 +100,12 @@ class SensorJudge:
             self._settle -= n
             return changes
         parts = [("without", evidence.without), ("predicted", evidence.predicted),
-                 ("full", {"": evidence.full} if evidence.full is not None else {})]
+                 ("pair", {"+".join(k): d for k, d in evidence.pairs.items()}),
+                 ("full", {"": evidence.full} if evidence.full is not None else {}),
+                 ("everyone", {"": evidence.everyone} if evidence.everyone is not None else {})]
         for what, by_name in parts:
             for name, d in by_name.items():
-                self._sums.setdefault((what, name), _Sum()).add(d)
+                self._sums.setdefault((what, name), Sum()).add(d)
         for name, v in evidence.rocking.items():
             self._rocking[name] = self._rocking.get(name, 0.0) + v
         for name, v in evidence.level.items():
@@ -174,18 +121,23 @@ class SensorJudge:
         s, sums = self.settings, self._sums
         predicted = {k: v for (what, k), v in sums.items() if what == "predicted" and k in present}
         level = sorted(v for k, v in self._level.items() if k in present)
-        fits = [v.ratio for (what, _), v in sums.items() if what in ("full", "without")] or \
+        fits = [v.ratio for (what, _), v in sums.items() if what in ("full", "without", "pair", "everyone")] or \
             [v.ratio for v in predicted.values()]
         # judged only while the box moves; blamed and taken back only while some sensors agree on one
         # rigid motion (not noise alone); a dead one needs no agreement
         moving = bool(level) and level[len(level) // 2] >= s.min_motion**2 * self._n
         agreed = moving and min(fits, default=1.0) < s.agree_again
         changes = self._dead(present) if moving else []
+        doubt, self._doubt = self._doubt, ()
+        if moving and not agreed and not changes:
+            changes = self._untold(doubt)
         if agreed:
             self.ratios.update({k: v.ratio for k, v in predicted.items()})
-            changes = changes or self._suspect(predicted)
-            for k in [k for k in self.bad if k in predicted]:
-                self._agreed[k] = self._agreed.get(k, 0) + 1 if predicted[k].ratio < s.agree_again else 0
+            changes = changes or self._suspect(predicted, doubt)
+            everyone = sums.get(("everyone", ""))  # judges a sensor the others alone cannot predict
+            for k in [k for k in self.bad if k in predicted or everyone and k in present]:
+                fit = predicted[k] if k in predicted else everyone
+                self._agreed[k] = self._agreed.get(k, 0) + 1 if fit and fit.ratio < s.agree_again else 0
                 if self._agreed[k] >= s.agree_intervals:
                     del self.bad[k]
                     self.good.add(k)
@@ -204,26 +156,61 @@ class SensorJudge:
             return []
         return [self._leave_out(k, "reads almost no motion (dead or disconnected)")]
 
-    def _suspect(self, predicted: dict[str, _Sum]) -> list[Change]:
+    def _suspect(self, predicted: dict[str, Sum], doubt: tuple[str, ...]) -> list[Change]:
         """The good sensor whose absence leaves the best rigid fit, if the rest predict it badly; when
         that cannot be told among several, all of them."""
         without = {k: v for (what, k), v in self._sums.items() if what == "without" and k in self.good
                    and math.isfinite(v.ratio)}
         if not without:
             return []  # too few good sensors to tell a bad one from the rest
+        full = self._sums.get(("full", ""))
         best = min(v.ratio for v in without.values())
+        if best > self.settings.agree_again and any(what == "pair" for what, _ in self._sums):
+            return self._pair(doubt)  # no one sensor explains it: two at once, or wait
         ties = self._break_tie([k for k in without if without[k].ratio <= best + 0.5 * self.settings.agree_again])
         if len(ties) > 2:
             return []  # no one sensor (or pair) explains it: noise or a transient, not a sensor
-        full = self._sums.get(("full", ""))
         worst = max((predicted[k].ratio for k in ties if k in predicted), default=0.0)
         if worst <= self.settings.max_disagreement or (full and min(without[k].ratio for k in ties) >= full.ratio):
             return []
+        return self._blame(ties, worst)
+
+    def _blame(self, ties: list[str], worst: float) -> list[Change]:
+        """Leave out the one sensor, or all those the layout cannot tell apart."""
         if len(ties) == 1:
             return [self._leave_out(ties[0], f"disagrees with the rigid-body motion of the others by {worst:.0%}")]
         names = " or ".join(sorted(ties))
         return [self._leave_out(k, f"or another of {names} disagrees with the others by {worst:.0%} "
                                    "(the layout cannot tell which)") for k in sorted(ties)]
+
+    def _untold(self, doubt: tuple[str, ...]) -> list[Change]:
+        """Good sensors that disagree with one rigid motion while none can be left out to tell which
+        (no redundancy without one): all of them, so that the screen is not diagnosed from a bad one."""
+        full = self._sums.get(("full", ""))
+        if full is None or full.ratio <= self.settings.max_disagreement or \
+                any(what == "without" for what, _ in self._sums):
+            return []
+        return self._blame(sorted(self.good), full.ratio) if self._again(tuple(sorted(self.good)), doubt) else []
+
+    def _again(self, group: tuple[str, ...], doubt: tuple[str, ...]) -> bool:
+        """A group of sensors is left out together only when two verdicts in a row point at it (the
+        first may be a fault's onset, a dead sensor's filter transient, before its level tells)."""
+        self._doubt = group
+        return group == doubt
+
+    def _pair(self, doubt: tuple[str, ...]) -> list[Change]:
+        """Two good sensors wrong at once: the one pair without which the others fit one rigid motion."""
+        fits = {k: v.ratio for (what, k), v in self._sums.items() if what == "pair"}
+        fits = {k: r for k, r in fits.items() if all(n in self.good for n in k.split("+"))}
+        best = sorted(fits, key=fits.__getitem__)
+        if not best or fits[best[0]] >= self.settings.agree_again or \
+                len(best) > 1 and fits[best[1]] <= fits[best[0]] + 0.5 * self.settings.agree_again:
+            return []  # none fits, or the layout cannot tell which pair
+        a, b = best[0].split("+")
+        if not self._again((a, b), doubt):
+            return []
+        return [self._leave_out(a, f"disagrees with the rigid-body motion of the others, as {b} does"),
+                self._leave_out(b, f"disagrees with the rigid-body motion of the others, as {a} does")]
 
     def _break_tie(self, ties: list[str]) -> list[str]:
         """Among sensors whose absence fits equally well: those without which the screen rocks least

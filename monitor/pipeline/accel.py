@@ -17,7 +17,7 @@ import numpy as np
 
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import NO_DATA, Change, Evidence, SensorJudge
-from ..dsp.fusion import Fusion
+from ..dsp.fusion import Disagreement, Fusion
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
 
@@ -74,7 +74,19 @@ class AccelFrontEnd:
         predicted = {k: d for k in clean if (d := f.prediction(clean, k, ref - {k})) is not None}
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
-        return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean})
+        return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean},
+                        self._pairs(clean, good, full, without), f.residual(clean, set(clean)))
+
+    def _pairs(self, clean: dict[str, np.ndarray], good: set[str], full: Disagreement | None,
+               without: dict[str, Disagreement]) -> dict[tuple[str, str], Disagreement]:
+        """The fit without each pair of good sensors, only when no one sensor's absence explains a misfit
+        and four or more would be left (so that the pair can be told from the rest)."""
+        s = self.cfg.sensors
+        if len(good) < 6 or full is None or full.ratio <= s.max_disagreement or \
+                min((d.ratio for d in without.values()), default=0.0) <= s.agree_again:
+            return {}
+        pairs = ((a, b) for i, a in enumerate(sorted(good)) for b in sorted(good)[i + 1:])
+        return {k: d for k in pairs if (d := self.fusion.residual(clean, good - set(k))) is not None}
 
     @property
     def ratios(self) -> dict[str, float]:
