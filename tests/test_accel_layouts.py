@@ -1,0 +1,105 @@
+"""Accelerometer layouts other than the four corners, through real MCAP recordings and replay: six sensors
+with two wrong at once, rotations not configured, three sensors with no redundancy, a dropout on three."""
+
+from dataclasses import replace
+
+import pytest
+
+from monitor.apps.simulate import write_simulation
+from monitor.io.replay import replay
+from monitor.physics.accelerometers import Layout, SensorSpec
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate
+from monitor.pipeline.core import Pipeline
+
+MODEL = ScreenModel()
+T0 = 1765000000.0
+ONSET = 5.0
+TURNED = {"x180": ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),  # euler_deg [180, 0, 0]
+          "z90": ((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0))}  # euler_deg [0, 0, 90]
+SIX = Layout(tuple(SensorSpec(n, (x, 0.2, z)) for n, x, z in (
+    ("feed-left", 2.2, 1.5), ("feed-right", 2.2, -1.5), ("discharge-left", -2.2, 1.5),
+    ("discharge-right", -2.2, -1.5), ("mid-left", 0.0, 1.5), ("mid-right", 0.0, -1.5))), sensitivity_error=0.003)
+THREE = replace(SIX, sensors=SIX.sensors[:3])
+
+
+def changed(layout: Layout, **by_name: dict) -> Layout:
+    return replace(layout, sensors=tuple(replace(s, **by_name.get(s.name.replace("-", "_"), {}))
+                                         for s in layout.sensors))
+
+
+FLIPPED_Y = {"fault": "flip:y", "fault_onset_s": ONSET}
+
+
+@pytest.fixture(scope="module")
+def replayed(tmp_path_factory):
+    """One recording of every case (30 s each, B at 65 % where named so), replayed once."""
+    cases = {
+        "cen-b": dict(fault_group="B", fault_health=0.65),  # the centroid path, for the health
+        "two-h": dict(accel=changed(SIX, feed_left=FLIPPED_Y, discharge_right=FLIPPED_Y)),
+        "two-b": dict(accel=changed(SIX, feed_left=FLIPPED_Y, discharge_right=FLIPPED_Y),
+                      fault_group="B", fault_health=0.65),
+        "turned": dict(accel=changed(SIX, mid_left={"rotation": TURNED["x180"]},
+                                     feed_right={"rotation": TURNED["z90"]})),
+        "three-h": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET})),
+        "three-b": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET}),
+                        fault_group="B", fault_health=0.65),
+    }
+    out = tmp_path_factory.mktemp("layouts") / "layouts.mcap"
+    write_simulation(MODEL, [Scenario(screen_id=sid, duration_s=30, seed=1, t0=T0, **kw)
+                             for sid, kw in cases.items()], out)
+    return replay([out])
+
+
+def alerts(result, screen: str, kind: str) -> dict[str, float]:
+    """Location -> time (s from the start) of each first active alert of that kind."""
+    got: dict[str, float] = {}
+    for a in result.alerts:
+        if a.screen_id == screen and a.kind == kind and a.active:
+            got.setdefault(a.location, a.time - T0)
+    return got
+
+
+@pytest.mark.parametrize("screen", ["two-h", "two-b"])
+def test_two_sensors_wrong_at_once_on_six_are_both_named_and_b_still_found(replayed, screen):
+    named = alerts(replayed, screen, "sensor_fault")
+    assert set(named) == {"feed-left", "discharge-right"} and max(named.values()) <= ONSET + 30
+    s = replayed.pipeline.summary(screen)
+    if screen == "two-h":
+        assert alerts(replayed, screen, "spring_fault") == {} and s["state"] == "healthy"
+    else:
+        assert (s["state"], s["location"]) == ("faulty", "B")
+        assert abs(s["health"] - replayed.pipeline.summary("cen-b")["health"]) < 0.03
+
+
+def test_two_rotations_not_configured_are_named_and_the_screen_still_judged(replayed):
+    assert set(alerts(replayed, "turned", "sensor_fault")) == {"mid-left", "feed-right"}
+    assert alerts(replayed, "turned", "spring_fault") == {}
+    assert replayed.pipeline.summary("turned")["state"] == "healthy"
+
+
+@pytest.mark.parametrize("screen", ["three-h", "three-b"])
+def test_three_sensors_that_disagree_leave_the_screen_unknown_with_the_reason_never_a_spring_fault(replayed, screen):
+    named = alerts(replayed, screen, "sensor_fault")
+    assert set(named) == {"feed-left", "feed-right", "discharge-left"} and max(named.values()) <= ONSET + 30
+    assert not [t for t in alerts(replayed, screen, "spring_fault").values() if t > ONSET]
+    late = [f for f in replayed.features if f.screen_id == screen and f.time > T0 + ONSET + 5]
+    assert late and all(f.state == "unknown" and "six motions" in f.reason for f in late)
+    msg = [a.message for a in replayed.alerts if a.screen_id == screen and a.kind == "sensor_fault"]
+    assert all("cannot tell which" in m for m in msg)
+
+
+def test_a_sensor_back_after_a_dropout_on_three_sensors_is_taken_back_and_the_screen_diagnosed():
+    p = Pipeline()
+    out = []
+    for b in simulate(p.model, Scenario(duration_s=30, fault_group="B", fault_health=0.65, seed=1, t0=T0,
+                                        accel=THREE)):
+        if T0 + 5 <= b.t0 < T0 + 8:  # feed-left silent for 3 s
+            keep = [k for k, n in enumerate(b.names) if n != "feed-left"]
+            b = replace(b, names=tuple(b.names[k] for k in keep), positions=b.positions[keep], data=b.data[keep])
+        out += p.update(b)
+    sensor = [(a.location, a.active) for a in out if getattr(a, "kind", None) == "sensor_fault"]
+    assert sensor[0] == ("feed-left", True) and sensor[-1] == ("feed-left", False)
+    s = p.summary("s1")
+    assert (s["state"], s["location"]) == ("faulty", "B") and p.snapshot("s1").latest.state == "faulty"
