@@ -1,5 +1,6 @@
 """Accelerometer layouts other than the four corners, through real MCAP recordings and replay: six sensors
-with two wrong at once, rotations not configured, three sensors with no redundancy, a dropout on three."""
+with two wrong at once, rotations not configured, three sensors with no redundancy, a loose one of three (its
+rigid misfit too small to see: named by its rattle), a dropout on three."""
 
 from dataclasses import replace
 
@@ -45,6 +46,8 @@ def replayed(tmp_path_factory):
         "three-h": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET})),
         "three-b": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET}),
                         fault_group="B", fault_health=0.65),
+        "loose-b": dict(accel=changed(THREE, feed_right={"fault": "loose", "fault_onset_s": ONSET}),
+                        fault_group="B", fault_health=0.65),
     }
     out = tmp_path_factory.mktemp("layouts") / "layouts.mcap"
     write_simulation(MODEL, [Scenario(screen_id=sid, duration_s=30, seed=1, t0=T0, **kw)
@@ -88,6 +91,14 @@ def test_three_sensors_that_disagree_leave_the_screen_unknown_with_the_reason_ne
     assert late and all(f.state == "unknown" and "six motions" in f.reason for f in late)
     msg = [a.message for a in replayed.alerts if a.screen_id == screen and a.kind == "sensor_fault"]
     assert all("cannot tell which" in m for m in msg)
+
+
+def test_a_loose_sensor_of_three_is_named_by_its_rattle_and_the_faulty_screen_not_called_healthy(replayed):
+    named = alerts(replayed, "loose-b", "sensor_fault")
+    assert list(named) == ["feed-right"] and named["feed-right"] <= ONSET + 30
+    assert "rattles" in next(a.message for a in replayed.alerts if a.screen_id == "loose-b" and a.kind == "sensor_fault")
+    late = [f for f in replayed.features if f.screen_id == "loose-b" and f.time > T0 + ONSET + 5]
+    assert late and all(f.state == "unknown" and "six motions" in f.reason for f in late)
 
 
 def test_a_sensor_back_after_a_dropout_on_three_sensors_is_taken_back_and_the_screen_diagnosed():

@@ -11,11 +11,10 @@ the others move is left out as dead without any of this. One per
 verdict: a bad sensor spoils every set it is in, so it is found by leaving it
 out, never by how badly it predicts the others. A left-out sensor is taken back
 after ``agree_intervals`` verdicts in a row in which the good ones predict it
-better than ``agree_again`` (a sensor the good ones alone cannot predict: while every present sensor,
-it too, fits one rigid motion that well). A sensor missing from the blocks for ``judge_s`` is left out.
-Where no one sensor's absence explains a misfit but one pair's does (six or more good sensors), the
-pair is left out; where the good sensors disagree and leave no redundancy to tell which is wrong
-(three of them), all are. Either only when two verdicts in a row point at the same sensors.
+better than ``agree_again`` (one the good ones cannot predict: while all present sensors fit that well).
+Missing from the blocks for ``judge_s``, or rattling (``RATTLE``× the others' energy far above the
+speed, twice in a row), it is left out. Two verdicts in a row pointing at the one pair whose absence
+explains a misfit that no one sensor's does leave both out; at three that disagree (no redundancy), all.
 While the screen hardly moves (below ``min_motion``) nothing is judged.
 
 >>> from monitor.dsp.fusion import Disagreement
@@ -41,6 +40,7 @@ from .sensor_evidence import Change, Evidence, SensorSettings, Sum
 
 __all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence", "NO_DATA", "FORGOTTEN"]
 
+RATTLE, RATTLE_FLOOR = 100.0, 0.1  # a rattle: energy far above the speed × the others' median, and over m/s² RMS
 DC_APART = 0.3  # m/s²: a sensor's gravity and offset this far from the others' tells it apart
 FORGET_S = 60.0  # s: a left-out sensor absent from the blocks this long is forgotten (its alert cleared)
 FORGOTTEN = "no longer in the blocks: forgotten"
@@ -61,7 +61,9 @@ class SensorJudge:
     _dc: dict[str, np.ndarray] = field(default_factory=dict)  # per sensor: its reading's DC (m/s²) × samples
     _rocking: dict[str, float] = field(default_factory=dict)  # per good sensor: the others' rocking, summed
     _level: dict[str, float] = field(default_factory=dict)  # per sensor: its reading's energy, summed
+    _rattle: dict[str, float] = field(default_factory=dict)  # per sensor: its energy far above the speed, summed
     _sums: dict[tuple[str, str], Sum] = field(default_factory=dict)  # (what, sensor) -> energies
+    _rattler: str = ""  # the sensor that rattled in the last verdict
     _doubt: tuple[str, ...] = ()  # the sensors last verdict would have left out together (acted on twice)
     _n: int = 0
     _settle: int = 0
@@ -77,7 +79,7 @@ class SensorJudge:
     def reset_sums(self) -> None:
         """Start the next verdict's sums."""
         self._n = 0
-        for sums in (self._sums, self._dc, self._rocking, self._level):
+        for sums in (self._sums, self._dc, self._rocking, self._level, self._rattle):
             sums.clear()
 
     def update(self, present: tuple[str, ...], evidence: Evidence, n: int) -> list[Change]:
@@ -110,6 +112,8 @@ class SensorJudge:
             self._rocking[name] = self._rocking.get(name, 0.0) + v
         for name, v in evidence.level.items():
             self._level[name] = self._level.get(name, 0.0) + v
+        for name, v in evidence.rattle.items():
+            self._rattle[name] = self._rattle.get(name, 0.0) + v
         for name, dc in evidence.dc.items():
             self._dc[name] = self._dc.get(name, 0.0) + n * dc
         self._n += n
@@ -127,7 +131,7 @@ class SensorJudge:
         # rigid motion (not noise alone); a dead one needs no agreement
         moving = bool(level) and level[len(level) // 2] >= s.min_motion**2 * self._n
         agreed = moving and min(fits, default=1.0) < s.agree_again
-        changes = self._dead(present) if moving else []
+        changes = (self._dead(present) or self._rattling(present)) if moving else []
         doubt, self._doubt = self._doubt, ()
         if moving and not agreed and not changes:
             changes = self._untold(doubt)
@@ -155,6 +159,18 @@ class SensorJudge:
         if k is None or level[k] >= 0.01 * others[len(others) // 2]:
             return []
         return [self._leave_out(k, "reads almost no motion (dead or disconnected)")]
+
+    def _rattling(self, present: tuple[str, ...]) -> list[Change]:
+        """A good sensor with RATTLE× the others' median energy far above the speed: loose, whatever the layout."""
+        hf = {k: v for k, v in self._rattle.items() if k in present}
+        k = max((k for k in hf if k in self.good), key=hf.__getitem__, default=None)
+        median = sorted(v for name, v in hf.items() if name != k)[(len(hf) - 1) // 2] if len(hf) >= 3 else 0.0
+        last, self._rattler = self._rattler, ""
+        if k is None or len(hf) < 3 or hf[k] < RATTLE_FLOOR**2 * 3 * self._n or hf[k] < RATTLE * median:
+            return []
+        self._rattler = k  # twice in a row: a step (a flip, a sensor dying) rattles once
+        return [] if last != k else [self._leave_out(k, f"rattles: {math.sqrt(hf[k] / max(median, 1e-300)):.0f}× "
+                                                        "the others' noise far above the running speed (loose?)")]
 
     def _suspect(self, predicted: dict[str, Sum], doubt: tuple[str, ...]) -> list[Change]:
         """The good sensor whose absence leaves the best rigid fit, if the rest predict it badly; when
@@ -184,8 +200,7 @@ class SensorJudge:
                                    "(the layout cannot tell which)") for k in sorted(ties)]
 
     def _untold(self, doubt: tuple[str, ...]) -> list[Change]:
-        """Good sensors that disagree with one rigid motion while none can be left out to tell which
-        (no redundancy without one): all of them, so that the screen is not diagnosed from a bad one."""
+        """Good sensors that disagree with no redundancy to tell which is wrong: all of them."""
         full = self._sums.get(("full", ""))
         if full is None or full.ratio <= self.settings.max_disagreement or \
                 any(what == "without" for what, _ in self._sums):
@@ -193,8 +208,7 @@ class SensorJudge:
         return self._blame(sorted(self.good), full.ratio) if self._again(tuple(sorted(self.good)), doubt) else []
 
     def _again(self, group: tuple[str, ...], doubt: tuple[str, ...]) -> bool:
-        """A group of sensors is left out together only when two verdicts in a row point at it (the
-        first may be a fault's onset, a dead sensor's filter transient, before its level tells)."""
+        """Two verdicts in a row point at ``group`` (the first may be a dead sensor's filter transient)."""
         self._doubt = group
         return group == doubt
 

@@ -69,6 +69,7 @@ class Evidence:
     dc: Mapping[str, np.ndarray]  # per sensor: the mean of what the high-pass removed (gravity, offset), m/s²
     pairs: Mapping[tuple[str, str], Disagreement] = field(default_factory=dict)  # the fit without two good ones
     everyone: Disagreement | None = None  # every present sensor's fit, the left-out ones too
+    rattle: Mapping[str, float] = field(default_factory=dict)  # per sensor: its energy far above the speed
 
 
 @dataclass

@@ -42,9 +42,10 @@ from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
 from .mounting import Mounting
 from ..physics.rigid_body import design, fusion_matrix, observes_all
 
-__all__ = ["Fusion", "Disagreement"]
+__all__ = ["Fusion", "Disagreement", "RATTLE_ABOVE"]
 
 NO_MOUNTING = Mounting()
+RATTLE_ABOVE = 6.0  # × the design speed: the band in which a sensor's energy tells a rattle or impacts
 
 
 @dataclass(frozen=True)
@@ -73,10 +74,15 @@ class Fusion:
         self._matrices: dict[tuple[str, ...], np.ndarray | None] = {}
         self._positions: dict[str, tuple[float, ...]] = {}
         self.dc: dict[str, np.ndarray] = {}  # per sensor, the last block's: mean of what the high-pass removed
+        hf_hz = RATTLE_ABOVE * drive_hz  # what a rigid box at the running speed does not make (impacts, rattle)
+        self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz < 0.4 * fs else None
+        self._hf_state: dict[str, np.ndarray] = {}
+        self.hf: dict[str, float] = {}  # per sensor, the last block's: energy above RATTLE_ABOVE × drive_hz
 
     def reset(self) -> None:
         """Forget the filters (start, gap, new rate): the next block starts them afresh."""
         self._state.clear()
+        self._hf_state.clear()
 
     def clean(self, names: tuple[str, ...], positions: np.ndarray, data: np.ndarray,
               mountings: Mapping[str, Mounting]) -> dict[str, np.ndarray]:
@@ -88,6 +94,8 @@ class Fusion:
             x = mountings.get(name, NO_MOUNTING).correct(raw)
             out[name] = self._highpass(name, x)
             self.dc[name] = np.mean(x - out[name], axis=1)  # what the high-pass took: gravity and offset
+            if self._hf_sos is not None:
+                self.hf[name] = self._rattle(name, out[name])
         return out
 
     def fuse(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> np.ndarray | None:
@@ -139,6 +147,7 @@ class Fusion:
                 self._positions[name] = p
                 self._matrices.clear()
                 self._state.pop(name, None)
+                self._hf_state.pop(name, None)
 
     def _highpass(self, name: str, x: np.ndarray) -> np.ndarray:
         zi = self._state.get(name)
@@ -146,6 +155,15 @@ class Fusion:
             zi = self._zi0[:, None, :] * x[None, :, :1]
         y, self._state[name] = sosfilt(self.sos, x, axis=-1, zi=zi)
         return y
+
+    def _rattle(self, name: str, x: np.ndarray) -> float:
+        """Energy of ``x`` (3, n) far above the running speed (its filter's state carried per sensor)."""
+        assert self._hf_sos is not None
+        zi = self._hf_state.get(name)
+        if zi is None:
+            zi = np.zeros((self._hf_sos.shape[0], 3, 2))
+        y, self._hf_state[name] = sosfilt(self._hf_sos, x, axis=-1, zi=zi)
+        return float(np.sum(y**2))
 
     def _matrix(self, use: tuple[str, ...]) -> np.ndarray | None:
         """The fusion matrix of sensors ``use`` (in that order), None when they cannot see 6 DOF."""
