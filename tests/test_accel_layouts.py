@@ -48,6 +48,8 @@ def replayed(tmp_path_factory):
                         fault_group="B", fault_health=0.65),
         "loose-b": dict(accel=changed(THREE, feed_right={"fault": "loose", "fault_onset_s": ONSET}),
                         fault_group="B", fault_health=0.65),
+        "loose-b-200": dict(accel=changed(THREE, feed_right={"fault": "loose", "fault_onset_s": ONSET}),
+                            fault_group="B", fault_health=0.65, fs=200.0, block=20),  # the band moved down
     }
     out = tmp_path_factory.mktemp("layouts") / "layouts.mcap"
     write_simulation(MODEL, [Scenario(screen_id=sid, duration_s=30, seed=1, t0=T0, **kw)
@@ -93,11 +95,12 @@ def test_three_sensors_that_disagree_leave_the_screen_unknown_with_the_reason_ne
     assert all("cannot tell which" in m for m in msg)
 
 
-def test_a_loose_sensor_of_three_is_named_by_its_rattle_and_the_faulty_screen_not_called_healthy(replayed):
-    named = alerts(replayed, "loose-b", "sensor_fault")
+@pytest.mark.parametrize("screen", ["loose-b", "loose-b-200"])
+def test_a_loose_sensor_of_three_is_named_by_its_rattle_and_the_faulty_screen_not_called_healthy(replayed, screen):
+    named = alerts(replayed, screen, "sensor_fault")
     assert list(named) == ["feed-right"] and named["feed-right"] <= ONSET + 30
-    assert "rattles" in next(a.message for a in replayed.alerts if a.screen_id == "loose-b" and a.kind == "sensor_fault")
-    late = [f for f in replayed.features if f.screen_id == "loose-b" and f.time > T0 + ONSET + 5]
+    assert "rattles" in next(a.message for a in replayed.alerts if a.screen_id == screen and a.kind == "sensor_fault")
+    late = [f for f in replayed.features if f.screen_id == screen and f.time > T0 + ONSET + 5]
     assert late and all(f.state == "unknown" and "six motions" in f.reason for f in late)
 
 

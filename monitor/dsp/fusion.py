@@ -45,7 +45,7 @@ from ..physics.rigid_body import design, fusion_matrix, observes_all
 __all__ = ["Fusion", "Disagreement", "RATTLE_ABOVE"]
 
 NO_MOUNTING = Mounting()
-RATTLE_ABOVE = 6.0  # × the design speed: the band in which a sensor's energy tells a rattle or impacts
+RATTLE_ABOVE = 6.0  # × the design speed (at most 0.35 fs, at least 3×): the band in which a rattle shows
 
 
 @dataclass(frozen=True)
@@ -74,8 +74,8 @@ class Fusion:
         self._matrices: dict[tuple[str, ...], np.ndarray | None] = {}
         self._positions: dict[str, tuple[float, ...]] = {}
         self.dc: dict[str, np.ndarray] = {}  # per sensor, the last block's: mean of what the high-pass removed
-        hf_hz = RATTLE_ABOVE * drive_hz  # what a rigid box at the running speed does not make (impacts, rattle)
-        self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz < 0.4 * fs else None
+        hf_hz = min(RATTLE_ABOVE * drive_hz, 0.35 * fs)  # what a rigid box at the speed does not make (impacts)
+        self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz >= 3 * drive_hz else None
         self._hf_state: dict[str, np.ndarray] = {}
         self.hf: dict[str, float] = {}  # per sensor, the last block's: energy above RATTLE_ABOVE × drive_hz
 
