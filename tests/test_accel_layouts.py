@@ -46,6 +46,7 @@ def replayed(tmp_path_factory):
         "three-h": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET})),
         "three-b": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET}),
                         fault_group="B", fault_health=0.65),
+        "missing3": dict(accel=changed(THREE, feed_left={"fault": "missing", "fault_onset_s": ONSET})),
         "loose-b": dict(accel=changed(THREE, feed_right={"fault": "loose", "fault_onset_s": ONSET}),
                         fault_group="B", fault_health=0.65),
         "loose-b-200": dict(accel=changed(THREE, feed_right={"fault": "loose", "fault_onset_s": ONSET}),
@@ -102,6 +103,13 @@ def test_a_loose_sensor_of_three_is_named_by_its_rattle_and_the_faulty_screen_no
     assert "rattles" in next(a.message for a in replayed.alerts if a.screen_id == screen and a.kind == "sensor_fault")
     late = [f for f in replayed.features if f.screen_id == screen and f.time > T0 + ONSET + 5]
     assert late and all(f.state == "unknown" and "six motions" in f.reason for f in late)
+
+
+def test_a_sensor_gone_from_three_is_raised_at_alarm_once_as_the_screen_cannot_be_diagnosed(replayed):
+    raised = [a for a in replayed.alerts if a.screen_id == "missing3" and a.kind == "sensor_fault"]
+    assert [(a.location, a.level, a.active) for a in raised] == [("feed-left", "alarm", True)]
+    assert "cannot be diagnosed" in raised[0].message and raised[0].time - T0 <= ONSET + 30
+    assert replayed.snapshot("missing3").latest.state == "unknown"
 
 
 def test_a_sensor_back_after_a_dropout_on_three_sensors_is_taken_back_and_the_screen_diagnosed():

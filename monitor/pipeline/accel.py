@@ -58,11 +58,12 @@ class AccelFrontEnd:
         clean = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
         changes = self.judge.update(b.names, self._evidence(clean), b.n)
         disp = self.fusion.fuse(clean, self.judge.good)
-        alerts = [self._alert(b.t_end, c) for c in changes]
+        alerts = [self._alert(b.t_end, c) for c in changes if c.good]
         blind = "" if disp is not None else self._blind_reason(b.names)
         if bool(blind) != bool(self.blind):
             alerts += self._relevel(b.t_end, Level.ALARM if blind else Level.WARNING, blind)
-        self.blind = blind
+        self.blind = blind  # a sensor left out while the screen cannot be diagnosed is raised at alarm
+        alerts += [self._alert(b.t_end, c) for c in changes if not c.good]
         block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         return Fronted(block, alerts, any(not c.good and c.reason != NO_DATA for c in changes))
 
@@ -110,8 +111,10 @@ class AccelFrontEnd:
             return Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, False, c.name, None, None,
                          f"sensor {c.name} {why}")
         self.raised += 1
-        a = self.active[c.name] = Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, True, c.name,
-                                        None, None, f"sensor {c.name} {c.reason}: left out of the fusion")
+        level = Level.ALARM if self.blind else Level.WARNING
+        why = f"; {self.blind}: the screen cannot be diagnosed" if self.blind else ""
+        a = self.active[c.name] = Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, level, True, c.name,
+                                        None, None, f"sensor {c.name} {c.reason}: left out of the fusion{why}")
         return a
 
     def _relevel(self, time: float, level: Level, blind: str) -> list[Alert]:
