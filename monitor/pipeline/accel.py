@@ -17,7 +17,7 @@ import numpy as np
 
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, NO_DATA, Change, Evidence, SensorJudge
-from ..dsp.fusion import Fusion
+from ..dsp.fusion import Disagreement, Fusion
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
@@ -70,11 +70,12 @@ class AccelFrontEnd:
         changes = self.judge.update(b.names, self._evidence(clean), b.n)
         self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
         disp = self.fusion.fuse(clean, self.judge.good)
-        alerts = [self._alert(b.t_end, c) for c in changes]
+        alerts = [self._alert(b.t_end, c) for c in changes if c.good]
         blind = "" if disp is not None else self._blind_reason(b.names)
         if bool(blind) != bool(self.blind):
             alerts += self._relevel(b.t_end, Level.ALARM if blind else Level.WARNING, blind)
-        self.blind = blind
+        self.blind = blind  # a sensor left out while the screen cannot be diagnosed is raised at alarm
+        alerts += [self._alert(b.t_end, c) for c in changes if not c.good]
         block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         return Fronted(block, alerts, any(not c.good and c.reason != NO_DATA for c in changes))
 
@@ -86,7 +87,20 @@ class AccelFrontEnd:
         predicted = {k: d for k in clean if (d := f.prediction(clean, k, ref - {k})) is not None}
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
-        return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean})
+        return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean},
+                        self._pairs(clean, good, full, without), f.residual(clean, set(clean)),
+                        {k: f.hf[k] for k in clean if k in f.hf})
+
+    def _pairs(self, clean: dict[str, np.ndarray], good: set[str], full: Disagreement | None,
+               without: dict[str, Disagreement]) -> dict[tuple[str, str], Disagreement]:
+        """The fit without each pair of good sensors, only when no one sensor's absence explains a misfit
+        and four or more would be left (so that the pair can be told from the rest)."""
+        s = self.cfg.sensors
+        if len(good) < 6 or full is None or full.ratio <= s.max_disagreement or \
+                min((d.ratio for d in without.values()), default=0.0) <= s.agree_again:
+            return {}
+        pairs = ((a, b) for i, a in enumerate(sorted(good)) for b in sorted(good)[i + 1:])
+        return {k: d for k in pairs if (d := self.fusion.residual(clean, good - set(k))) is not None}
 
     @property
     def known(self) -> set[str]:
@@ -114,8 +128,10 @@ class AccelFrontEnd:
             return Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, False, c.name, None, None,
                          f"sensor {c.name} {why}")
         self.raised += 1
-        a = self.active[c.name] = Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, Level.WARNING, True, c.name,
-                                        None, None, f"sensor {c.name} {c.reason}: left out of the fusion")
+        level = Level.ALARM if self.blind else Level.WARNING
+        why = f"; {self.blind}: the screen cannot be diagnosed" if self.blind else ""
+        a = self.active[c.name] = Alert(self.screen_id, time, AlertKind.SENSOR_FAULT, level, True, c.name,
+                                        None, None, f"sensor {c.name} {c.reason}: left out of the fusion{why}")
         return a
 
     def _relevel(self, time: float, level: Level, blind: str) -> list[Alert]:
