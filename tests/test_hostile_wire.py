@@ -15,6 +15,7 @@ from monitor.physics.simulator import simulate
 from monitor.diagnosis.alerts import AlertSettings
 from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.core import Pipeline
+from monitor.errors import InvalidBlock
 from monitor.records import AccelBlock, Features
 
 from .zenoh_helpers import Collector, live_monitor, wait_until
@@ -25,25 +26,40 @@ T0 = 1765000000.0
 CORNERS = np.array([[2.2, 0.2, 1.5], [2.2, 0.2, -1.5], [-2.2, 0.2, 1.5], [-2.2, 0.2, -1.5]])
 
 
-def test_a_unit_renaming_its_sensors_every_block_is_refused_and_another_screen_goes_on(tmp_path):
-    """Two new sensor names per block: past 32 names a screen keeps, its blocks are ``bad_sensors``; its
-    alerts name at most 32 sensors; a centroid screen beside it keeps every hop."""
+def _renaming(n):
+    """``n`` blocks of a unit that gives two of its four sensors new names in every block."""
     rng = np.random.default_rng(3)
+    return [AccelBlock("ren", i, T0 + 0.1 * i, 1000.0, ("keep-a", "keep-b", f"n{i}", f"m{i}"), CORNERS,
+                       rng.normal(0, 1, (4, 3, 100))) for i in range(n)]
+
+
+def test_a_unit_renaming_its_sensors_every_block_is_refused_past_32_names():
+    p, refused = Pipeline(), 0
+    for b in _renaming(40):
+        try:
+            p.update(b)
+        except InvalidBlock as exc:
+            refused += exc.reason == "bad_sensors"
+    assert refused == 40 - 15  # 2 + 2 x 15 = 32 names, then every block refused
+
+
+def test_a_unit_renaming_its_sensors_is_refused_live_and_another_screen_goes_on(tmp_path):
+    """Over Zenoh: past 32 names the renaming screen's blocks are ``bad_sensors``, its alerts name at most
+    32 sensors, and a centroid screen beside it keeps every hop."""
     good = list(simulate(MODEL, Scenario(screen_id="ok", duration_s=24, seed=4, t0=T0)))
     offline = _offline(good)
     with live_monitor(tmp_path) as (mon, s):
         got = Collector(s)
-        for i, b in enumerate(good):
+        for b, hostile in zip(good, _renaming(len(good))):
             s.put("screens/ok/centroid", encode_block(b), congestion_control=BLOCK)
-            names = ("keep-a", "keep-b", f"n{i}", f"m{i}")
-            hostile = AccelBlock("ren", i, T0 + 0.1 * i, 1000.0, names, CORNERS, rng.normal(0, 1, (4, 3, 100)))
             s.put("screens/ren/accel", encode_accel_block(hostile), congestion_control=BLOCK)
         assert got.wait(lambda c: len([f for f in c.features if f["screen_id"] == "ok"]) >= len(offline), 30)
         assert mon.wait_idle(30)
         (ren,) = mon.status(["ren"])
         raised = {a["location"] for a in got.alerts if a["screen_id"] == "ren" and a["active"]}
         ok_features = [f for f in got.features if f["screen_id"] == "ok"]
-    assert ren["rejected"].get("bad_sensors", 0) == len(good) - 15  # 2 + 2 x 15 = 32 names, then refused
+    # a block lost on the way brings no names, so one more may come in before the refusals start
+    assert len(good) - 20 <= ren["rejected"].get("bad_sensors", 0) <= len(good) - 15
     assert 0 < len(raised) <= 32 and len(ren["active_alerts"]) <= 32  # each name's alert, up to 32 names
     assert [f["time"] for f in ok_features] == [f.time for f in offline] and offline  # every hop of the good screen
 
