@@ -185,13 +185,15 @@ def test_simulate_refuses_a_screen_id_twice_and_fleet_typos(tmp_path):
 
 
 RUN_BAD = [("--rotate-mb", "0"), ("--rotate-min", "0"), ("--summary-every", "0"), ("--duration", "-1"),
-           ("--log-level", "bogus"), ("--prefix", ""), ("--prefix", "a/*"), ("--prefix", "/screens")]
+           ("--log-level", "bogus"), ("--prefix", ""), ("--prefix", "a/*"), ("--prefix", "/screens"),
+           ("--rotate-mb", "1e308"), ("--ring-mb", "1e308"), ("--max-queue-mb", "1e308"), ("--evict-after", "nan")]
 
 
 @pytest.mark.parametrize("option,value", RUN_BAD)
 def test_run_refuses_bad_options(tmp_path, option, value):
     proc = cli("monitor", "run", "--no-record", "--listen", loopback(free_port()), "--duration", "1", option, value)
-    one_line_error(proc, option)
+    err = one_line_error(proc, option)
+    assert value.lower() in err.lower(), err  # the value as given (1e308, not the inf it became)
 
 
 def test_run_checks_the_state_dir_before_the_first_block(tmp_path):

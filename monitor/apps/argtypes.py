@@ -24,9 +24,10 @@ from ..constants import valid_screen_id
 from ..errors import MonitorError
 
 __all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "record_raw_expr", "http_address",
-           "host_port", "opcua_url", "cores", "LOG_LEVELS"]
+           "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+MAX_MB = float(1 << 20)  # the most a size option (MB) takes: 1 TB; more is a typo, and its bytes overflow int()
 
 
 class Parser(argparse.ArgumentParser):

@@ -19,7 +19,7 @@ from ..io.contract import DEFAULT_PREFIX
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
-from .argtypes import LOG_LEVELS, Parser, integer, key_segment, number, screen_id, screens_expr
+from .argtypes import LOG_LEVELS, MAX_MB, Parser, integer, key_segment, number, screen_id, screens_expr
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option
 from .run_workers import add_raw_options
@@ -173,14 +173,14 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--config", help="monitor settings TOML (see README); default: built-in")
     p.add_argument("--record-dir", default="monitor-recordings", help="MCAP folder (default monitor-recordings)")
     p.add_argument("--no-record", action="store_true", help="do not record")
-    p.add_argument("--rotate-mb", type=number(lo=1), default=256.0, help="start a new file past this size (default 256)")
+    p.add_argument("--rotate-mb", type=number(lo=1, hi=MAX_MB), default=256.0, help="start a new file past this size (default 256)")
     p.add_argument("--rotate-min", type=number(lo=0, lo_open=True), default=60.0, help="start a new file after this long (default 60)")
     p.add_argument("--state-dir", help="folder for learned baselines (with baseline = \"learn\")")
     p.add_argument("--summary-every", type=number(lo=0, lo_open=True), default=30.0, help="s between health summary lines")
     p.add_argument("--duration", type=number(lo=0, lo_open=True), help="stop after this many seconds (default: run until signalled)")
-    p.add_argument("--evict-after", type=float, default=3600.0,
+    p.add_argument("--evict-after", type=number(lo=0, lo_open=True), default=3600.0,
                    help="s of silence before a screen is forgotten (default 3600)")
-    p.add_argument("--max-queue-mb", type=float, default=256.0,
+    p.add_argument("--max-queue-mb", type=number(lo=0, lo_open=True, hi=MAX_MB), default=256.0,
                    help="payload MB queued at most (default 256)")
     p.add_argument("--screens", default="*", type=screens_expr, metavar="KEYEXPR",
                    help="serve only these screens: a Zenoh key expression for the id, e.g. 'north-$*' (default *)")

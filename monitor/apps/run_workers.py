@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError, MonitorError
-from .argtypes import number, record_raw_expr
+from .argtypes import MAX_MB, number, record_raw_expr
 
 if TYPE_CHECKING:
     from ..live.options import DaemonOptions
@@ -51,7 +51,7 @@ def add_raw_options(p: argparse.ArgumentParser) -> None:
                         "only from --ring-s before to --ring-s after each alert (default *: every screen)")
     p.add_argument("--ring-s", type=number(lo=0), default=60.0,
                    help="s of sample time held per screen outside --record-raw, and recorded after an alert (default 60)")
-    p.add_argument("--ring-mb", type=number(lo=0, lo_open=True), default=1024.0,
+    p.add_argument("--ring-mb", type=number(lo=0, lo_open=True, hi=MAX_MB), default=1024.0,
                    help="MB the ring holds at most over all screens (32 per screen; default 1024; per worker process)")
 
 
