@@ -19,12 +19,14 @@ from enum import StrEnum
 from typing import TypeGuard
 
 __all__ = ["CHANNELS", "GROUPS", "SIDE", "LEVELS", "SCREEN_ID", "State", "Level", "AlertKind", "Side",
-           "BaselineSource", "valid_screen_id", "worker_of"]
+           "BaselineSource", "valid_screen_id", "worker_of", "MAX_POSITION_M", "SENSITIVITY_RANGE"]
 
 CHANNELS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")  # q: m, m, m, rad, rad, rad
 GROUPS = ("A", "B", "C", "D")  # spring groups: A, B at the feed end; C, D at the discharge end
 LEVELS = ("warning", "alarm", "critical")  # alert levels, mildest first
 SCREEN_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")  # the contract's screen id alphabet
+MAX_POSITION_M = 50.0  # a sensor further from the centroid is not on a screen box
+SENSITIVITY_RANGE = (0.5, 2.0)  # an accelerometer axis's actual ÷ nominal sensitivity, beyond it a wrong unit
 
 
 class _Name(StrEnum):

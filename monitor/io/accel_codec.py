@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..constants import valid_screen_id
+from ..constants import MAX_POSITION_M, valid_screen_id
 from ..errors import InvalidBlock
 from ..records import AccelBlock
 from .contract import MAX_SAMPLES, parse_header, sample_array
@@ -27,7 +27,6 @@ from .contract import MAX_SAMPLES, parse_header, sample_array
 __all__ = ["parse_accel_block", "encode_accel_block", "MAX_SENSORS", "MAX_POSITION_M", "AXES"]
 
 MAX_SENSORS = 16
-MAX_POSITION_M = 50.0  # a sensor further from the centroid is not on a screen box
 AXES = ("ax", "ay", "az")
 
 

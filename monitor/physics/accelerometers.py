@@ -26,7 +26,7 @@ an axis, ``swap:xy`` swaps two (miswired), ``gain:0.5`` scales all three,
 >>> parse_layout('[[sensor]]\\nname = "a"\\nposition = [1, 0]', "lay.toml")
 Traceback (most recent call last):
 ...
-monitor.errors.ScenarioError: lay.toml: sensor 'a': position must be 3 numbers (m), got [1, 0]
+monitor.errors.ScenarioError: lay.toml: sensor 'a': position must be 3 numbers (m, within ±50), got [1, 0]
 """
 
 from __future__ import annotations
@@ -39,13 +39,16 @@ from typing import Any
 
 import numpy as np
 
+from ..constants import MAX_POSITION_M, SENSITIVITY_RANGE
 from ..errors import ScenarioError
 from .rigid_body import design
 
 __all__ = ["Layout", "SensorSpec", "parse_layout", "default_layout", "readings", "GRAVITY", "FAULTS"]
 
 GRAVITY = 9.81  # m/s²
-FAULTS = re.compile(r"(dead|missing|loose|flip:[xyz]|swap:(xy|xz|yz)|gain:[0-9.]+|drift:-?[0-9.]+)?")
+FAULTS = re.compile(r"(dead|missing|loose|flip:[xyz]|swap:(xy|xz|yz)|gain:[0-9]*\.?[0-9]+|drift:-?[0-9]*\.?[0-9]+)?")
+MAX_FACTOR = 100.0  # the largest gain:G, and drift:PER_MIN either way
+MAX_OFFSET = 1000.0  # m/s² (about 100 g): a constant offset beyond it is a wrong unit
 AXIS = {"x": 0, "y": 1, "z": 2}
 EYE = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
@@ -125,16 +128,21 @@ def _sensor(s: Any, source: str) -> SensorSpec:
     if unknown:
         raise ScenarioError(f"{where}: unknown key(s): {', '.join(unknown)}")
     vec: dict[str, tuple[float, float, float]] = {}
-    for key, default, unit in (("position", None, "m"), ("euler_deg", [0, 0, 0], "degrees"),
-                               ("sensitivity", [1, 1, 1], "ratio"), ("offset", [0, 0, 0], "m/s²")):
+    lo, hi = SENSITIVITY_RANGE
+    for key, default, unit, (vmin, vmax) in (
+            ("position", None, f"m, within ±{MAX_POSITION_M:g}", (-MAX_POSITION_M, MAX_POSITION_M)),
+            ("euler_deg", [0, 0, 0], "degrees", (-math.inf, math.inf)),
+            ("sensitivity", [1, 1, 1], f"ratio, {lo:g} to {hi:g}", SENSITIVITY_RANGE),
+            ("offset", [0, 0, 0], f"m/s², within ±{MAX_OFFSET:g}", (-MAX_OFFSET, MAX_OFFSET))):
         v = s.get(key, default)
-        if not isinstance(v, list) or len(v) != 3 or not all(_number(x) for x in v):
+        if not isinstance(v, list) or len(v) != 3 or not all(_number(x) and vmin <= x <= vmax for x in v):
             raise ScenarioError(f"{where}: {key} must be 3 numbers ({unit}), got {v!r}")
         vec[key] = (float(v[0]), float(v[1]), float(v[2]))
     fault, onset = s.get("fault", ""), s.get("fault_onset_s", 0.0)
-    if not isinstance(fault, str) or not FAULTS.fullmatch(fault):
+    factor = fault.partition(":")[2] if isinstance(fault, str) and fault[:5] in ("gain:", "drift") else "0"
+    if not isinstance(fault, str) or not FAULTS.fullmatch(fault) or abs(float(factor)) > MAX_FACTOR:
         raise ScenarioError(f"{where}: fault must be dead, missing, loose, flip:AXIS, swap:AXES, gain:G or "
-                            f"drift:PER_MIN, got {fault!r}")
+                            f"drift:PER_MIN (G, PER_MIN within ±{MAX_FACTOR:g}), got {fault!r}")
     if not _number(onset) or onset < 0:
         raise ScenarioError(f"{where}: fault_onset_s must be a number >= 0 (s), got {onset!r}")
     rot = Rotation.from_euler("xyz", vec["euler_deg"], degrees=True).as_matrix()

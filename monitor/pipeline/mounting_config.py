@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..constants import valid_screen_id
+from ..constants import SENSITIVITY_RANGE, valid_screen_id
 from ..dsp.mounting import IDENTITY, Mounting
 from ..errors import ConfigError
 
@@ -59,8 +59,9 @@ def _mounting(table: dict[str, Any], where: str) -> Mounting:
     if "rotation" in table and "euler_deg" in table:
         raise ConfigError(f"{where} give rotation or euler_deg, not both")
     sens = table.get("sensitivity", [1.0, 1.0, 1.0])
-    if not _numbers(sens, 3) or not all(0.5 <= v <= 2.0 for v in sens):
-        raise ConfigError(f"{where} sensitivity must be 3 numbers in 0.5..2, got {sens!r}")
+    lo, hi = SENSITIVITY_RANGE
+    if not _numbers(sens, 3) or not all(lo <= v <= hi for v in sens):
+        raise ConfigError(f"{where} sensitivity must be 3 numbers in {lo:g}..{hi:g}, got {sens!r}")
     rot: Any = IDENTITY
     if "euler_deg" in table:
         e = table["euler_deg"]
