@@ -74,7 +74,7 @@ def run_commission(args: argparse.Namespace) -> int:
     from .commission import commission
     from .replay import terminal_progress
 
-    check_inputs(args.files)
+    check_inputs(args.files, exist=True)
     check_folder(args.state_dir, "--state-dir")
     show = terminal_progress("commission")
     results = commission(args.files, args.state_dir, MonitorConfig.load(args.config), args.screen, show)
@@ -106,7 +106,7 @@ def run_replay(args: argparse.Namespace) -> int:
     from .replay import replay, terminal_progress
     from .report import json_lines, nothing_usable, text_report, warnings_of
 
-    check_inputs(args.files)
+    check_inputs(args.files, exist=True)
     out = check_output(args.out, "--out", args.files, args.force) if args.out else None
     if args.plot:
         check_plots(args.plot, args.force)
@@ -159,7 +159,7 @@ def run_tune(args: argparse.Namespace) -> int:
     from .tune import CannotTune, format_tuning, json_safe, load, plot_tradeoff, recording_paths, tune
 
     started = time.monotonic()
-    paths = check_inputs(recording_paths(args.recordings), "recordings")
+    paths = check_inputs(recording_paths(args.recordings), "recordings", exist=True)
     out = check_output(args.out, "--out", [*args.recordings, *paths], args.force)
     png = check_output(args.png, "--png", [*args.recordings, *paths, out], args.force)
     cfg = MonitorConfig.load(args.config)

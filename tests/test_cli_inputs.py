@@ -1,13 +1,18 @@
 """Hostile and careless inputs to the commands and the files they read: each one line naming what is wrong,
 exit 2, never a traceback, a hang or an overwritten file (the rest of this is in test_hardening_cli.py)."""
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from monitor.errors import ScenarioError
 from monitor.physics.accelerometers import parse_layout
+
+ROOT = Path(__file__).parent.parent
+KB65 = ROOT / "recordings" / "paper-kb65.mcap"
 
 SENSORS = '[[sensor]]\nname = "a"\nposition = [2.2, 0.2, 1.5]\n[[sensor]]\nname = "b"\nposition = [2.2, 0.2, -1.5]\n'
 
@@ -49,3 +54,32 @@ def test_simulate_with_a_malformed_gain_fault_is_one_line_not_a_traceback(tmp_pa
     one_line_error(cli("monitor", "simulate", "--duration", "1", "--accel", str(layout), "--out", str(out)),
                    str(layout), "'c'", "gain:1.2.3")
     assert not out.exists()
+
+
+# files that are not files: a FIFO (no writer: reading it would wait for ever), a folder, binary text -----------
+
+@pytest.fixture()
+def fifo(tmp_path) -> Path:
+    path = tmp_path / "pipe.toml"
+    os.mkfifo(path)
+    return path
+
+
+def test_a_fifo_given_for_any_input_file_is_one_line_not_a_hang(tmp_path, fifo):
+    out = str(tmp_path / "x.mcap")
+    for argv, named in ((["replay", str(fifo)], "not a regular file"),
+                        (["replay", str(KB65), "--config", str(fifo)], "not a regular file"),
+                        (["replay", "tune", str(fifo)], "not a regular file"),
+                        (["monitor", "simulate", "--duration", "1", "--out", out, "--accel", str(fifo)], "--accel"),
+                        (["monitor", "simulate", "--duration", "1", "--out", out, "--fleet", str(fifo)], "--fleet"),
+                        (["monitor", "simulate", "--duration", "1", "--out", out, "--screen-params", str(fifo)],
+                         "screen file")):
+        one_line_error(cli(*argv, timeout=30), str(fifo), named)
+
+
+def test_a_binary_screen_file_is_one_line_not_a_traceback(tmp_path):
+    params = tmp_path / "screen.toml"
+    params.write_bytes(b"\xff\xfe[screen]\n")
+    one_line_error(cli("monitor", "simulate", "--duration", "1", "--out", str(tmp_path / "x.mcap"),
+                       "--screen-params", str(params)), str(params), "UTF-8")
+    one_line_error(cli("monitor", "paper", "--screen-params", str(tmp_path)), str(tmp_path), "directory")

@@ -17,15 +17,18 @@ import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from ..errors import MonitorError
+from ..errors import MonitorError, check_regular_file
 
 __all__ = ["check_output", "check_inputs", "check_folder", "write_atomic"]
 
 
-def check_inputs(paths: Iterable[str | Path], option: str = "files") -> list[Path]:
-    """Refuse a file given twice (compared by resolved path)."""
+def check_inputs(paths: Iterable[str | Path], option: str = "files", exist: bool = False) -> list[Path]:
+    """Refuse a file given twice (compared by resolved path); ``exist``: also one that is missing, a folder or
+    not a regular file (a FIFO would wait for a writer)."""
     seen: dict[Path, str] = {}
     for p in paths:
+        if exist:
+            check_regular_file(p, str(p))
         r = Path(p).resolve()
         if r in seen:
             raise MonitorError(f"{option}: {p} is given twice (same file as {seen[r]})")

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import replace
-from pathlib import Path
 
-from ..errors import MonitorError
+from ..errors import MonitorError, read_user_text
 from ..physics.accelerometers import Layout, default_layout, parse_layout
 from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel
@@ -25,11 +24,7 @@ def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
 
 def _scenarios(args: argparse.Namespace) -> list[Scenario]:
     if args.fleet:
-        try:
-            text = Path(args.fleet).read_text(encoding="utf-8")
-        except UnicodeDecodeError:
-            raise MonitorError(f"--fleet {args.fleet}: not UTF-8 text") from None
-        return parse_fleet(text, args.fleet)
+        return parse_fleet(read_user_text(args.fleet, f"--fleet {args.fleet}"), args.fleet)
     base = {"duration_s": args.duration, "fs": args.fs, "block": args.block, "mass": args.mass,
             "load_drift": args.load_drift, "force": args.force, "ramp_s": args.ramp,
             "noise_um": args.noise, "onset_s": args.onset, "drive_hz": args.drive_hz}
@@ -49,12 +44,7 @@ def _layout(path: str) -> Layout:
     """``--accel``: ``corners`` (four sensors at (±2.2, 0.2, ±1.5) m) or a layout TOML file."""
     if path == "corners":
         return default_layout()
-    try:
-        return parse_layout(Path(path).read_text(encoding="utf-8"), path)
-    except OSError as exc:
-        raise MonitorError(f"--accel {path}: cannot read it ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise MonitorError(f"--accel {path}: not UTF-8 text") from None
+    return parse_layout(read_user_text(path, f"--accel {path}"), path)
 
 
 def check_drive(scenarios: list[Scenario], model: ScreenModel, option: str) -> None:

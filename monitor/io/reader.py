@@ -21,7 +21,7 @@ from mcap.exceptions import EndOfFile, InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from ..errors import RecordingError
+from ..errors import RecordingError, check_regular_file
 
 __all__ = ["RecordingReader", "RecordedMessage", "RecordingError"]
 
@@ -40,10 +40,7 @@ class RecordingReader:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        try:
-            self.file_size = self.path.stat().st_size
-        except OSError as exc:
-            raise RecordingError(f"cannot read {self.path}: {exc.strerror}") from None
+        self.file_size = check_regular_file(self.path, str(self.path), RecordingError).stat().st_size
         self.metadata: list[tuple[str, dict[str, str]]] = []  # (name, values), in file order
         self.complete = False  # the footer was reached
         self.error: str | None = None

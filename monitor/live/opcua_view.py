@@ -26,7 +26,7 @@ from typing import Any, TypeVar
 from asyncua import Server, ua
 
 from ..constants import LEVELS
-from ..errors import MonitorError
+from ..errors import MonitorError, read_user_bytes
 from ..records import Alert, CentroidBlock, Output
 from .opcua_space import NAMESPACE, Space, utc
 
@@ -187,10 +187,7 @@ async def _cancel_the_rest() -> None:
 
 
 def _read(path: Path, option: str) -> bytes:
-    try:
-        return path.read_bytes()
-    except OSError as exc:
-        raise MonitorError(f"{option} {path}: {exc.strerror or exc}") from None
+    return read_user_bytes(path, f"{option} {path}")
 
 
 def _format(content: bytes) -> str:

@@ -16,7 +16,7 @@ from typing import Any
 import zenoh
 
 from ..constants import valid_screen_id
-from ..errors import MonitorError
+from ..errors import MonitorError, read_user_text
 
 __all__ = ["Security", "SessionError", "apply_security", "acl_config", "MONITOR_USER", "SENSOR_USER"]
 
@@ -49,12 +49,7 @@ class Security:
 
 
 def _check_file(path: Path, option: str, pem: bool = False) -> str:
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise SessionError(f"{option} {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise SessionError(f"{option} {path}: not a UTF-8 text file") from None
+    text = read_user_text(path, f"{option} {path}", SessionError)
     if pem and "-----BEGIN " not in text:
         raise SessionError(f"{option} {path}: not a PEM file (no -----BEGIN line)")
     return text

@@ -16,6 +16,7 @@ from typing import Any
 import json5
 import zenoh
 
+from ..errors import read_user_text
 from .security import Security, SessionError, apply_security
 
 __all__ = ["zenoh_config", "set_lease", "endpoints", "endpoint_list", "FAILOVER_LEASE_S", "open_session", "file_sets",
@@ -51,12 +52,7 @@ def _check_endpoints(endpoints: list[str], option: str, tls: bool) -> None:
 
 def _load_file(path: Path) -> tuple[zenoh.Config, dict[str, Any]]:
     """A Zenoh JSON5 file, and what it sets (to apply defaults only where it sets nothing)."""
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise SessionError(f"--zenoh-config {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise SessionError(f"--zenoh-config {path}: not UTF-8 (byte {exc.start})") from None
+    text = read_user_text(path, f"--zenoh-config {path}", SessionError)
     try:
         tree = json5.loads(text)
     except ValueError as exc:

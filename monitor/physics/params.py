@@ -24,7 +24,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..errors import ParamsError
+from ..errors import ParamsError, read_user_text
 
 __all__ = ["ScreenParams", "load_params"]
 
@@ -84,8 +84,9 @@ class ScreenParams:
 
 def load_params(path: str | Path) -> ScreenParams:
     """Read a TOML file; its ``[screen]`` table (or top level) overrides Table 1."""
+    text = read_user_text(path, f"screen file {path}", ParamsError)
     try:
-        data = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ParamsError(f"cannot read screen file {path}: {exc}") from exc
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParamsError(f"cannot read screen file {path}: {exc}") from None
     return ScreenParams().with_overrides(data.get("screen", data))

@@ -46,7 +46,7 @@ from typing import Any, Literal
 from ..diagnosis.alerts import AlertSettings
 from ..diagnosis.decision import DecisionSettings
 from ..diagnosis.sensor_check import SensorSettings
-from ..errors import ConfigError
+from ..errors import ConfigError, read_user_text
 from ..physics.params import ScreenParams
 from ..dsp.mounting import Mounting
 from .mounting_config import mountings_of, mountings_to_toml, parse_mountings
@@ -117,12 +117,7 @@ class MonitorConfig:
     def load(cls, path: str | Path | None) -> "MonitorConfig":
         if path is None:
             return cls()
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ConfigError(f"cannot read {path}: {exc.strerror}") from None
-        except UnicodeDecodeError:
-            raise ConfigError(f"{path}: not UTF-8 text") from None
+        text = read_user_text(path, str(path), ConfigError)
         try:
             return cls.from_toml(text)
         except ConfigError as exc:
