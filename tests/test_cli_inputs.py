@@ -2,6 +2,7 @@
 exit 2, never a traceback, a hang or an overwritten file (the rest of this is in test_hardening_cli.py)."""
 
 import os
+import struct
 import subprocess
 import sys
 from pathlib import Path
@@ -9,10 +10,12 @@ from pathlib import Path
 import pytest
 
 from monitor.errors import ScenarioError
+from monitor.live.transport import free_port, loopback
 from monitor.physics.accelerometers import parse_layout
 
 ROOT = Path(__file__).parent.parent
 KB65 = ROOT / "recordings" / "paper-kb65.mcap"
+GATEWAY = ROOT / "examples" / "daq_gateway.py"
 
 SENSORS = '[[sensor]]\nname = "a"\nposition = [2.2, 0.2, 1.5]\n[[sensor]]\nname = "b"\nposition = [2.2, 0.2, -1.5]\n'
 
@@ -83,3 +86,55 @@ def test_a_binary_screen_file_is_one_line_not_a_traceback(tmp_path):
     one_line_error(cli("monitor", "simulate", "--duration", "1", "--out", str(tmp_path / "x.mcap"),
                        "--screen-params", str(params)), str(params), "UTF-8")
     one_line_error(cli("monitor", "paper", "--screen-params", str(tmp_path)), str(tmp_path), "directory")
+
+
+# the example gateway (examples/daq_gateway.py) --------------------------------------------------------------
+
+def gateway(tmp_path: Path, capture: Path, *argv: str) -> subprocess.CompletedProcess:
+    layout = tmp_path / "layout.toml"
+    layout.write_text(SENSORS)
+    return subprocess.run([sys.executable, str(GATEWAY), str(capture), "--layout", str(layout), "--speed", "0",
+                           "--connect", loopback(free_port()), *argv], capture_output=True, text=True, timeout=30)
+
+
+def wav(path: Path, channels: int, width: int, rate: int, frames: int) -> Path:
+    """A PCM WAV header and ``frames`` zero frames, written by hand (``wave`` refuses 0 channels)."""
+    fmt = struct.pack("<HHIIHH", 1, channels, rate, rate * channels * width, channels * width, 8 * width)
+    data = bytes(channels * width * frames)
+    body = b"WAVE" + b"fmt " + struct.pack("<I", len(fmt)) + fmt + b"data" + struct.pack("<I", len(data)) + data
+    path.write_bytes(b"RIFF" + struct.pack("<I", len(body)) + body)
+    return path
+
+
+def test_the_gateway_refuses_bad_options_naming_them(tmp_path):
+    capture = wav(tmp_path / "cap.wav", 6, 2, 1000, 300)
+    for option, value in (("--fs", "nan"), ("--scale", "inf"), ("--speed", "-1"), ("--screen", "a b"),
+                          ("--prefix", "a/*"), ("--block", "0")):
+        err = one_line_error(gateway(tmp_path, capture, option, value), option)
+        assert value in err, err
+
+
+HEADER = "t,a.ax,a.ay,a.az,b.ax,b.ay,b.az\n"
+
+
+@pytest.mark.parametrize("name,body,named", [
+    ("empty.csv", "", "no header"), ("header.csv", HEADER, "no samples"),
+    ("nan.csv", HEADER + "0,1,2,3,nan,5,6\n", "nan or inf"), ("latin1.csv", "t,caf\xe9\n", "UTF-8")])
+def test_the_gateway_refuses_a_csv_it_cannot_publish(tmp_path, name, body, named):
+    capture = tmp_path / name
+    capture.write_bytes(body.encode("latin-1"))
+    one_line_error(gateway(tmp_path, capture, "--fs", "1000"), name, named)
+
+
+@pytest.mark.parametrize("channels,width,rate,frames,named", [
+    (0, 2, 1000, 0, "not a PCM WAV"), (6, 1, 1000, 100, "8-bit"), (6, 2, 0, 100, "0 Hz"), (6, 2, 1000, 0, "no samples"),
+    (3, 2, 1000, 100, "3 channels")])
+def test_the_gateway_refuses_a_wav_it_cannot_publish(tmp_path, channels, width, rate, frames, named):
+    one_line_error(gateway(tmp_path, wav(tmp_path / "cap.wav", channels, width, rate, frames)), "cap.wav", named)
+
+
+def test_the_gateway_publishes_a_wav_cut_short_up_to_its_last_whole_frame(tmp_path):
+    capture = wav(tmp_path / "cap.wav", 6, 2, 1000, 250)
+    capture.write_bytes(capture.read_bytes()[:-1])
+    run = gateway(tmp_path, capture)
+    assert run.returncode == 0 and "published 3 blocks" in run.stderr, run.stderr
