@@ -9,7 +9,7 @@ import logging
 import sys
 import time
 
-from monitor.apps.argtypes import Parser, cores, integer, number, screen_id
+from monitor.apps.argtypes import Parser, cores, integer, number, screen_id, path as path_type
 from monitor.apps.outputs import check_folder, check_inputs, check_output, write_atomic
 from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
 from monitor.apps.dashboard_cli import add_http_option, open_dashboard
@@ -27,15 +27,15 @@ EXIT_NOTHING = 1  # nothing usable in the recordings, or they cannot support a c
 def replay_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m replay", description="Replay MCAP recordings through the "
                                 "monitor's pipeline. See also: python -m replay tune --help")
-    p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
+    p.add_argument("files", type=path_type, nargs="+", help="MCAP recordings (one stream, in this order)")
     p.add_argument("--json", action="store_true", help="JSON Lines of the contract: alerts, then summaries")
-    p.add_argument("--out", help="write the features and alerts to this MCAP file")
+    p.add_argument("--out", type=path_type, help="write the features and alerts to this MCAP file")
     p.add_argument("--force", action="store_true", help="replace an existing --out file (never an input) "
                                                         "and existing plots in --plot DIR")
-    p.add_argument("--plot", metavar="DIR", help="write PNG plots per screen into DIR")
-    p.add_argument("--config", help="monitor settings TOML (as the daemon's)")
-    p.add_argument("--state-dir", help="commissioned screens' baselines (read, never written; with "
-                                       "baseline = \"learn\")")
+    p.add_argument("--plot", type=path_type, metavar="DIR", help="write PNG plots per screen into DIR")
+    p.add_argument("--config", type=path_type, help="monitor settings TOML (as the daemon's)")
+    p.add_argument("--state-dir", type=path_type,
+                   help="commissioned screens' baselines (read, never written; with baseline = \"learn\")")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--jobs", type=integer(lo=0, hi=256), default=0,
                    help="processes sharing the screens (default 0: one per core; --plot and --http use one)")
@@ -49,10 +49,12 @@ def replay_parser() -> argparse.ArgumentParser:
 def tune_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m replay tune", description="Sweep alert settings on "
                                 "recordings with scenario metadata (ground truth).")
-    p.add_argument("recordings", nargs="+", help="MCAP files or folders of them")
-    p.add_argument("--config", help="starting settings TOML (pipeline and decision are kept)")
-    p.add_argument("--out", default="tuned-alerts.toml", help="the chosen settings (default tuned-alerts.toml)")
-    p.add_argument("--png", default="tuned-tradeoff.png", help="trade-off plot (default tuned-tradeoff.png)")
+    p.add_argument("recordings", type=path_type, nargs="+", help="MCAP files or folders of them")
+    p.add_argument("--config", type=path_type, help="starting settings TOML (pipeline and decision are kept)")
+    p.add_argument("--out", type=path_type, default="tuned-alerts.toml",
+                   help="the chosen settings (default tuned-alerts.toml)")
+    p.add_argument("--png", type=path_type, default="tuned-tradeoff.png",
+                   help="trade-off plot (default tuned-tradeoff.png)")
     p.add_argument("--top", type=integer(lo=1), default=12, help="rows of the trade-off table")
     p.add_argument("--json", action="store_true")
     p.add_argument("--force", action="store_true", help="replace existing --out / --png files")
@@ -62,11 +64,12 @@ def tune_parser() -> argparse.ArgumentParser:
 def commission_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m replay commission", description="Commission screens from a "
                                 "recording of healthy running; save their learned baselines for the daemon.")
-    p.add_argument("files", nargs="+", help="MCAP recordings (one stream, in this order)")
-    p.add_argument("--state-dir", required=True, help="where the learned baselines go (the daemon's --state-dir)")
+    p.add_argument("files", type=path_type, nargs="+", help="MCAP recordings (one stream, in this order)")
+    p.add_argument("--state-dir", type=path_type, required=True,
+                   help="where the learned baselines go (the daemon's --state-dir)")
     p.add_argument("--screen", action="append", type=screen_id,
                    help="only this screen (repeatable; default: every screen)")
-    p.add_argument("--config", help="monitor settings TOML (commissioning_s and the rest)")
+    p.add_argument("--config", type=path_type, help="monitor settings TOML (commissioning_s and the rest)")
     return p
 
 

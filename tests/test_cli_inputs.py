@@ -88,6 +88,18 @@ def test_a_binary_screen_file_is_one_line_not_a_traceback(tmp_path):
     one_line_error(cli("monitor", "paper", "--screen-params", str(tmp_path)), str(tmp_path), "directory")
 
 
+@pytest.mark.parametrize("argv", [
+    ["monitor", "simulate", "--duration", "1", "--out="],  # was: published live instead
+    ["replay", str(KB65), "--out="], ["replay", str(KB65), "--plot="],  # was: no output, exit 0
+    ["replay", "commission", str(KB65), "--state-dir="],  # was: baselines written here
+    ["monitor", "security-config", "--out="],  # was: certificates and passwords written here
+    ["replay", str(KB65), "--config="], ["replay", ""]])
+def test_an_empty_file_or_folder_name_is_refused_before_anything_runs(tmp_path, argv):
+    proc = subprocess.run([sys.executable, "-m", *argv], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    one_line_error(proc, "must be a file or folder name")
+    assert not list(tmp_path.iterdir())
+
+
 # the example gateway (examples/daq_gateway.py) --------------------------------------------------------------
 
 def gateway(tmp_path: Path, capture: Path, *argv: str) -> subprocess.CompletedProcess:

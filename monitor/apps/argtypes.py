@@ -23,8 +23,8 @@ from typing import NoReturn
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "record_raw_expr", "http_address",
-           "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
+__all__ = ["Parser", "number", "integer", "path", "key_segment", "screen_id", "screens_expr", "record_raw_expr",
+           "http_address", "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 MAX_MB = float(1 << 20)  # the most a size option (MB) takes: 1 TB; more is a typo, and its bytes overflow int()
@@ -79,6 +79,19 @@ def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int
 
     parse.__name__ = "integer"
     return parse
+
+
+def path(text: str) -> str:
+    """A file or folder name, not empty (an empty one would silently mean none, or this folder).
+
+    >>> path("")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be a file or folder name, got ''
+    """
+    if not text:
+        raise argparse.ArgumentTypeError(f"must be a file or folder name, got {text!r}")
+    return text
 
 
 def key_segment(text: str) -> str:

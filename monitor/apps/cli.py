@@ -19,7 +19,7 @@ from ..io.contract import DEFAULT_PREFIX
 from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
-from .argtypes import LOG_LEVELS, MAX_MB, Parser, integer, key_segment, number, screen_id, screens_expr
+from .argtypes import LOG_LEVELS, MAX_MB, Parser, integer, key_segment, number, path, screen_id, screens_expr
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option
 from .run_workers import add_raw_options
@@ -139,7 +139,7 @@ def cmd_commission(args: argparse.Namespace) -> int:
 
 def _add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--screen", action="append", type=screen_id, help="screen id (repeatable); default s1")
-    p.add_argument("--fleet", help="TOML fleet file: one scenario per screen (overrides the options below)")
+    p.add_argument("--fleet", type=path, help="TOML fleet file: one scenario per screen (overrides the options below)")
     p.add_argument("--fault", help="GROUP:HEALTH, e.g. B:0.65")
     p.add_argument("--onset", type=number(lo=0), default=0.0, help="s: the step fault appears here (default 0)")
     p.add_argument("--degrade", help="START:END s: health falls linearly from 1 to the fault's value")
@@ -157,25 +157,27 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--block", type=integer(1, 10_000), default=100, help="samples per block (default 100)")
     p.add_argument("--seed", type=integer(lo=0), default=0)
     p.add_argument("--t0", type=number(lo=946684800, hi=4102444800), help="UNIX time of the first sample (default: now)")
-    p.add_argument("--screen-params", help="TOML file describing another screen (default: Table 1)")
+    p.add_argument("--screen-params", type=path, help="TOML file describing another screen (default: Table 1)")
     p.add_argument("--as-built", type=integer(0, 2**32 - 1), metavar="SEED",
                    help="an as-built screen drawn from SEED (tolerances of springs, inertia, exciter, sensors; "
                         "material on a deck); several --screen get SEED, SEED+1, ...")
     p.add_argument("--speed-wander", type=number(lo=0, hi=0.049), help="slow random exciter-speed variation, fraction (e.g. 0.006)")
-    p.add_argument("--accel", metavar="LAYOUT", help="accelerometers as mounted instead of the centroid: a layout TOML "
-                   "(README: Accelerometers) or 'corners' (four at the side plates' corners); AccelBlocks on <id>/accel")
+    p.add_argument("--accel", type=path, metavar="LAYOUT",
+                   help="accelerometers as mounted instead of the centroid: a layout TOML "
+                        "(README: Accelerometers) or 'corners' (four at the side plates' corners); AccelBlocks on <id>/accel")
 
 
 def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("run", help="the monitor daemon: subscribe, analyse, alert, publish, record")
     add_zenoh_options(p, serve=True)
     p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
-    p.add_argument("--config", help="monitor settings TOML (see README); default: built-in")
-    p.add_argument("--record-dir", default="monitor-recordings", help="MCAP folder (default monitor-recordings)")
+    p.add_argument("--config", type=path, help="monitor settings TOML (see README); default: built-in")
+    p.add_argument("--record-dir", type=path, default="monitor-recordings",
+                   help="MCAP folder (default monitor-recordings)")
     p.add_argument("--no-record", action="store_true", help="do not record")
     p.add_argument("--rotate-mb", type=number(lo=1, hi=MAX_MB), default=256.0, help="start a new file past this size (default 256)")
     p.add_argument("--rotate-min", type=number(lo=0, lo_open=True), default=60.0, help="start a new file after this long (default 60)")
-    p.add_argument("--state-dir", help="folder for learned baselines (with baseline = \"learn\")")
+    p.add_argument("--state-dir", type=path, help="folder for learned baselines (with baseline = \"learn\")")
     p.add_argument("--summary-every", type=number(lo=0, lo_open=True), default=30.0, help="s between health summary lines")
     p.add_argument("--duration", type=number(lo=0, lo_open=True), help="stop after this many seconds (default: run until signalled)")
     p.add_argument("--evict-after", type=number(lo=0, lo_open=True), default=3600.0,
@@ -213,12 +215,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("paper", help="the model beside the paper's tables")
     p.add_argument("--json", action="store_true", help="one JSON object instead of tables")
-    p.add_argument("--screen-params", help="TOML file describing another screen")
+    p.add_argument("--screen-params", type=path, help="TOML file describing another screen")
     p.set_defaults(func=cmd_paper)
 
     p = sub.add_parser("simulate", help="simulated sensor: to an MCAP file (--out) or over Zenoh")
     _add_sim_options(p)
-    p.add_argument("--out", help="write an MCAP recording as fast as possible, no network")
+    p.add_argument("--out", type=path, help="write an MCAP recording as fast as possible, no network")
     p.add_argument("--overwrite", action="store_true", help="with --out: replace an existing file")
     p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
     p.add_argument("--speed", type=number(lo=0), default=1.0, help="live: x real time (default 1; 0: no pacing)")
@@ -232,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="simulated screens -> live monitor over Zenoh, alerts, recording")
     p.add_argument("--duration", type=number(lo=0, hi=86400, lo_open=True), default=150.0, help="s of screen time (default 150)")
     p.add_argument("--speed", type=number(lo=0, lo_open=True), default=4.0, help="x real time (default 4: under 40 s)")
-    p.add_argument("--record-dir", default="demo-recordings", help="where the recording goes")
+    p.add_argument("--record-dir", type=path, default="demo-recordings", help="where the recording goes")
     p.set_defaults(func=cmd_demo)
     add_checks(sub)
     _add_commission(sub)

@@ -9,7 +9,7 @@ import time
 from typing import Any
 
 from ..physics.scenario import DEFAULT_NOISE_UM
-from .argtypes import integer, number
+from .argtypes import integer, number, path
 from .progress import terminal_progress
 
 __all__ = ["add_checks"]
@@ -112,7 +112,7 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--seed", type=integer(lo=0), default=0)
     p.add_argument("--duration", type=number(lo=0, hi=86400, lo_open=True), default=24.0, help="s simulated per case (default 24)")
     p.add_argument("--jobs", type=integer(lo=0, hi=1024), default=0, help="worker processes (default: one per core)")
-    p.add_argument("--config", help="monitor settings TOML")
+    p.add_argument("--config", type=path, help="monitor settings TOML")
     p.add_argument("--json", action="store_true")
     p.add_argument("--as-built", action="store_true",
                    help="as-built screens: commissioning, then faults (see README); with --quick a corner of it")
@@ -127,7 +127,7 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p = sub.add_parser("bench", help="print CPU cost figures")
     p.add_argument("--seconds", type=number(lo=0, hi=86400, lo_open=True), default=60.0, help="simulated seconds per case (default 60)")
     p.add_argument("--screens", type=integer(lo=1, hi=10_000), default=10, help="screens for the daemon figure (default 10)")
-    p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
+    p.add_argument("--recordings", type=path, default="recordings", help="folder replayed for the replay figure")
     p.add_argument("--live", type=_counts, metavar="N[,N...]", help="instead: the live load test with N screens "
                    "streamed in real time into a recording daemon (e.g. 100,300,500)")
     p.add_argument("--live-seconds", type=number(lo=15, hi=3600), default=40.0, help="s per live run (default 40)")

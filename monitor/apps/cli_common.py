@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import MonitorError
+from .argtypes import path as path_type
 
 if TYPE_CHECKING:
     import zenoh
@@ -34,18 +35,20 @@ def add_zenoh_options(p: argparse.ArgumentParser, serve: bool = False, mode: boo
     p.add_argument("--connect", action="append", metavar="ENDPOINT",
                    help="Zenoh endpoint to connect to (repeatable). With neither: the monitor listens "
                         "on tcp/127.0.0.1:7447, simulators and replay connect there (tls/ with --tls-cert)")
-    p.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config (routers, TLS, auth)")
+    p.add_argument("--zenoh-config", type=path_type, metavar="FILE", help="Zenoh JSON5 config (routers, TLS, auth)")
     if mode:
         p.add_argument("--mode", choices=("peer", "client", "router"),
                        help="Zenoh session mode (default peer; router with --acl)")
     g = p.add_argument_group("security (see README, Security)")
-    g.add_argument("--tls-cert", metavar="FILE", help="this node's TLS certificate (PEM), for mutual TLS")
-    g.add_argument("--tls-key", metavar="FILE", help="this node's TLS private key (PEM)")
-    g.add_argument("--tls-ca", metavar="FILE", help="the CA certificate (PEM) that signed the other nodes'")
+    g.add_argument("--tls-cert", type=path_type, metavar="FILE",
+                   help="this node's TLS certificate (PEM), for mutual TLS")
+    g.add_argument("--tls-key", type=path_type, metavar="FILE", help="this node's TLS private key (PEM)")
+    g.add_argument("--tls-ca", type=path_type, metavar="FILE",
+                   help="the CA certificate (PEM) that signed the other nodes'")
     g.add_argument("--user", help="Zenoh user name to authenticate with (monitor or sensor under --acl)")
-    g.add_argument("--password-file", metavar="FILE", help="file whose first line is --user's password")
+    g.add_argument("--password-file", type=path_type, metavar="FILE", help="file whose first line is --user's password")
     if serve:
-        g.add_argument("--users-file", metavar="FILE",
+        g.add_argument("--users-file", type=path_type, metavar="FILE",
                        help="accepted users, one user:password a line; others are refused")
         g.add_argument("--acl", action="store_true",
                        help="access control: only this monitor publishes features/alerts and answers "

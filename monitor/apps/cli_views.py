@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import MonitorError
-from .argtypes import host_port, opcua_url
+from .argtypes import host_port, opcua_url, path
 from .dashboard_cli import open_dashboard
 
 if TYPE_CHECKING:  # the live layer (Zenoh, the servers) is imported only when a view is asked for
@@ -30,9 +30,9 @@ def add_view_options(p: argparse.ArgumentParser) -> None:
                    help="serve a live Foxglove WebSocket, e.g. 127.0.0.1:8765 (default off)")
     g.add_argument("--opcua", type=opcua_url, metavar="URL",
                    help="serve OPC UA for the control room, e.g. opc.tcp://127.0.0.1:4840 (default off)")
-    g.add_argument("--opcua-cert", metavar="FILE", help="the OPC UA server's certificate (PEM or DER): "
-                   "then only Basic256Sha256 SignAndEncrypt is offered")
-    g.add_argument("--opcua-key", metavar="FILE", help="its private key (PEM or DER)")
+    g.add_argument("--opcua-cert", type=path, metavar="FILE",
+                   help="the OPC UA server's certificate (PEM or DER): then only Basic256Sha256 SignAndEncrypt is offered")
+    g.add_argument("--opcua-key", type=path, metavar="FILE", help="its private key (PEM or DER)")
 
 
 @contextmanager

@@ -13,7 +13,7 @@ import signal
 import sys
 import threading
 
-from .argtypes import number
+from .argtypes import number, path
 from .cli_common import add_zenoh_options, session_from_args
 
 __all__ = ["add_router", "cmd_router"]
@@ -38,7 +38,8 @@ def cmd_router(args: argparse.Namespace) -> int:
 def add_router(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("router", help="a Zenoh router: several daemons (--screens) serve one fleet behind it")
     add_zenoh_options(p, mode=False)
-    p.add_argument("--users-file", metavar="FILE", help="accepted users, one user:password a line; others are refused")
+    p.add_argument("--users-file", type=path, metavar="FILE",
+                   help="accepted users, one user:password a line; others are refused")
     p.add_argument("--duration", type=number(lo=0, lo_open=True),
                    help="stop after this many seconds (default: run until signalled)")
     p.set_defaults(func=cmd_router)

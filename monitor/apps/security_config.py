@@ -23,6 +23,7 @@ from typing import Any
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 from ..live.security import MONITOR_USER, SENSOR_USER
+from .argtypes import path as path_type
 
 __all__ = ["write_security_config", "add_security_config"]
 
@@ -154,7 +155,8 @@ def cmd_security_config(args: argparse.Namespace) -> int:
 
 def add_security_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("security-config", help="certificates, passwords and the commands for mutual TLS + ACL")
-    p.add_argument("--out", required=True, help="folder to write into (existing files are never overwritten)")
+    p.add_argument("--out", type=path_type, required=True,
+                   help="folder to write into (existing files are never overwritten)")
     p.add_argument("--host", action="append",
                    help="name or IP sensors use to reach the monitor (repeatable; default 127.0.0.1 and localhost)")
     p.add_argument("--port", type=int, default=7447, help="the monitor's TLS port (default 7447)")
