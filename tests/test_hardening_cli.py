@@ -147,7 +147,11 @@ BAD_ALERTS = ["warning = -0.5", "warning = 0.5\nalarm = 0.9", "stale_after_s = n
 @pytest.mark.parametrize("body,named", [(f"[alerts]\n{b}", b.split()[0] if "\n" not in b else "critical < alarm")
                                          for b in BAD_ALERTS] +
                          [("[pipeline]\nwindow_s = inf", "window_s"),
-                          ("[decision]\nfrequency_tolerance = -1", "frequency_tolerance")])
+                          ("[decision]\nfrequency_tolerance = -1", "frequency_tolerance"),
+                          ("[pipeline]\nwindow_s = 1e308", "window_s <= 600"),  # were tracebacks in the replay
+                          ("[pipeline]\nkalman_bandwidth_hz = 1000", "kalman_bandwidth_hz <= 10"),
+                          ("pipeline = 5", "[pipeline] table"),  # was: 'int' object is not iterable
+                          ("[mounting.s1.a]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, 1e308]]", "rotation")])
 def test_bad_settings_are_one_line_naming_the_key_and_file(tmp_path, body, named):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(body + "\n")

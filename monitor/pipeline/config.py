@@ -53,7 +53,10 @@ from .mounting_config import mountings_of, mountings_to_toml, parse_mountings
 
 log = logging.getLogger("monitor.config")
 __all__ = ["MonitorConfig", "PipelineSettings", "DecisionSettings", "AlertSettings", "SensorSettings",
-           "ScreenParams"]
+           "ScreenParams", "MAX_WINDOW_S", "BANDWIDTH_RANGE_HZ"]
+
+MAX_WINDOW_S = 600.0  # the longest analysis window, s: beyond it a window's samples no longer fit in memory
+BANDWIDTH_RANGE_HZ = (0.01, 10.0)  # the resonator's: outside, no Kalman gain puts its -3 dB point there
 
 
 @dataclass(frozen=True)
@@ -72,10 +75,11 @@ class PipelineSettings:
                 raise ConfigError(f"[pipeline] {name} must be a finite number, got {v!r}")
         if self.commissioning_s <= 0:
             raise ConfigError(f"[pipeline] commissioning_s must be > 0, got {self.commissioning_s!r}")
-        if not (self.window_s >= 1.0 and 0 < self.hop_s <= self.window_s and self.kalman_bandwidth_hz > 0
-                and 0 < self.segment_s <= self.window_s / 4):
-            raise ConfigError("[pipeline] need window_s >= 1, 0 < hop_s <= window_s, bandwidth > 0, "
-                              "0 < segment_s <= window_s / 4")
+        lo, hi = BANDWIDTH_RANGE_HZ
+        if not (1.0 <= self.window_s <= MAX_WINDOW_S and 0 < self.hop_s <= self.window_s
+                and lo <= self.kalman_bandwidth_hz <= hi and 0 < self.segment_s <= self.window_s / 4):
+            raise ConfigError(f"[pipeline] need 1 <= window_s <= {MAX_WINDOW_S:g}, 0 < hop_s <= window_s, "
+                              f"{lo:g} <= kalman_bandwidth_hz <= {hi:g}, 0 < segment_s <= window_s / 4")
         if self.baseline not in ("model", "learn"):
             raise ConfigError(f"[pipeline] baseline must be 'model' or 'learn', got {self.baseline!r}")
 
@@ -102,6 +106,9 @@ class MonitorConfig:
         unknown = sorted(set(doc) - {"pipeline", "decision", "alerts", "screen", "sensors", "mounting"})
         if unknown:
             raise ConfigError(f"unknown section(s): {', '.join(unknown)}")
+        flat = sorted(k for k, v in doc.items() if not isinstance(v, dict))
+        if flat:
+            raise ConfigError(f"{flat[0]} must be a [{flat[0]}] table, got {doc[flat[0]]!r}")
         base = cls()
         try:
             return cls(pipeline=_merge(base.pipeline, doc.get("pipeline", {}), "pipeline"),

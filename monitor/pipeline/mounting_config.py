@@ -70,7 +70,8 @@ def _mounting(table: dict[str, Any], where: str) -> Mounting:
         rot = Rotation.from_euler("xyz", e, degrees=True).as_matrix()
     elif "rotation" in table:
         r = table["rotation"]
-        m = np.array(r, dtype=float) if isinstance(r, list) and all(_numbers(row, 3) for row in r) else None
+        m = np.array(r, dtype=float) if isinstance(r, list) and all(
+            _numbers(row, 3) and max(map(abs, row)) <= 1.01 for row in r) else None  # a rotation's entries
         if m is None or m.shape != (3, 3) or not np.allclose(m @ m.T, np.eye(3), atol=1e-3) or np.linalg.det(m) < 0:
             raise ConfigError(f"{where} rotation must be a 3x3 rotation matrix (orthonormal, det +1), got {r!r}")
         rot = m
