@@ -100,6 +100,18 @@ def test_an_empty_file_or_folder_name_is_refused_before_anything_runs(tmp_path, 
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("option,value", [("--days", "99999999"), ("--host", "\u00e9"), ("--host", "a b"),
+                                          ("--port", "0"), ("--screen", "a b")])
+def test_security_config_refuses_bad_values_and_writes_nothing(tmp_path, option, value):
+    out = tmp_path / "sec"
+    err = one_line_error(cli("monitor", "security-config", "--out", str(out), option, value), option)
+    assert value in err and not out.exists(), err  # --days 99999999 was an OverflowError, --host é a ValueError
+
+
+def test_bench_refuses_live_only_options_without_live():
+    one_line_error(cli("monitor", "bench", "--workers", "2", timeout=30), "--workers", "--live")
+
+
 # the example gateway (examples/daq_gateway.py) --------------------------------------------------------------
 
 def gateway(tmp_path: Path, capture: Path, *argv: str) -> subprocess.CompletedProcess:

@@ -177,7 +177,7 @@ def test_security_config_never_overwrites(tmp_path):
     before = (out / "ca.key").read_bytes()
     assert_one_line(cli("monitor", "security-config", "--out", str(out)), "--out", "already there")
     assert (out / "ca.key").read_bytes() == before
-    assert_one_line(cli("monitor", "security-config", "--out", str(tmp_path / "x"), "--port", "0"), "--port 0")
+    assert_one_line(cli("monitor", "security-config", "--out", str(tmp_path / "x"), "--port", "0"), "--port", "'0'")
     assert_one_line(cli("monitor", "security-config", "--out", str(tmp_path / "x"), "--screen", "a/b"), "--screen")
     assert not (tmp_path / "x").exists()
 

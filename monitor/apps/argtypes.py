@@ -24,7 +24,7 @@ from ..constants import valid_screen_id
 from ..errors import MonitorError
 
 __all__ = ["Parser", "number", "integer", "path", "key_segment", "screen_id", "screens_expr", "record_raw_expr",
-           "http_address", "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
+           "host_name", "http_address", "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 MAX_MB = float(1 << 20)  # the most a size option (MB) takes: 1 TB; more is a typo, and its bytes overflow int()
@@ -144,6 +144,30 @@ def record_raw_expr(text: str) -> str:
         return screens_expr(text)
     except argparse.ArgumentTypeError as exc:
         raise argparse.ArgumentTypeError(f"{exc}, or {NO_SCREENS}; got {text!r}") from None
+
+
+_DNS_LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+_DNS_NAME = re.compile(rf"{_DNS_LABEL}(\.{_DNS_LABEL})*")
+
+
+def host_name(text: str) -> str:
+    """A host's IP address or DNS name (ASCII labels of letters, digits and -, as a certificate names it).
+
+    >>> host_name("::1"), host_name("monitor.plant-1.example")
+    ('::1', 'monitor.plant-1.example')
+    >>> host_name("a b")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be an IP address or a DNS name (ASCII letters, digits, - and .), got 'a b'
+    """
+    try:
+        ipaddress.ip_address(text)
+        return text
+    except ValueError:
+        if len(text) <= 253 and _DNS_NAME.fullmatch(text):
+            return text
+    raise argparse.ArgumentTypeError(f"must be an IP address or a DNS name (ASCII letters, digits, - and .), "
+                                     f"got {text!r}")
 
 
 def http_address(text: str) -> tuple[str, int]:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from typing import Any
 
+from ..errors import MonitorError
 from ..physics.scenario import DEFAULT_NOISE_UM
 from .argtypes import integer, number, path
 from .progress import terminal_progress
@@ -75,6 +75,9 @@ def _as_built_accel(args: argparse.Namespace, centroid: list[Any], kw: dict[str,
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import bench, format_bench
 
+    alone = [flag for flag, given in (("--workers", args.workers != [1]), ("--views", args.views)) if given]
+    if alone and not args.live:
+        raise MonitorError(f"{alone[0]} is for the live load test: give --live N too")
     if args.live:
         from .bench_live import bench_live, format_live
 

@@ -23,10 +23,12 @@ from typing import Any
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 from ..live.security import MONITOR_USER, SENSOR_USER
+from .argtypes import host_name, integer, screen_id
 from .argtypes import path as path_type
 
 __all__ = ["write_security_config", "add_security_config"]
 
+MAX_DAYS = 36500  # a century: certificates valid longer overflow the dates X.509 can hold
 ROLES = {"monitor": "the monitor daemon", "sensor": "sensors and simulators", "dashboard": "dashboards, commission"}
 
 
@@ -110,7 +112,7 @@ def write_security_config(out: Path, hosts: list[str], port: int = 7447, days: i
     _write(out / "users.txt", "".join(f"{u}:{p}\n" for u, p in passwords.items()).encode(), secret=True)
     for user, pw in passwords.items():
         _write(out / f"{user}.pw", (pw + "\n").encode(), secret=True)
-    endpoint = f"tls/{hosts[0]}:{port}"
+    endpoint = f"tls/[{hosts[0]}]:{port}" if ":" in hosts[0] else f"tls/{hosts[0]}:{port}"  # IPv6 in brackets
     _write(out / "sensor.json5", _sensor_json5(out.resolve(), endpoint, passwords[SENSOR_USER]).encode(), secret=True)
     return _commands(out, endpoint) + [
         f"python -m monitor simulate --screen {sid} --connect {endpoint} {_creds(out, 'sensor', f'sensor-{sid}')}"
@@ -141,10 +143,6 @@ def _commands(out: Path, endpoint: str) -> list[str]:
 
 def cmd_security_config(args: argparse.Namespace) -> int:
     hosts = args.host or ["127.0.0.1", "localhost"]
-    if not 1 <= args.port <= 65535:
-        raise MonitorError(f"--port {args.port}: expected 1 to 65535")
-    if args.days < 1:
-        raise MonitorError(f"--days {args.days}: expected at least 1")
     commands = write_security_config(Path(args.out), hosts, args.port, args.days, args.screen or ())
     print(f"wrote the CA, certificates for {', '.join(ROLES)}, passwords and users to {args.out} "
           f"(keep ca.key and the .key/.pw files private)", file=sys.stderr)
@@ -157,10 +155,11 @@ def add_security_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]
     p = sub.add_parser("security-config", help="certificates, passwords and the commands for mutual TLS + ACL")
     p.add_argument("--out", type=path_type, required=True,
                    help="folder to write into (existing files are never overwritten)")
-    p.add_argument("--host", action="append",
+    p.add_argument("--host", action="append", type=host_name,
                    help="name or IP sensors use to reach the monitor (repeatable; default 127.0.0.1 and localhost)")
-    p.add_argument("--port", type=int, default=7447, help="the monitor's TLS port (default 7447)")
-    p.add_argument("--days", type=int, default=1825, help="certificate validity, days (default 1825)")
-    p.add_argument("--screen", action="append", metavar="ID",
+    p.add_argument("--port", type=integer(1, 65535), default=7447, help="the monitor's TLS port (default 7447)")
+    p.add_argument("--days", type=integer(1, MAX_DAYS), default=1825,
+                   help=f"certificate validity, days (default 1825, at most {MAX_DAYS})")
+    p.add_argument("--screen", action="append", metavar="ID", type=screen_id,
                    help="also a user sensor-ID that may publish for screen ID only (repeatable)")
     p.set_defaults(func=cmd_security_config)
