@@ -112,6 +112,18 @@ def test_bench_refuses_live_only_options_without_live():
     one_line_error(cli("monitor", "bench", "--workers", "2", timeout=30), "--workers", "--live")
 
 
+def test_connecting_to_port_0_or_non_ascii_digits_is_refused_not_waited_for():
+    for endpoint in ("tcp/127.0.0.1:0", "tcp/127.0.0.1:\u0663\u0663"):  # was: 5 s, then "no status"
+        one_line_error(cli("monitor", "status", "--connect", endpoint, timeout=30), "--connect", endpoint)
+
+
+def test_demo_refuses_a_file_as_its_record_dir(tmp_path):
+    taken = tmp_path / "taken"
+    taken.write_text("data\n")
+    one_line_error(cli("monitor", "demo", "--duration", "5", "--record-dir", str(taken)), "--record-dir", str(taken))
+    assert taken.read_text() == "data\n"
+
+
 # the example gateway (examples/daq_gateway.py) --------------------------------------------------------------
 
 def gateway(tmp_path: Path, capture: Path, *argv: str) -> subprocess.CompletedProcess:

@@ -114,7 +114,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .demo import format_ending, run_demo
 
     setup_logging("ERROR")  # the demo prints alerts itself
-    record_dir = Path(args.record_dir)
+    record_dir = check_folder(args.record_dir, "--record-dir")
     result = run_demo(args.duration, args.speed, record_dir, lambda line: print(line, flush=True))
     print(format_ending(result, record_dir))
     return 0

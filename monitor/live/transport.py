@@ -43,8 +43,10 @@ def _check_endpoints(endpoints: list[str], option: str, tls: bool) -> None:
         proto, addr = m.group(1), m.group(2)
         if proto in _PORTED:
             port = addr.rpartition(":")[2]
-            if not (port.isdigit() and int(port) <= 65535 and ":" in addr):
+            if not (port.isascii() and port.isdigit() and int(port) <= 65535 and ":" in addr):
                 raise SessionError(f"{option} {ep}: expected host:port with a port from 0 to 65535")
+            if option == "--connect" and int(port) == 0:
+                raise SessionError(f"{option} {ep}: port 0 is for --listen (any free port); connect to 1 to 65535")
         if tls and proto != "tls":
             raise SessionError(f"{option} {ep}: with --tls-cert every endpoint must be tls/..., "
                                f"e.g. tls/{addr}")
