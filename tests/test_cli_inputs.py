@@ -124,6 +124,12 @@ def test_demo_refuses_a_file_as_its_record_dir(tmp_path):
     assert taken.read_text() == "data\n"
 
 
+def test_simulate_accel_says_it_publishes_accel_blocks():
+    proc = cli("monitor", "simulate", "--accel", "corners", "--duration", "1", "--speed", "0",
+               "--connect", loopback(free_port()))
+    assert "screens/<id>/accel at" in proc.stderr.splitlines()[0], proc.stderr  # was: .../centroid
+
+
 # the example gateway (examples/daq_gateway.py) --------------------------------------------------------------
 
 def gateway(tmp_path: Path, capture: Path, *argv: str) -> subprocess.CompletedProcess:

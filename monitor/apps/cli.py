@@ -64,7 +64,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"wrote {n} blocks of {len(scenarios)} screen(s) to {args.out}", file=sys.stderr)
         return 0
     ids = ", ".join(sc.screen_id for sc in scenarios)
-    print(f"publishing {ids} on {args.prefix}/<id>/centroid at {args.speed:g}x real time ({args.encoding})",
+    kind = "accel" if any(sc.accel is not None for sc in scenarios) else "centroid"
+    print(f"publishing {ids} on {args.prefix}/<id>/{kind} at {args.speed:g}x real time ({args.encoding})",
           file=sys.stderr)
     n = publish_live(session_from_args(args), model, scenarios, args.prefix, args.speed, args.encoding)
     print(f"published {n.describe()}", file=sys.stderr)  # e.g. "20 blocks, no subscriber was listening"
