@@ -8,6 +8,7 @@ import time
 from typing import Any
 
 from ..errors import MonitorError
+from ..io.codec import ENCODINGS
 from ..physics.scenario import DEFAULT_NOISE_UM
 from .argtypes import integer, number, path
 from .progress import terminal_progress
@@ -75,14 +76,15 @@ def _as_built_accel(args: argparse.Namespace, centroid: list[Any], kw: dict[str,
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import bench, format_bench
 
-    alone = [flag for flag, given in (("--workers", args.workers != [1]), ("--views", args.views)) if given]
+    alone = [flag for flag, given in (("--workers", args.workers != [1]), ("--views", args.views),
+                                      ("--live-encoding", args.live_encoding != "json")) if given]
     if alone and not args.live:
         raise MonitorError(f"{alone[0]} is for the live load test: give --live N too")
     if args.live:
         from .bench_live import bench_live, format_live
 
-        runs = [bench_live(n, args.live_seconds, views, w) for n in args.live for w in args.workers
-                for views in (False, True)[: 1 + args.views]]
+        runs = [bench_live(n, args.live_seconds, views, w, args.live_encoding) for n in args.live
+                for w in args.workers for views in (False, True)[: 1 + args.views]]
         print("\n".join(format_live(runs)))
         return 0
     print(format_bench(bench(args.seconds, args.screens, args.recordings)))
@@ -133,6 +135,8 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--recordings", type=path, default="recordings", help="folder replayed for the replay figure")
     p.add_argument("--live", type=_counts, metavar="N[,N...]", help="instead: the live load test with N screens "
                    "streamed in real time into a recording daemon (e.g. 100,300,500)")
+    p.add_argument("--live-encoding", choices=ENCODINGS, default="json",
+                   help="with --live: the blocks' encoding (default json, the contract's)")
     p.add_argument("--live-seconds", type=number(lo=15, hi=3600), default=40.0, help="s per live run (default 40)")
     p.add_argument("--views", action="store_true", help="with --live: each N again with the dashboard (a page "
                    "open), the Foxglove and the OPC UA servers on")
