@@ -23,10 +23,11 @@ from typing import NoReturn
 from ..constants import valid_screen_id
 from ..errors import MonitorError
 
-__all__ = ["Parser", "number", "integer", "key_segment", "screen_id", "screens_expr", "record_raw_expr", "http_address",
-           "host_port", "opcua_url", "cores", "LOG_LEVELS"]
+__all__ = ["Parser", "number", "integer", "path", "key_segment", "screen_id", "screens_expr", "record_raw_expr",
+           "host_name", "http_address", "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+MAX_MB = float(1 << 20)  # the most a size option (MB) takes: 1 TB; more is a typo, and its bytes overflow int()
 
 
 class Parser(argparse.ArgumentParser):
@@ -80,6 +81,19 @@ def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int
     return parse
 
 
+def path(text: str) -> str:
+    """A file or folder name, not empty (an empty one would silently mean none, or this folder).
+
+    >>> path("")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be a file or folder name, got ''
+    """
+    if not text:
+        raise argparse.ArgumentTypeError(f"must be a file or folder name, got {text!r}")
+    return text
+
+
 def key_segment(text: str) -> str:
     """A Zenoh key prefix: non-empty, no wildcard or special characters, no leading/trailing ``/``."""
     bad = [c for c in "*$?#" if c in text]
@@ -130,6 +144,30 @@ def record_raw_expr(text: str) -> str:
         return screens_expr(text)
     except argparse.ArgumentTypeError as exc:
         raise argparse.ArgumentTypeError(f"{exc}, or {NO_SCREENS}; got {text!r}") from None
+
+
+_DNS_LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+_DNS_NAME = re.compile(rf"{_DNS_LABEL}(\.{_DNS_LABEL})*")
+
+
+def host_name(text: str) -> str:
+    """A host's IP address or DNS name (ASCII labels of letters, digits and -, as a certificate names it).
+
+    >>> host_name("::1"), host_name("monitor.plant-1.example")
+    ('::1', 'monitor.plant-1.example')
+    >>> host_name("a b")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be an IP address or a DNS name (ASCII letters, digits, - and .), got 'a b'
+    """
+    try:
+        ipaddress.ip_address(text)
+        return text
+    except ValueError:
+        if len(text) <= 253 and _DNS_NAME.fullmatch(text):
+            return text
+    raise argparse.ArgumentTypeError(f"must be an IP address or a DNS name (ASCII letters, digits, - and .), "
+                                     f"got {text!r}")
 
 
 def http_address(text: str) -> tuple[str, int]:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from typing import Any
 
+from ..errors import MonitorError
 from ..io.codec import ENCODINGS
 from ..physics.scenario import DEFAULT_NOISE_UM
-from .argtypes import integer, number
+from .argtypes import integer, number, path
 from .progress import terminal_progress
 
 __all__ = ["add_checks"]
@@ -76,6 +76,10 @@ def _as_built_accel(args: argparse.Namespace, centroid: list[Any], kw: dict[str,
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import bench, format_bench
 
+    alone = [flag for flag, given in (("--workers", args.workers != [1]), ("--views", args.views),
+                                      ("--live-encoding", args.live_encoding != "json")) if given]
+    if alone and not args.live:
+        raise MonitorError(f"{alone[0]} is for the live load test: give --live N too")
     if args.live:
         from .bench_live import bench_live, format_live
 
@@ -113,7 +117,7 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--seed", type=integer(lo=0), default=0)
     p.add_argument("--duration", type=number(lo=0, hi=86400, lo_open=True), default=24.0, help="s simulated per case (default 24)")
     p.add_argument("--jobs", type=integer(lo=0, hi=1024), default=0, help="worker processes (default: one per core)")
-    p.add_argument("--config", help="monitor settings TOML")
+    p.add_argument("--config", type=path, help="monitor settings TOML")
     p.add_argument("--json", action="store_true")
     p.add_argument("--as-built", action="store_true",
                    help="as-built screens: commissioning, then faults (see README); with --quick a corner of it")
@@ -128,7 +132,7 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p = sub.add_parser("bench", help="print CPU cost figures")
     p.add_argument("--seconds", type=number(lo=0, hi=86400, lo_open=True), default=60.0, help="simulated seconds per case (default 60)")
     p.add_argument("--screens", type=integer(lo=1, hi=10_000), default=10, help="screens for the daemon figure (default 10)")
-    p.add_argument("--recordings", default="recordings", help="folder replayed for the replay figure")
+    p.add_argument("--recordings", type=path, default="recordings", help="folder replayed for the replay figure")
     p.add_argument("--live", type=_counts, metavar="N[,N...]", help="instead: the live load test with N screens "
                    "streamed in real time into a recording daemon (e.g. 100,300,500)")
     p.add_argument("--live-encoding", choices=ENCODINGS, default="json",

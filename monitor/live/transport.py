@@ -16,6 +16,7 @@ from typing import Any
 import json5
 import zenoh
 
+from ..errors import read_user_text
 from .security import Security, SessionError, apply_security
 
 __all__ = ["zenoh_config", "set_lease", "endpoints", "endpoint_list", "FAILOVER_LEASE_S", "open_session", "file_sets",
@@ -42,8 +43,10 @@ def _check_endpoints(endpoints: list[str], option: str, tls: bool) -> None:
         proto, addr = m.group(1), m.group(2)
         if proto in _PORTED:
             port = addr.rpartition(":")[2]
-            if not (port.isdigit() and int(port) <= 65535 and ":" in addr):
+            if not (port.isascii() and port.isdigit() and int(port) <= 65535 and ":" in addr):
                 raise SessionError(f"{option} {ep}: expected host:port with a port from 0 to 65535")
+            if option == "--connect" and int(port) == 0:
+                raise SessionError(f"{option} {ep}: port 0 is for --listen (any free port); connect to 1 to 65535")
         if tls and proto != "tls":
             raise SessionError(f"{option} {ep}: with --tls-cert every endpoint must be tls/..., "
                                f"e.g. tls/{addr}")
@@ -51,12 +54,7 @@ def _check_endpoints(endpoints: list[str], option: str, tls: bool) -> None:
 
 def _load_file(path: Path) -> tuple[zenoh.Config, dict[str, Any]]:
     """A Zenoh JSON5 file, and what it sets (to apply defaults only where it sets nothing)."""
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise SessionError(f"--zenoh-config {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise SessionError(f"--zenoh-config {path}: not UTF-8 (byte {exc.start})") from None
+    text = read_user_text(path, f"--zenoh-config {path}", SessionError)
     try:
         tree = json5.loads(text)
     except ValueError as exc:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..constants import valid_screen_id
+from ..constants import SENSITIVITY_RANGE, valid_screen_id
 from ..dsp.mounting import IDENTITY, Mounting
 from ..errors import ConfigError
 
@@ -59,8 +59,9 @@ def _mounting(table: dict[str, Any], where: str) -> Mounting:
     if "rotation" in table and "euler_deg" in table:
         raise ConfigError(f"{where} give rotation or euler_deg, not both")
     sens = table.get("sensitivity", [1.0, 1.0, 1.0])
-    if not _numbers(sens, 3) or not all(0.5 <= v <= 2.0 for v in sens):
-        raise ConfigError(f"{where} sensitivity must be 3 numbers in 0.5..2, got {sens!r}")
+    lo, hi = SENSITIVITY_RANGE
+    if not _numbers(sens, 3) or not all(lo <= v <= hi for v in sens):
+        raise ConfigError(f"{where} sensitivity must be 3 numbers in {lo:g}..{hi:g}, got {sens!r}")
     rot: Any = IDENTITY
     if "euler_deg" in table:
         e = table["euler_deg"]
@@ -69,7 +70,8 @@ def _mounting(table: dict[str, Any], where: str) -> Mounting:
         rot = Rotation.from_euler("xyz", e, degrees=True).as_matrix()
     elif "rotation" in table:
         r = table["rotation"]
-        m = np.array(r, dtype=float) if isinstance(r, list) and all(_numbers(row, 3) for row in r) else None
+        m = np.array(r, dtype=float) if isinstance(r, list) and all(
+            _numbers(row, 3) and max(map(abs, row)) <= 1.01 for row in r) else None  # a rotation's entries
         if m is None or m.shape != (3, 3) or not np.allclose(m @ m.T, np.eye(3), atol=1e-3) or np.linalg.det(m) < 0:
             raise ConfigError(f"{where} rotation must be a 3x3 rotation matrix (orthonormal, det +1), got {r!r}")
         rot = m
