@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from monitor.apps.argtypes import Parser, integer, key_segment, number, screen_id
-from monitor.errors import MonitorError, check_regular_file, read_user_text
+from monitor.errors import MonitorError
+from monitor.user_files import check_regular_file, read_user_text
 from monitor.io.accel_codec import encode_accel_block
 from monitor.io.contract import FS_RANGE, MAX_SAMPLES, key
 from monitor.live.publisher import PacedPublisher

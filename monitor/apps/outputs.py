@@ -17,7 +17,8 @@ import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from ..errors import MonitorError, check_regular_file
+from ..errors import MonitorError
+from ..user_files import check_regular_file
 
 __all__ = ["check_output", "check_inputs", "check_folder", "write_atomic"]
 

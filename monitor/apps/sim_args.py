@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from ..errors import MonitorError, read_user_text
+from ..errors import MonitorError
+from ..user_files import read_user_text
 from ..physics.accelerometers import Layout, default_layout, parse_layout
 from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel

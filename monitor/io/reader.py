@@ -21,7 +21,8 @@ from mcap.exceptions import EndOfFile, InvalidMagic, McapError
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from ..errors import RecordingError, check_regular_file
+from ..errors import RecordingError
+from ..user_files import check_regular_file
 
 __all__ = ["RecordingReader", "RecordedMessage", "RecordingError"]
 

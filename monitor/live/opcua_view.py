@@ -26,7 +26,8 @@ from typing import Any, TypeVar
 from asyncua import Server, ua
 
 from ..constants import LEVELS
-from ..errors import MonitorError, read_user_bytes
+from ..errors import MonitorError
+from ..user_files import read_user_bytes
 from ..records import Alert, CentroidBlock, Output
 from .opcua_space import NAMESPACE, Space, utc
 

@@ -16,7 +16,8 @@ from typing import Any
 import zenoh
 
 from ..constants import valid_screen_id
-from ..errors import MonitorError, read_user_text
+from ..errors import MonitorError
+from ..user_files import read_user_text
 
 __all__ = ["Security", "SessionError", "apply_security", "acl_config", "MONITOR_USER", "SENSOR_USER"]
 

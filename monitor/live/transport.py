@@ -16,7 +16,7 @@ from typing import Any
 import json5
 import zenoh
 
-from ..errors import read_user_text
+from ..user_files import read_user_text
 from .security import Security, SessionError, apply_security
 
 __all__ = ["zenoh_config", "set_lease", "endpoints", "endpoint_list", "FAILOVER_LEASE_S", "open_session", "file_sets",

@@ -24,7 +24,8 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..errors import ParamsError, read_user_text
+from ..errors import ParamsError
+from ..user_files import read_user_text
 
 __all__ = ["ScreenParams", "load_params"]
 

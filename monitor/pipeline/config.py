@@ -46,7 +46,8 @@ from typing import Any, Literal
 from ..diagnosis.alerts import AlertSettings
 from ..diagnosis.decision import DecisionSettings
 from ..diagnosis.sensor_check import SensorSettings
-from ..errors import ConfigError, read_user_text
+from ..errors import ConfigError
+from ..user_files import read_user_text
 from ..physics.params import ScreenParams
 from ..dsp.mounting import Mounting
 from .mounting_config import mountings_of, mountings_to_toml, parse_mountings
