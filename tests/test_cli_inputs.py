@@ -13,24 +13,13 @@ from monitor.errors import ScenarioError
 from monitor.live.transport import free_port, loopback
 from monitor.physics.accelerometers import parse_layout
 
+from .test_hardening_cli import cli, one_line_error
+
 ROOT = Path(__file__).parent.parent
 KB65 = ROOT / "recordings" / "paper-kb65.mcap"
 GATEWAY = ROOT / "examples" / "daq_gateway.py"
 
 SENSORS = '[[sensor]]\nname = "a"\nposition = [2.2, 0.2, 1.5]\n[[sensor]]\nname = "b"\nposition = [2.2, 0.2, -1.5]\n'
-
-
-def cli(*argv: str, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", *argv], capture_output=True, text=True, timeout=timeout)
-
-
-def one_line_error(proc: subprocess.CompletedProcess, *names: str, code: int = 2) -> str:
-    err = proc.stderr.strip()
-    assert proc.returncode == code, proc.stderr
-    assert len(err.splitlines()) == 1 and err.startswith("error: "), err
-    for name in names:
-        assert name in err, (name, err)
-    return err
 
 
 @pytest.mark.parametrize("line,named", [
