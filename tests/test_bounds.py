@@ -101,5 +101,6 @@ def test_ingest_limits_are_range_checked_in_one_line():
         proc = subprocess.run([sys.executable, "-m", "monitor", "run", "--no-record", "--listen",
                                loopback(free_port()), flag, value, "--duration", "1"],
                               capture_output=True, text=True, timeout=60)
-        assert proc.returncode == 2 and proc.stderr.strip().splitlines()[-1] == \
-            f"error: {flag} must be a number > 0, got {float(value)!r}"
+        assert proc.returncode == 2 and proc.stderr.strip().splitlines() == \
+            [f"error: argument {flag}: must be a finite number > 0{' and <= 1048576' if flag.endswith('mb') else ''}, "
+             f"got '{value}' (see python -m monitor run --help)"]

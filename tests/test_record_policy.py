@@ -150,7 +150,7 @@ def test_by_default_every_raw_block_is_recorded_and_none_records_none_without_an
     (["--ring-s", "-1"], "argument --ring-s: must be a finite number >= 0, got '-1'"),
     (["--record-raw", "a b"], "argument --record-raw: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's "
                               "wildcards *, $* or **, or none; got 'a b'"),
-    (["--ring-mb", "0"], "argument --ring-mb: must be a finite number > 0, got '0'"),
+    (["--ring-mb", "0"], "argument --ring-mb: must be a finite number > 0 and <= 1048576, got '0'"),
 ])
 def test_bad_raw_recording_options_are_one_line_errors(args, says):
     out = subprocess.run([sys.executable, "-m", "monitor", "run", *args, "--duration", "1"], capture_output=True,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import os
 import signal
@@ -305,7 +306,8 @@ def test_ctrl_c_while_the_workers_start_stops_them_without_a_traceback(tmp_path)
     time.sleep(0.5)  # the workers are importing (here they say they monitor a few seconds later)
     os.kill(d.proc.pid, signal.SIGINT)  # as Ctrl-C does: to the parent and to the workers still starting
     for pid in _children(d.proc.pid):
-        os.kill(pid, signal.SIGINT)
+        with contextlib.suppress(ProcessLookupError):  # a worker may be gone already
+            os.kill(pid, signal.SIGINT)
     assert d.proc.wait(60) in (0, 130)
     time.sleep(0.5)  # the pump has read the last lines
     assert not any("Traceback" in line or "KeyboardInterrupt" in line for line in d.lines), "".join(d.lines)
