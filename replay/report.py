@@ -8,7 +8,7 @@ import time
 from monitor.errors import ConfigError
 from monitor.io.replay import ReplayResult
 from monitor.live.subset import continuous_screens
-from monitor.pipeline.text import format_summary
+from monitor.pipeline.text import format_summary, unknown_reason
 
 __all__ = ["json_lines", "text_report", "nothing_usable", "warnings_of"]
 
@@ -32,7 +32,7 @@ def text_report(result: ReplayResult) -> str:
     for sid in result.screen_ids:
         st = result.snapshot(sid)
         s = result.pipeline.summary(sid)
-        out += ["", format_summary(s, st.blocks)]
+        out += ["", format_summary(s, st.blocks, unknown_reason(st.latest))]
         first = st.t_first if st.t_first is not None else 0.0
         for a in (a for a in sorted(result.alerts, key=lambda a: a.time) if a.screen_id == sid):
             what = a.level.upper() if a.active else "clear"

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import zenoh
 
@@ -147,3 +148,30 @@ def test_not_an_mcap_file_is_a_clear_error(tmp_path, capsys):
     assert replay_main([str(bad)]) == 2
     assert "not an MCAP file" in capsys.readouterr().err
     assert replay_main([str(tmp_path / "missing.mcap")]) == 2
+
+
+def test_the_report_says_when_a_screen_went_unknown_after_its_verdict(tmp_path, capsys):
+    """30 s of running, then the screen stopped: the summary is still the last judged verdict (the
+    contract's), and the report's line says the last hop was unknown, and why."""
+    from monitor.io.contract import encode_block
+    from monitor.io.recorder import Recorder
+    from monitor.physics.simulator import simulate
+    from monitor.records import CentroidBlock
+
+    running = list(simulate(MODEL, Scenario(screen_id="st", duration_s=30, seed=2, t0=T0)))
+    stopped = [CentroidBlock("st", len(running) + k, T0 + 30 + 0.1 * k, 1000.0, np.zeros((6, 100)))
+               for k in range(150)]
+    with Recorder(tmp_path / "stop.mcap") as rec:
+        for b in running + stopped:
+            rec.write("screens/st/centroid", b.t0, encode_block(b), b.seq)
+    assert replay_main([str(tmp_path / "stop.mcap"), "--jobs", "1"]) == 0
+    (line,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.strip().startswith("st:")]
+    last = replay([tmp_path / "stop.mcap"]).features[-1]
+    assert last.state == "unknown" and last.reason
+    assert line.split(":")[1].strip().startswith("healthy") and f"; at the last hop unknown: {last.reason};" in line
+    with Recorder(tmp_path / "still.mcap") as rec:  # never running: unknown, with the reason
+        for b in stopped:
+            rec.write("screens/st/centroid", b.t0, encode_block(b), b.seq)
+    assert replay_main([str(tmp_path / "still.mcap"), "--jobs", "1"]) == 0
+    (line,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.strip().startswith("st:")]
+    assert "unknown (" in line and "no motion" in line and "not enough steady running" not in line

@@ -29,7 +29,7 @@ from ..io.recorder import record_fused, record_outputs
 from ..io.rotating import RotatingRecorder
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
-from ..pipeline.text import format_alert, format_summary
+from ..pipeline.text import format_alert, format_summary, unknown_reason
 from ..records import Alert, Features, Output
 from .commission import answer_commission, answer_status
 from .failover import Failover
@@ -213,8 +213,9 @@ class Monitor:
     # --- control ------------------------------------------------------------
     def summary_lines(self) -> list[str]:
         with self._lock:
-            return [format_summary(self.pipeline.summary(sid), self.pipeline.snapshot(sid).blocks)
-                    for sid in sorted(self.pipeline.screen_ids)]
+            snaps = {sid: self.pipeline.snapshot(sid) for sid in sorted(self.pipeline.screen_ids)}
+            return [format_summary(self.pipeline.summary(sid), s.blocks, unknown_reason(s.latest))
+                    for sid, s in snaps.items()]
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until the queue is empty and the last item processed (tests, demo)."""
