@@ -3,26 +3,30 @@ with two wrong at once, rotations not configured, three sensors with no redundan
 rigid misfit too small to see: named by its rattle), a dropout on three."""
 
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
 from monitor.apps.simulate import write_simulation
 from monitor.io.replay import replay
-from monitor.physics.accelerometers import Layout, SensorSpec
+from monitor.physics.accelerometers import Layout, parse_layout
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
+from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.core import Pipeline
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
 ONSET = 5.0
-TURNED = {"x180": ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),  # euler_deg [180, 0, 0]
-          "z90": ((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0))}  # euler_deg [0, 0, 90]
-SIX = Layout(tuple(SensorSpec(n, (x, 0.2, z)) for n, x, z in (
-    ("feed-left", 2.2, 1.5), ("feed-right", 2.2, -1.5), ("discharge-left", -2.2, 1.5),
-    ("discharge-right", -2.2, -1.5), ("mid-left", 0.0, 1.5), ("mid-right", 0.0, -1.5))), sensitivity_error=0.003)
-THREE = replace(SIX, sensors=SIX.sensors[:3])
+LAYOUTS = Path(__file__).parent.parent / "examples" / "layouts"  # the README's (Other layouts)
+
+
+def example(name: str) -> Layout:
+    return parse_layout((LAYOUTS / name).read_text(), name)
+
+
+SIX, THREE, TURNED = example("six.toml"), example("three.toml"), example("six-rotated.toml")  # mid-left, feed-right
 
 
 def changed(layout: Layout, **by_name: dict) -> Layout:
@@ -41,8 +45,7 @@ def replayed(tmp_path_factory):
         "two-h": dict(accel=changed(SIX, feed_left=FLIPPED_Y, discharge_right=FLIPPED_Y)),
         "two-b": dict(accel=changed(SIX, feed_left=FLIPPED_Y, discharge_right=FLIPPED_Y),
                       fault_group="B", fault_health=0.65),
-        "turned": dict(accel=changed(SIX, mid_left={"rotation": TURNED["x180"]},
-                                     feed_right={"rotation": TURNED["z90"]})),
+        "turned": dict(accel=TURNED),
         "three-h": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET})),
         "three-b": dict(accel=changed(THREE, feed_left={"fault": "flip:x", "fault_onset_s": ONSET}),
                         fault_group="B", fault_health=0.65),
@@ -83,6 +86,14 @@ def test_two_rotations_not_configured_are_named_and_the_screen_still_judged(repl
     assert set(alerts(replayed, "turned", "sensor_fault")) == {"mid-left", "feed-right"}
     assert alerts(replayed, "turned", "spring_fault") == {}
     assert replayed.pipeline.summary("turned")["state"] == "healthy"
+
+
+def test_the_example_mounting_settings_correct_the_two_rotated_sensors():
+    p = Pipeline(MonitorConfig.load(LAYOUTS / "six-rotated-mounting.toml"))
+    out = [o for b in simulate(p.model, Scenario(duration_s=20, seed=1, t0=T0, accel=TURNED)) for o in p.update(b)]
+    assert not [o for o in out if getattr(o, "kind", None) in ("sensor_fault", "spring_fault")]
+    latest = p.snapshot("s1").latest
+    assert latest.state == "healthy" and len(latest.sensors) == 6 and set(latest.sensors.values()) == {"ok"}
 
 
 @pytest.mark.parametrize("screen", ["three-h", "three-b"])
