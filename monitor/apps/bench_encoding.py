@@ -85,17 +85,14 @@ def replay_floor(paths: dict[str, Path], repeats: int, jobs: int) -> tuple[
     and replay in ``jobs`` jobs' ratios to it (each round's own floor); and the blocks. With them the
     median of each round's json ÷ protobuf floor."""
     blocks = {enc: read_and_decode(path) for enc, path in paths.items()}  # also warms the files' pages
-    rounds: dict[str, list[tuple[float, float, float]]] = {enc: [] for enc in paths}
+    rounds: dict[str, list[tuple[float, ...]]] = {enc: [] for enc in paths}
     for _ in range(repeats):
         for enc, path in paths.items():
             floor, one, many = (_wall(run) for run in (lambda: read_and_decode(path), lambda: replay([path]),
                                                         lambda: replay([path], jobs=jobs)))
             rounds[enc].append((floor, one / floor, many / floor))
-    out = {}
-    for enc, got in rounds.items():
-        floor, one, many = (statistics.median(col) for col in zip(*got))
-        out[enc] = (floor, one, many, blocks[enc])
-    return out, statistics.median(j[0] / b[0] for j, b in zip(rounds["json"], rounds["protobuf"]))
+    floors = {enc: _medians(got) for enc, got in rounds.items()}
+    return {enc: (floor, one, many, blocks[enc]) for enc, (floor, one, many) in floors.items()}, _ratio(rounds, 0)
 
 
 def _wall(run: Callable[[], object]) -> float:
@@ -104,25 +101,40 @@ def _wall(run: Callable[[], object]) -> float:
     return time.perf_counter() - t
 
 
+def _medians(rounds: list[tuple[float, ...]]) -> tuple[float, ...]:
+    """Each column's median over the rounds.
+
+    >>> _medians([(1.0, 4.0), (3.0, 6.0), (2.0, 5.0)])
+    (2.0, 5.0)
+    """
+    return tuple(statistics.median(col) for col in zip(*rounds))
+
+
+def _ratio(rounds: dict[str, list[tuple[float, ...]]], col: int) -> float:
+    """The median of each round's json ÷ protobuf in column ``col`` (not a ratio of medians).
+
+    >>> _ratio({"json": [(2.0,), (9.0,), (3.0,)], "protobuf": [(1.0,), (3.0,), (3.0,)]}, 0)
+    2.0
+    """
+    return statistics.median(j[col] / b[col] for j, b in zip(rounds["json"], rounds["protobuf"]))
+
+
 def replay_processes(paths: dict[str, Path], repeats: int) -> tuple[
         dict[str, tuple[float, float, int]], tuple[float, float]]:
     """(median wall s, median CPU s, file bytes) of ``python -m replay PATH --quiet`` for each encoding's
     file, the encodings' runs in turn ``repeats`` times; with them the medians of each round's
     json ÷ protobuf wall and CPU times."""
-    runs: dict[str, list[tuple[float, float]]] = {enc: [] for enc in paths}
+    runs: dict[str, list[tuple[float, ...]]] = {enc: [] for enc in paths}
     for _ in range(repeats):
         for enc, path in paths.items():
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
-            t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "replay", str(path), "--quiet"], check=True,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            wall = time.perf_counter() - t
+            wall = _wall(lambda: subprocess.run([sys.executable, "-m", "replay", str(path), "--quiet"], check=True,
+                                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             runs[enc].append((wall, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime))
-    out = {enc: (statistics.median(w for w, _ in got), statistics.median(c for _, c in got), paths[enc].stat().st_size)
-           for enc, got in runs.items()}
-    pairs = list(zip(runs["json"], runs["protobuf"]))
-    return out, (statistics.median(j[0] / b[0] for j, b in pairs), statistics.median(j[1] / b[1] for j, b in pairs))
+    wall_cpu = {enc: _medians(got) for enc, got in runs.items()}
+    return ({enc: (wall, cpu, paths[enc].stat().st_size) for enc, (wall, cpu) in wall_cpu.items()},
+            (_ratio(runs, 0), _ratio(runs, 1)))
 
 
 def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: int = 5) -> EncodingReport:
