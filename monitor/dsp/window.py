@@ -132,18 +132,18 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
         sdd = max(float(wdt @ dt), 1e-30)
         slope = float(wdt @ dp) / sdd  # rad/s
         rest = dp - slope * dt  # the phase less its straight line (weighted: orthogonal to 1 and dt)
-        # a wandering speed bends the phase: what a slow chirp does not explain is not steady running.
-        # The weighted least-squares quadratic, by its one new direction: dt² less its own straight line
-        q = dt * dt
-        q = q - (wts @ q) / sw - (wdt @ q) / sdd * dt
-        wq = wts * q
-        qq = float(wq @ q)
-        if qq > 1e-12 * float(wts @ (dt * dt) ** 2):  # not when the window has fewer than 3 weighed times
-            rest = rest - (float(wq @ rest) / qq) * q
-        phase_rms = float(np.sqrt(wts @ rest**2 / sw))
         # every segment referred to the window's end through the main channel's own phase, so a
         # wandering speed smears no amplitude and no phase between channels
-        derot = np.exp(-1j * (dp - slope * dt + slope * (t - t[-1])))
+        derot = np.exp(-1j * (rest + slope * (t - t[-1])))
+        # a wandering speed bends the phase: what a slow chirp does not explain is not steady running.
+        # The weighted least-squares quadratic, by its one new direction: dt² less its own straight line
+        dt2 = dt * dt
+        q = dt2 - (wts @ dt2) / sw - (wdt @ dt2) / sdd * dt
+        wq = wts * q
+        qq = float(wq @ q)
+        if qq > 1e-12 * float(wts @ (dt2 * dt2)):  # not when the window has fewer than 3 weighed times
+            rest = rest - (float(wq @ rest) / qq) * q
+        phase_rms = float(np.sqrt(wts @ rest**2 / sw))
     else:
         slope, phase_rms, derot = 0.0, 0.0, np.ones(len(t))
     z = np.sum(ph * (n * derot)[:, None], axis=0) / n.sum()
