@@ -23,6 +23,7 @@ __all__ = ["zenoh_config", "set_lease", "endpoints", "endpoint_list", "FAILOVER_
            "free_port", "loopback", "DEFAULT_ENDPOINT", "SOCKET_FOLDER_PREFIX", "Security", "SessionError"]
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+SOCKET_FOLDER_PREFIX = "monitor-workers-"  # the private folder of a --workers router's socket, in the temp dir
 _ENDPOINT = re.compile(r"^([a-z0-9-]+)/([^?#]+)([?#].*)?$")
 _PORTED = {"tcp", "tls", "udp", "quic", "ws"}
 FAILOVER_LEASE_S = 2.0  # a failover daemon's lease: a standby hears of a lost active within this
@@ -129,9 +130,6 @@ def endpoints(conf: zenoh.Config, key: str) -> str:
     "none" or "?" (unreadable)."""
     eps = endpoint_list(conf, key)
     return "?" if eps is None else ", ".join(e for e in eps if f"/{SOCKET_FOLDER_PREFIX}" not in e) or "none"
-
-
-SOCKET_FOLDER_PREFIX = "monitor-workers-"  # the private folder of a --workers router's socket, in the temp dir
 
 
 def open_session(conf: zenoh.Config) -> zenoh.Session:
