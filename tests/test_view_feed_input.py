@@ -29,12 +29,18 @@ T0 = 1765000000.0
 
 
 @contextmanager
-def _router_and_client():
-    """A Zenoh router (where a ``--workers`` daemon's views live) and a client on loopback."""
+def _feed_and_client(view, **limits):
+    """A :class:`ViewFeed` of ``view`` on a Zenoh router (where a ``--workers`` daemon's views live), its
+    routes settled, and a client on loopback to publish; leaving closes the feed, then the sessions."""
     port = free_port()
     with zenoh.open(zenoh_config(listen=[loopback(port)], mode="router")) as router, \
             zenoh.open(zenoh_config(connect=[loopback(port)])) as other:
-        yield router, other
+        feed = ViewFeed(router, "screens", [view], **limits)
+        time.sleep(1.0)
+        try:
+            yield feed, other
+        finally:
+            feed.close()
 
 
 def _features(sid: str, **changes) -> dict:
@@ -54,9 +60,7 @@ def test_features_of_the_wrong_types_are_refused(bad):
 
 def test_a_malformed_message_on_zenoh_leaves_the_dashboard_of_a_workers_daemon_working():
     dash = start_dashboard(("127.0.0.1", free_port()), None, True)
-    with _router_and_client() as (router, other):
-        feed = ViewFeed(router, "screens", [dash])
-        time.sleep(1.0)
+    with _feed_and_client(dash) as (feed, other):
         other.put("screens/zzz/features", json.dumps(_features("zzz", health="bad")))
         other.put("screens/yyy/features", json.dumps(_features("s9")))  # another screen's id under this key
         alert = Alert("ok", T0, AlertKind.SPRING_FAULT, Level.ALARM, True, "B", None, "0.6", "weak")
@@ -66,7 +70,6 @@ def test_a_malformed_message_on_zenoh_leaves_the_dashboard_of_a_workers_daemon_w
         assert wait_until(lambda: feed.refused + len(dash.view.rows()) >= 5, 10)
         with urllib.request.urlopen(f"{dash.url}api/fleet", timeout=10) as resp:
             fleet = json.loads(resp.read())
-        feed.close()
     assert [r["id"] for r in fleet["rows"]] == ["ok"] and fleet["rows"][0]["alerts"] == []
     assert feed.refused == 4 and feed.sink_errors == 0
 
@@ -83,10 +86,8 @@ class _Slow:
 
 
 def test_a_flood_of_large_messages_is_bounded_in_bytes_and_later_messages_still_reach_the_views():
-    with _router_and_client() as (router, other):
-        slow = _Slow()
-        feed = ViewFeed(router, "screens", [slow], max_bytes=4 << 20)
-        time.sleep(1.0)
+    slow = _Slow()
+    with _feed_and_client(slow, max_bytes=4 << 20) as (feed, other):
         big = json.dumps(_features("flood", reason="x" * 500_000))  # 0.5 MB of features, 200 of them
         for _ in range(200):
             other.put("screens/flood/features", big)
@@ -94,7 +95,6 @@ def test_a_flood_of_large_messages_is_bounded_in_bytes_and_later_messages_still_
         assert wait_until(lambda: feed.dropped > 0, 10)
         other.put("screens/ok/features", json.dumps(_features("ok")))  # another key still has room
         assert wait_until(lambda: feed._queue.qsize() == 0, 30)
-        feed.close()
     assert slow.seen >= 2 and feed.dropped >= 150  # a quarter of 4 MB on one key: two large ones at a time
 
 
@@ -113,16 +113,13 @@ class _Kept(_Slow):
 
 
 def test_a_payload_over_the_contract_s_size_is_refused_on_every_leaf_and_never_reaches_a_view(caplog):
-    with _router_and_client() as (router, other):
-        kept = _Kept()
-        feed = ViewFeed(router, "screens", [kept])
-        time.sleep(1.0)
+    kept = _Kept()
+    with _feed_and_client(kept) as (feed, other):
         huge = b"x" * (MAX_PAYLOAD_BYTES + 1)
         for leaf in ("centroid", "features", "alerts"):
             other.put(f"screens/big/{leaf}", huge)
         other.put("screens/ok/features", json.dumps(_features("ok")))
         assert wait_until(lambda: feed.refused + kept.seen >= 4, 20)
-        feed.close()
     assert feed.refused == 3 and kept.seen == 1 and kept.blocks == 0 and feed.dropped == 0
     assert feed._queue.bytes == 0  # the markers held no payload
     assert f"a payload of {MAX_PAYLOAD_BYTES + 1} bytes (over 4 MB), never decoded" in caplog.text  # said so, once
@@ -142,10 +139,8 @@ class _Held(_Kept):
 
 
 def test_closing_with_a_full_queue_hands_over_every_queued_message_then_closes_the_views():
-    with _router_and_client() as (router, other):
-        held = _Held()
-        feed = ViewFeed(router, "screens", [held], max_queue=8)
-        time.sleep(1.0)
+    held = _Held()
+    with _feed_and_client(held, max_queue=8) as (feed, other):
         sent = 60
         for i in range(sent):
             other.put(f"screens/s{i % 12}/features", json.dumps(_features(f"s{i % 12}")))
@@ -153,7 +148,6 @@ def test_closing_with_a_full_queue_hands_over_every_queued_message_then_closes_t
                 assert held.holding.wait(10)  # the first is with the view: the queue fills with the next 8
         assert wait_until(lambda: feed.dropped + feed._queue.qsize() == sent - 1, 20)
         assert feed._queue.qsize() == 8  # full: the end must wait for room
-        threading.Timer(0.5, held.release.set).start()  # the view moves on while close() waits
-        feed.close()
+        threading.Timer(0.5, held.release.set).start()  # the view moves on while close() (on leaving) waits
     assert not feed._thread.is_alive() and held.closed == 1
     assert held.seen == 9 and held.seen + feed.dropped == sent and feed.refused == 0
