@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import zenoh
 
 from ..live.transport import free_port, loopback, open_session, zenoh_config
 
