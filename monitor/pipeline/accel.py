@@ -87,9 +87,9 @@ class AccelFrontEnd:
         predicted = {k: d for k in clean if (d := f.prediction(clean, k, ref - {k})) is not None}
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
+        everyone = full if len(good) == len(clean) else f.residual(clean, set(clean))  # all good: the same fit
         return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean},
-                        self._pairs(clean, good, full, without), f.residual(clean, set(clean)),
-                        {k: f.hf[k] for k in clean if k in f.hf})
+                        self._pairs(clean, good, full, without), everyone, {k: f.hf[k] for k in clean if k in f.hf})
 
     def _pairs(self, clean: dict[str, np.ndarray], good: set[str], full: Disagreement | None,
                without: dict[str, Disagreement]) -> dict[tuple[str, str], Disagreement]:
