@@ -13,6 +13,7 @@ from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.diagnosis.alerts import AlertSettings
+from monitor.pipeline.accel import AccelFrontEnd
 from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.core import Pipeline
 from monitor.errors import InvalidBlock
@@ -80,6 +81,18 @@ def test_a_renamed_sensor_once_forgotten_leaves_no_trace_in_the_features(tmp_pat
         pub.undeclare()
     assert sorted(last["sensors"]) == ["discharge-left", "discharge-right", "feed-right", "fl-new"]
     assert sorted(last["sensor_disagreement"]) == sorted(last["sensors"])
+
+
+def test_a_renamed_sensor_once_forgotten_leaves_nothing_in_the_fusion():
+    """feed-left becomes fl-new: once feed-left is forgotten, the fusion keeps nothing of it either."""
+    front, forgotten = None, []
+    for b in simulate(MODEL, Scenario(screen_id="a1", duration_s=70, seed=11, t0=T0,
+                                      accel=default_layout(sensitivity_error=0.003))):
+        b = replace(b, names=tuple("fl-new" if n == "feed-left" and b.t0 >= T0 + 5 else n for n in b.names))
+        front = front or AccelFrontEnd("a1", b.fs, MonitorConfig())
+        forgotten += [a.location for a in front.update(b).alerts if not a.active and "forgotten" in a.message]
+    assert forgotten == ["feed-left"] and "feed-left" not in front.known
+    assert set(front.fusion.dc) == set(front.fusion.hf) == front.known
 
 
 def _offline(blocks):

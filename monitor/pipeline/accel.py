@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import AlertKind, Level
-from ..diagnosis.sensor_check import FORGET_S, NO_DATA, Change, Evidence, SensorJudge
+from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
 from ..dsp.fusion import Disagreement, Fusion
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
@@ -68,7 +68,8 @@ class AccelFrontEnd:
     def update(self, b: AccelBlock) -> Fronted:
         clean = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
         changes = self.judge.update(b.names, self._evidence(clean), b.n)
-        self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
+        if any(c.reason == FORGOTTEN for c in changes):
+            self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
         disp = self.fusion.fuse(clean, self.judge.good)
         alerts = [self._alert(b.t_end, c) for c in changes if c.good]
         blind = "" if disp is not None else self._blind_reason(b.names)
