@@ -13,6 +13,8 @@ six motions every active sensor fault goes to ``alarm`` and the screen is
 
 from __future__ import annotations
 
+from itertools import combinations
+
 import numpy as np
 
 from ..constants import AlertKind, Level
@@ -100,7 +102,7 @@ class AccelFrontEnd:
         if len(good) < 6 or full is None or full.ratio <= s.max_disagreement or \
                 min((d.ratio for d in without.values()), default=0.0) <= s.agree_again:
             return {}
-        pairs = ((a, b) for i, a in enumerate(sorted(good)) for b in sorted(good)[i + 1:])
+        pairs = combinations(sorted(good), 2)
         return {k: d for k in pairs if (d := self.fusion.residual(clean, good - set(k))) is not None}
 
     @property
