@@ -42,7 +42,7 @@ from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
 from .mounting import Mounting
 from ..physics.rigid_body import design, fusion_matrix, observes_all
 
-__all__ = ["Fusion", "Disagreement", "RATTLE_ABOVE"]
+__all__ = ["Fusion", "Disagreement"]
 
 NO_MOUNTING = Mounting()
 RATTLE_ABOVE = 6.0  # × the design speed (at most 0.35 fs, at least 3×): the band in which a rattle shows

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import zenoh
 
-__all__ = ["Outlets", "OUTPUT_LEAVES"]
+__all__ = ["Outlets"]
 
 OUTPUT_LEAVES = ("features", "alerts")  # <prefix>/<id>/<leaf>: what the monitor publishes per screen
 JSON = zenoh.Encoding.APPLICATION_JSON

@@ -24,7 +24,7 @@ from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
 
-__all__ = ["AccelFrontEnd", "Fronted", "MAX_KNOWN"]
+__all__ = ["AccelFrontEnd", "Fronted"]
 
 MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
 
