@@ -23,7 +23,7 @@ the same few degrees, which the diagnosis does not see (no phase reference).
 >>> q = np.outer([20.0, 18.0, 0.0, 0.0, 0.0, 1.4], np.sin(2 * np.pi * 16 * t))
 >>> a = (design(r) @ q).reshape(4, 3, -1) + np.array([0.0, -9.81, 0.0])[:, None]   # gravity too
 >>> f = Fusion(1000.0, 16.0, highpass_hz=1.0)
->>> clean = f.clean(("fl", "fr", "dl", "dr"), r, a, {})
+>>> clean = f.clean(("fl", "fr", "dl", "dr"), r, a, {}).readings
 >>> good = {"fl", "fr", "dl", "dr"}
 >>> x = f.fuse(clean, good)[:, 1000:] * -(2 * np.pi * 16) ** 2     # back to m/s², after the settling
 >>> np.round(np.ptp(x, axis=1), 2).tolist(), round(f.residual(clean, good).ratio, 6), f.prediction(clean, "fl", good).ratio < 1e-6
@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Set
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
@@ -42,7 +43,7 @@ from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
 from .mounting import Mounting
 from ..physics.rigid_body import design, fusion_matrix, observes_all
 
-__all__ = ["Fusion", "Disagreement"]
+__all__ = ["Fusion", "Disagreement", "Cleaned"]
 
 NO_MOUNTING = Mounting()
 RATTLE_ABOVE = 6.0  # × the design speed (at most 0.35 fs, at least 3×): the band in which a rattle shows
@@ -62,6 +63,16 @@ class Disagreement:
         return math.sqrt(self.miss / self.predicted) if self.predicted > 0 else math.inf if self.miss > 0 else 0.0
 
 
+class Cleaned(NamedTuple):
+    """One block of each sensor (by name): its corrected, high-passed reading (3, n) m/s², the mean of what
+    the high-pass removed (gravity and offset, (3,) m/s²), its energy above ``RATTLE_ABOVE`` × the speed
+    (none when the band lies beyond 0.35 fs)."""
+
+    readings: dict[str, np.ndarray]
+    dc: dict[str, np.ndarray]
+    hf: dict[str, float]
+
+
 class Fusion:
     """The fusion of one screen's sensors at sampling rate ``fs`` (Hz); ``drive_hz``: the design speed."""
 
@@ -73,11 +84,9 @@ class Fusion:
         self._state: dict[str, np.ndarray] = {}  # per sensor: (sections, 3, 2) filter state
         self._matrices: dict[tuple[str, ...], np.ndarray | None] = {}
         self._positions: dict[str, tuple[float, ...]] = {}
-        self.dc: dict[str, np.ndarray] = {}  # per sensor, the last block's: mean of what the high-pass removed
         hf_hz = min(RATTLE_ABOVE * drive_hz, 0.35 * fs)  # what a rigid box at the speed does not make (impacts)
         self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz >= 3 * drive_hz else None
         self._hf_state: dict[str, np.ndarray] = {}
-        self.hf: dict[str, float] = {}  # per sensor, the last block's: energy above RATTLE_ABOVE × drive_hz
 
     def reset(self) -> None:
         """Forget the filters (start, gap, new rate): the next block starts them afresh."""
@@ -85,26 +94,26 @@ class Fusion:
         self._hf_state.clear()
 
     def keep(self, names: Set[str]) -> None:
-        """Forget every sensor but ``names`` (the others were taken off the unit): position, filters, DC."""
+        """Forget every sensor but ``names`` (the others were taken off the unit): position and filters."""
         gone = [n for n in self._positions if n not in names]
         for name in gone:
-            for state in (self._positions, self._state, self.dc, self._hf_state, self.hf):
+            for state in (self._positions, self._state, self._hf_state):
                 state.pop(name, None)
         if gone:
             self._matrices.clear()
 
     def clean(self, names: tuple[str, ...], positions: np.ndarray, data: np.ndarray,
-              mountings: Mapping[str, Mounting]) -> dict[str, np.ndarray]:
+              mountings: Mapping[str, Mounting]) -> Cleaned:
         """One block's readings ``data`` (N, 3, n) m/s² of sensors ``names`` at ``positions`` (N, 3) m,
-        corrected and high-passed: name -> (3, n) m/s² in the screen's axes."""
+        corrected and high-passed: name -> (3, n) m/s² in the screen's axes; with what that took off each."""
         self._learn_positions(names, positions)
-        out = {}
+        out = Cleaned({}, {}, {})
         for name, raw in zip(names, data):
             x = mountings.get(name, NO_MOUNTING).correct(raw)
-            out[name] = self._highpass(name, x)
-            self.dc[name] = np.mean(x - out[name], axis=1)  # what the high-pass took: gravity and offset
+            y = out.readings[name] = self._highpass(name, x)
+            out.dc[name] = np.mean(x - y, axis=1)  # what the high-pass took: gravity and offset
             if self._hf_sos is not None:
-                self.hf[name] = self._rattle(name, out[name])
+                out.hf[name] = self._rattle(name, y)
         return out
 
     def fuse(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> np.ndarray | None:

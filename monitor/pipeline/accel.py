@@ -19,7 +19,7 @@ import numpy as np
 
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
-from ..dsp.fusion import Disagreement, Fusion
+from ..dsp.fusion import Cleaned, Disagreement, Fusion
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
@@ -68,11 +68,11 @@ class AccelFrontEnd:
                                               f"at most {MAX_KNOWN} (the same set from block to block)")
 
     def update(self, b: AccelBlock) -> Fronted:
-        clean = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
-        changes = self.judge.update(b.names, self._evidence(clean), b.n)
+        cleaned = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
+        changes = self.judge.update(b.names, self._evidence(cleaned), b.n)
         if any(c.reason == FORGOTTEN for c in changes):
             self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
-        disp = self.fusion.fuse(clean, self.judge.good)
+        disp = self.fusion.fuse(cleaned.readings, self.judge.good)
         alerts = [self._alert(b.t_end, c) for c in changes if c.good]
         blind = "" if disp is not None else self._blind_reason(b.names)
         if bool(blind) != bool(self.blind):
@@ -82,8 +82,9 @@ class AccelFrontEnd:
         block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         return Fronted(block, alerts, any(not c.good and c.reason != NO_DATA for c in changes))
 
-    def _evidence(self, clean: dict[str, np.ndarray]) -> Evidence:
-        good, f = self.judge.good & set(clean), self.fusion
+    def _evidence(self, cleaned: Cleaned) -> Evidence:
+        clean, f = cleaned.readings, self.fusion
+        good = self.judge.good & set(clean)
         full = f.residual(clean, good)
         without = {k: d for k in good if (d := f.residual(clean, good - {k})) is not None}
         ref = good if full is not None else set(clean)  # too few good ones: each is judged by all the others
@@ -91,8 +92,8 @@ class AccelFrontEnd:
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
         everyone = full if len(good) == len(clean) else f.residual(clean, set(clean))  # all good: the same fit
-        return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean},
-                        self._pairs(clean, good, full, without), everyone, {k: f.hf[k] for k in clean if k in f.hf})
+        return Evidence(full, without, predicted, rocking, level, cleaned.dc,
+                        self._pairs(clean, good, full, without), everyone, cleaned.hf)
 
     def _pairs(self, clean: dict[str, np.ndarray], good: set[str], full: Disagreement | None,
                without: dict[str, Disagreement]) -> dict[tuple[str, str], Disagreement]:
