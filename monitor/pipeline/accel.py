@@ -13,16 +13,18 @@ six motions every active sensor fault goes to ``alarm`` and the screen is
 
 from __future__ import annotations
 
+from itertools import combinations
+
 import numpy as np
 
 from ..constants import AlertKind, Level
-from ..diagnosis.sensor_check import FORGET_S, NO_DATA, Change, Evidence, SensorJudge
-from ..dsp.fusion import Disagreement, Fusion
+from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
+from ..dsp.fusion import Cleaned, Disagreement, Fusion
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
 
-__all__ = ["AccelFrontEnd", "Fronted", "MAX_KNOWN"]
+__all__ = ["AccelFrontEnd", "Fronted"]
 
 MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
 
@@ -66,10 +68,11 @@ class AccelFrontEnd:
                                               f"at most {MAX_KNOWN} (the same set from block to block)")
 
     def update(self, b: AccelBlock) -> Fronted:
-        clean = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
-        changes = self.judge.update(b.names, self._evidence(clean), b.n)
-        self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
-        disp = self.fusion.fuse(clean, self.judge.good)
+        cleaned = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
+        changes = self.judge.update(b.names, self._evidence(cleaned), b.n)
+        if any(c.reason == FORGOTTEN for c in changes):
+            self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
+        disp = self.fusion.fuse(cleaned.readings, self.judge.good)
         alerts = [self._alert(b.t_end, c) for c in changes if c.good]
         blind = "" if disp is not None else self._blind_reason(b.names)
         if bool(blind) != bool(self.blind):
@@ -79,17 +82,18 @@ class AccelFrontEnd:
         block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         return Fronted(block, alerts, any(not c.good and c.reason != NO_DATA for c in changes))
 
-    def _evidence(self, clean: dict[str, np.ndarray]) -> Evidence:
-        good, f = self.judge.good & set(clean), self.fusion
+    def _evidence(self, cleaned: Cleaned) -> Evidence:
+        clean, f = cleaned.readings, self.fusion
+        good = self.judge.good & set(clean)
         full = f.residual(clean, good)
         without = {k: d for k in good if (d := f.residual(clean, good - {k})) is not None}
         ref = good if full is not None else set(clean)  # too few good ones: each is judged by all the others
         predicted = {k: d for k in clean if (d := f.prediction(clean, k, ref - {k})) is not None}
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
-        return Evidence(full, without, predicted, rocking, level, {k: f.dc[k] for k in clean},
-                        self._pairs(clean, good, full, without), f.residual(clean, set(clean)),
-                        {k: f.hf[k] for k in clean if k in f.hf})
+        everyone = full if len(good) == len(clean) else f.residual(clean, set(clean))  # all good: the same fit
+        return Evidence(full, without, predicted, rocking, level, cleaned.dc,
+                        self._pairs(clean, good, full, without), everyone, cleaned.hf)
 
     def _pairs(self, clean: dict[str, np.ndarray], good: set[str], full: Disagreement | None,
                without: dict[str, Disagreement]) -> dict[tuple[str, str], Disagreement]:
@@ -99,7 +103,7 @@ class AccelFrontEnd:
         if len(good) < 6 or full is None or full.ratio <= s.max_disagreement or \
                 min((d.ratio for d in without.values()), default=0.0) <= s.agree_again:
             return {}
-        pairs = ((a, b) for i, a in enumerate(sorted(good)) for b in sorted(good)[i + 1:])
+        pairs = combinations(sorted(good), 2)
         return {k: d for k in pairs if (d := self.fusion.residual(clean, good - set(k))) is not None}
 
     @property
