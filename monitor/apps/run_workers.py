@@ -30,18 +30,17 @@ FILE_SECURITY = (("transport", "auth"), ("access_control",))  # what those flags
 
 
 def daemon_options(args: argparse.Namespace) -> DaemonOptions:
-    """The daemon's options from ``monitor run``'s parsed arguments, checked here (raises
-    :class:`ConfigError`): with ``--workers N`` a bad one is the command's one line, not a worker's crash loop."""
-    from ..live.ingest import check_limits
+    """The daemon's options from ``monitor run``'s parsed arguments (each already checked by its
+    :mod:`.argtypes` type, so a bad one is the command's one line, with ``--workers N`` too)."""
     from ..live.options import DaemonOptions
 
-    return check_limits(DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
+    return DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
                          rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
                          state_dir=Path(args.state_dir) if args.state_dir else None,
                          summary_every_s=args.summary_every, evict_after_s=args.evict_after,
                          max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
                          failover=args.failover, record_raw=args.record_raw, ring_s=args.ring_s,
-                         ring_bytes=int(args.ring_mb * (1 << 20))))
+                         ring_bytes=int(args.ring_mb * (1 << 20)))
 
 
 def add_raw_options(p: argparse.ArgumentParser) -> None:
