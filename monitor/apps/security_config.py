@@ -20,7 +20,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..constants import valid_screen_id
 from ..errors import MonitorError
 from ..live.security import MONITOR_USER, SENSOR_USER
 from .argtypes import host_name, integer, screen_id
@@ -85,13 +84,11 @@ def _pem(key: Any) -> bytes:
 def write_security_config(out: Path, hosts: list[str], port: int = 7447, days: int = 1825,
                           screens: Sequence[str] = ()) -> list[str]:
     """Write the files into ``out`` (new, or empty of them); returns the commands that use them.
-    Each of ``screens`` gets its own user ``sensor-<id>``, allowed to publish for that screen only."""
+    Each of ``screens`` (ids as ``--screen``'s type checks them) gets its own user ``sensor-<id>``,
+    allowed to publish for that screen only."""
     from cryptography.hazmat.primitives import serialization
     from cryptography.hazmat.primitives.asymmetric import ec
 
-    bad = [sid for sid in screens if not valid_screen_id(sid)]
-    if bad:
-        raise MonitorError(f"--screen {bad[0]!r}: a screen id is 1 to 64 characters of A-Z a-z 0-9 _ -")
     users = [MONITOR_USER, SENSOR_USER, *dict.fromkeys(f"{SENSOR_USER}-{sid}" for sid in screens)]
     names = ["ca.pem", "ca.key", "users.txt", "sensor.json5"] + [f"{r}.{e}" for r in ROLES for e in ("pem", "key")] \
         + [f"{u}.pw" for u in users]
