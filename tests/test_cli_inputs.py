@@ -94,7 +94,7 @@ def test_an_empty_file_or_folder_name_is_refused_before_anything_runs(tmp_path, 
 def test_security_config_refuses_bad_values_and_writes_nothing(tmp_path, option, value):
     out = tmp_path / "sec"
     err = one_line_error(cli("monitor", "security-config", "--out", str(out), option, value), option)
-    assert value in err and not out.exists(), err  # --days 99999999 was an OverflowError, --host é a ValueError
+    assert repr(value) in err and not out.exists(), err  # --days 99999999 was an OverflowError, --host é a ValueError
 
 
 def test_bench_refuses_live_only_options_without_live():
@@ -142,7 +142,7 @@ def test_the_gateway_refuses_bad_options_naming_them(tmp_path):
     for option, value in (("--fs", "nan"), ("--scale", "inf"), ("--speed", "-1"), ("--screen", "a b"),
                           ("--prefix", "a/*"), ("--block", "0")):
         err = one_line_error(gateway(tmp_path, capture, option, value), option)
-        assert value in err, err
+        assert repr(value) in err, err
 
 
 HEADER = "t,a.ax,a.ay,a.az,b.ax,b.ay,b.az\n"

@@ -197,7 +197,7 @@ RUN_BAD = [("--rotate-mb", "0"), ("--rotate-min", "0"), ("--summary-every", "0")
 def test_run_refuses_bad_options(tmp_path, option, value):
     proc = cli("monitor", "run", "--no-record", "--listen", loopback(free_port()), "--duration", "1", option, value)
     err = one_line_error(proc, option)
-    assert value.lower() in err.lower(), err  # the value as given (1e308, not the inf it became)
+    assert repr(value).lower() in err.lower(), err  # the value, quoted (1e308, not the inf it became; '' too)
 
 
 def test_run_checks_the_state_dir_before_the_first_block(tmp_path):
