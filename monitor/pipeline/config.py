@@ -54,7 +54,7 @@ from .mounting_config import mountings_of, mountings_to_toml, parse_mountings
 
 log = logging.getLogger("monitor.config")
 __all__ = ["MonitorConfig", "PipelineSettings", "DecisionSettings", "AlertSettings", "SensorSettings",
-           "ScreenParams", "MAX_WINDOW_S", "BANDWIDTH_RANGE_HZ"]
+           "ScreenParams"]
 
 MAX_WINDOW_S = 600.0  # the longest analysis window, s: beyond it a window's samples no longer fit in memory
 BANDWIDTH_RANGE_HZ = (0.01, 10.0)  # the resonator's: outside, no Kalman gain puts its -3 dB point there
