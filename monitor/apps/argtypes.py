@@ -24,7 +24,7 @@ from ..constants import valid_screen_id
 from ..errors import MonitorError
 
 __all__ = ["Parser", "number", "integer", "path", "key_segment", "screen_id", "screens_expr", "record_raw_expr",
-           "host_name", "http_address", "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
+           "is_ip", "host_name", "http_address", "host_port", "opcua_url", "cores", "LOG_LEVELS", "MAX_MB"]
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 MAX_MB = float(1 << 20)  # the most a size option (MB) takes: 1 TB; more is a typo, and its bytes overflow int()
@@ -146,6 +146,19 @@ def record_raw_expr(text: str) -> str:
         raise argparse.ArgumentTypeError(f"{exc}, or {NO_SCREENS}; got {text!r}") from None
 
 
+def is_ip(text: str) -> bool:
+    """Whether ``text`` is an IPv4 or IPv6 address (unbracketed).
+
+    >>> is_ip("::1"), is_ip("10.0.0.1"), is_ip("localhost")
+    (True, True, False)
+    """
+    try:
+        ipaddress.ip_address(text)
+    except ValueError:
+        return False
+    return True
+
+
 _DNS_LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
 _DNS_NAME = re.compile(rf"{_DNS_LABEL}(\.{_DNS_LABEL})*")
 
@@ -160,12 +173,8 @@ def host_name(text: str) -> str:
     ...
     argparse.ArgumentTypeError: must be an IP address or a DNS name (ASCII letters, digits, - and .), got 'a b'
     """
-    try:
-        ipaddress.ip_address(text)
+    if is_ip(text) or (len(text) <= 253 and _DNS_NAME.fullmatch(text)):
         return text
-    except ValueError:
-        if len(text) <= 253 and _DNS_NAME.fullmatch(text):
-            return text
     raise argparse.ArgumentTypeError(f"must be an IP address or a DNS name (ASCII letters, digits, - and .), "
                                      f"got {text!r}")
 
@@ -197,11 +206,8 @@ def _host_port(text: str, default_host: str | None, ip_only: bool = False) -> tu
     if not (_HOST.fullmatch(host) and port.isascii() and port.isdigit() and 0 < int(port) < 65536):
         return None
     host = host.strip("[]")
-    if ip_only and host != "localhost":
-        try:
-            ipaddress.ip_address(host)
-        except ValueError:
-            return None
+    if ip_only and not (host == "localhost" or is_ip(host)):
+        return None
     return host, int(port)
 
 

@@ -22,7 +22,7 @@ from typing import Any
 
 from ..errors import MonitorError
 from ..live.security import MONITOR_USER, SENSOR_USER
-from .argtypes import host_name, integer, screen_id
+from .argtypes import host_name, integer, is_ip, screen_id
 from .argtypes import path as path_type
 
 __all__ = ["write_security_config", "add_security_config"]
@@ -55,17 +55,9 @@ def _cert(subject: str, key: Any, issuer: tuple[str, Any] | None, hosts: list[st
          .not_valid_before(now - datetime.timedelta(minutes=5)).not_valid_after(now + datetime.timedelta(days=days))
          .add_extension(x509.BasicConstraints(ca=issuer is None, path_length=None), critical=True))
     if issuer is not None:
-        sans = [x509.IPAddress(ipaddress.ip_address(h)) if _is_ip(h) else x509.DNSName(h) for h in hosts]
+        sans = [x509.IPAddress(ipaddress.ip_address(h)) if is_ip(h) else x509.DNSName(h) for h in hosts]
         b = b.add_extension(x509.SubjectAlternativeName(sans), critical=False)
     return b.sign(ca_key, hashes.SHA256())
-
-
-def _is_ip(host: str) -> bool:
-    try:
-        ipaddress.ip_address(host)
-        return True
-    except ValueError:
-        return False
 
 
 def _write(path: Path, data: bytes, secret: bool = False) -> None:
