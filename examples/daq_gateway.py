@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from monitor.apps.argtypes import Parser, integer, key_segment, number, screen_id
+from monitor.apps.argtypes import Parser, integer, key_segment, number, path, screen_id
 from monitor.errors import MonitorError
 from monitor.user_files import check_regular_file, read_user_text
 from monitor.io.accel_codec import encode_accel_block
@@ -88,8 +88,8 @@ def read_wav(path: Path, n_sensors: int, scale: float) -> tuple[np.ndarray, floa
 def parser() -> Parser:
     """The command line; each bad value is argparse's one-line error naming the option, exit 2."""
     p = Parser(prog="daq_gateway.py", description=__doc__.split("\n\n")[0])
-    p.add_argument("capture", type=Path, help="CSV or WAV file of the accelerometer channels")
-    p.add_argument("--layout", type=Path, required=True, help="sensor names and positions (layout TOML)")
+    p.add_argument("capture", type=lambda t: Path(path(t)), help="CSV or WAV file of the accelerometer channels")
+    p.add_argument("--layout", type=lambda t: Path(path(t)), required=True, help="sensor names and positions (layout TOML)")
     p.add_argument("--screen", default="s1", type=screen_id, help="screen id (default s1)")
     p.add_argument("--fs", type=number(*FS_RANGE), help="CSV: sampling rate, Hz")
     p.add_argument("--scale", type=number(lo=0, lo_open=True, hi=1e6), default=1.0,

@@ -140,7 +140,7 @@ def wav(path: Path, channels: int, width: int, rate: int, frames: int) -> Path:
 def test_the_gateway_refuses_bad_options_naming_them(tmp_path):
     capture = wav(tmp_path / "cap.wav", 6, 2, 1000, 300)
     for option, value in (("--fs", "nan"), ("--scale", "inf"), ("--speed", "-1"), ("--screen", "a b"),
-                          ("--prefix", "a/*"), ("--block", "0")):
+                          ("--prefix", "a/*"), ("--block", "0"), ("--layout", "")):
         err = one_line_error(gateway(tmp_path, capture, option, value), option)
         assert repr(value) in err, err
 

@@ -11,7 +11,6 @@ import json
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 from typing import cast
 
 from ..io.codec import ENCODINGS
