@@ -11,7 +11,7 @@ from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 
-from .zenoh_helpers import Collector, client, daemon, live_monitor
+from .zenoh_helpers import Collector, client, daemon, live_monitor, wait_until
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -95,10 +95,11 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
                 pub.put(encode_block(blocks[i - 1]))  # out of order
                 s.put("screens/s%201/centroid", encode_block(b),  # id not allowed in the key
                       congestion_control=zenoh.CongestionControl.BLOCK)
+        n = len(range(5, len(blocks), 20))  # bursts of 10 refused messages each
         assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= len(reference))
+        assert wait_until(lambda: sum(dict(mon.pipeline.rejected).values()) >= 10 * n, 30)  # the last burst too
         rejected = dict(mon.pipeline.rejected)
         pub.undeclare()
-    n = len(range(5, len(blocks), 20))
     assert rejected["bad_json"] == 3 * n and rejected["bad_seq"] == n and rejected["bad_fs"] == n
     assert rejected["bad_length"] == n and rejected["non_finite"] == n
     assert rejected["repeated_seq"] == n and rejected["out_of_order"] == n and rejected["bad_key"] == n
