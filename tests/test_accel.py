@@ -207,7 +207,7 @@ def test_dropped_packets_and_a_noisy_start_raise_no_sensor_fault():
 
 
 def test_the_alert_budget_keeps_each_sensors_raise_and_clear():
-    from monitor.live.ingest import AlertBudget
+    from monitor.live.alert_budget import AlertBudget
     from monitor.records import Alert
 
     b = AlertBudget(10)

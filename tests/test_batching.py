@@ -3,6 +3,7 @@ shipped recording and of a troubled one (gaps, a silence, repeats, out-of-order 
 reset, a rate change, refused payloads, an accelerometer screen), the same features, alerts,
 refusals and summaries; and the demodulator's segments for any split of the samples."""
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -173,3 +174,37 @@ def test_a_screen_s_blocks_in_one_call_give_the_same_outputs_as_one_by_one():
     got = [repr(r) if isinstance(r, Exception) else [o.to_dict() for o in r] for r in many.update_many(blocks)]
     same(expected, got)
     assert sum(isinstance(r, str) for r in got) == 1 and sum(len(r) for r in got if isinstance(r, list)) > 10
+
+
+def test_a_backlogged_daemon_analyses_in_batches_and_gives_the_one_at_a_time_results(tmp_path):
+    """Live over real Zenoh: the worker held up while the troubled stream arrives, so it finds the
+    stream queued and takes it in batches; its recording's features and alerts, its refusals and its
+    screens' blocks are those of one block at a time (the input replayed with batch 1)."""
+    import zenoh
+
+    from monitor.io.reader import RecordingReader
+
+    from .zenoh_helpers import live_monitor, wait_until
+
+    items = troubled_blocks()
+    one, _ = replayed([write_troubled(tmp_path / "troubled.mcap")], 1)
+    with live_monitor(tmp_path / "rec") as (mon, s):
+        with mon._lock:  # the worker stops at its first payload; the others queue up behind it
+            for topic, item in items:
+                payload = item if isinstance(item, bytes) else encode(item, "json")
+                s.put(topic, payload, congestion_control=zenoh.CongestionControl.BLOCK)
+            assert wait_until(lambda: mon._queue.unfinished_tasks == len(items), 30)
+        assert mon.wait_idle(60)
+        assert mon.counters.received == len(items) and mon.counters.dropped_queue_full == 0
+        assert mon.counters.largest_batch > 100 and mon.counters.worker_errors == 0
+        assert mon.pipeline.rejected == one.pipeline.rejected
+        for sid in one.screen_ids:
+            a, b = one.snapshot(sid), mon.pipeline.snapshot(sid)
+            assert (a.blocks, a.gaps, a.rejected, a.alerts_raised) == (b.blocks, b.gaps, b.rejected, b.alerts_raised)
+    recorded = [m for f in mon.recorder.files for m in RecordingReader(f)]
+    live_features = [json.loads(m.data) for m in recorded if m.topic.endswith("/features")]
+    live_alerts = [json.loads(m.data) for m in recorded if m.topic.endswith("/alerts")]
+    by_screen = lambda ds: sorted(ds, key=lambda d: d["screen_id"])  # noqa: E731 (each screen's in order)
+    same(by_screen([f.to_dict() for f in one.features]), by_screen(live_features), "features")
+    same(by_screen([a.to_dict() for a in one.alerts]), by_screen(live_alerts), "alerts")
+    assert len(live_features) > 10 and live_alerts

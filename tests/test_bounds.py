@@ -12,7 +12,8 @@ from monitor.dsp.demod import Demodulator
 from monitor.io.contract import encode_block
 from monitor.io.recorder import Recorder
 from monitor.io.replay import replay
-from monitor.live.ingest import AlertBudget, ByteQueue
+from monitor.live.alert_budget import AlertBudget
+from monitor.live.ingest import ByteQueue
 from monitor.live.transport import free_port, loopback
 from monitor.pipeline import Pipeline
 from monitor.pipeline.sequencer import Sequencer

@@ -37,12 +37,15 @@ from .options import Counters, DaemonOptions
 from .outlets import Outlets
 from .sinks import Sink, call_sinks
 from .subset import WorkerShare, canonical_screens, worker_tag
-from .supervise import MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, log_stopped, watchdog
-from .ingest import AlertBudget, ByteQueue, check_limits, ingest, item_of
+from .supervise import (MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, log_stopped, watchdog,
+                        worker_error)
+from .alert_budget import AlertBudget
+from .ingest import ByteQueue, Ingested, Item, check_limits, ingest, item_of
 
 __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
 
 STOP_DRAIN_S = 3.0  # a stop processes the backlog for at most this long
+BATCH_ITEMS = 1000  # queued payloads the worker takes at once (a backlog: each screen's blocks analysed together)
 
 log = logging.getLogger("monitor.daemon")
 
@@ -130,13 +133,10 @@ class Monitor:
         next_tick = time.monotonic() + 1.0
         while not (self._stop.is_set() and (self._queue.empty() or time.monotonic() > self._stop_by)):
             self.counters.worker_last_run = time.time()
+            items = self._queue.take(BATCH_ITEMS, timeout=0.2)
             try:
-                item = self._queue.get(timeout=0.2)
-            except queue.Empty:
-                item = None
-            try:
-                if item is not None:
-                    self._handle(*item)
+                if items:
+                    self._handle(items)
                 now = time.monotonic()
                 if now >= next_tick:
                     next_tick = now + 1.0
@@ -144,17 +144,24 @@ class Monitor:
                 if self._recorder_watch is not None:
                     self._emit(self._recorder_watch.check())
             except Exception:  # noqa: BLE001 - whatever it is, log it, keep serving
-                self.counters.worker_errors += 1
-                if self.counters.worker_errors % 100 == 1:
-                    log.exception("worker error %d (logged every 100th)", self.counters.worker_errors)
+                worker_error(self.counters)
             finally:
-                if item is not None:
+                for _ in items:
                     self._queue.task_done()
 
-    def _handle(self, k: str, payload: bytes, arrival: float, encoding: str) -> None:
-        self.counters.received += 1
+    def _handle(self, items: Sequence[Item]) -> None:
+        self.counters.received += len(items)
+        self.counters.largest_batch = max(self.counters.largest_batch, len(items))
         with self._lock:
-            got = ingest(self.pipeline, self.opts.prefix, k, payload, self.opts.max_ahead_s, encoding)
+            gots = ingest(self.pipeline, self.opts.prefix, [(k, p, e) for k, p, _, e in items], self.opts.max_ahead_s)
+        for (k, payload, arrival, encoding), got in zip(items, gots):
+            try:  # one block's bug loses that block's outputs, never the rest of the batch's
+                self._handled(k, payload, arrival, encoding, got)
+            except Exception:  # noqa: BLE001
+                worker_error(self.counters)
+
+    def _handled(self, k: str, payload: bytes, arrival: float, encoding: str, got: Ingested) -> None:
+        """Record, show and publish what became of one payload."""
         if self.recorder and (b := got.behind) is not None:  # replay feeds these to its sequencer too
             self.recorder.write(k.rsplit("/", 1)[0] + "/" + REJECTED[got.leaf], b.t0, payload, b.seq, encoding)
         if got.block is None or got.screen_id is None:
@@ -219,12 +226,7 @@ class Monitor:
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until the queue is empty and the last item processed (tests, demo)."""
-        end = time.monotonic() + timeout
-        while self._queue.unfinished_tasks:
-            if time.monotonic() > end:
-                return False
-            time.sleep(0.02)
-        return True
+        return self._queue.wait_done(timeout)
 
     def stop(self, drain_s: float = STOP_DRAIN_S) -> None:
         """Undeclare, drain what was received (for at most ``drain_s``), then finish the recording."""

@@ -1,20 +1,26 @@
-"""The daemon's ingest helpers: one payload into the pipeline, oversized payloads, the alert budget.
+"""The daemon's ingest helpers: payloads into the pipeline, oversized payloads, the bounded queue.
 
-:func:`ingest` checks the key (refusing the monitor's own id, ``_monitor``),
-refuses a payload too large to decode (the Zenoh callback queues an
-:class:`Oversized` marker instead of its bytes), refuses
-blocks too far ahead of this machine's clock, and reports the blocks refused as
-out of order (they count toward a resync, so the daemon records them for
-replay). :class:`AlertBudget` keeps alert chatter off the network and the log:
-at most ``per_minute`` raises per screen and kind, a clear only for a raise
-that went out; a slot idle for a minute is dropped.
+:func:`ingest` takes the payloads the worker found queued, in order. It checks
+each key (refusing the monitor's own id, ``_monitor``), refuses a payload too
+large to decode (the Zenoh callback queues an :class:`Oversized` marker instead
+of its bytes) and blocks too far ahead of this machine's clock, and reports the
+blocks refused as out of order (they count toward a resync, so the daemon
+records them for replay). Each screen's consecutive CentroidBlocks are analysed
+together (:meth:`Pipeline.update_many <monitor.pipeline.core.Pipeline.update_many>`):
+the outputs are those of one payload at a time, and a backlog costs less per
+block than a trickle.
 
->>> from monitor.records import Alert
->>> b = AlertBudget(1)
->>> up = Alert("s1", 1.0, "sensor_stale", "warning", True, None, None, None, "")
->>> down = Alert("s1", 2.0, "sensor_stale", "warning", False, None, None, None, "")
->>> [b.allow(up), b.allow(down), b.allow(up), b.allow(down)], b.suppressed
-([True, True, False, False], 2)
+>>> from monitor.io.codec import encode
+>>> from monitor.physics.simulator import simulate
+>>> from monitor.physics.scenario import Scenario
+>>> p = Pipeline()
+>>> blocks = list(simulate(p.model, Scenario(duration_s=14)))
+>>> items = [("screens/s1/centroid", encode(b), "json") for b in blocks] + [("screens/x", b"{}", "json")]
+>>> got = ingest(p, "screens", items, 10 ** 10)
+>>> sum(g.block is not None for g in got), sum(len(g.outputs) for g in got), dict(p.rejected)
+(140, 2, {'bad_key': 1})
+>>> ingest(p, "screens", items[:1], 10 ** 10)[0].behind.seq, dict(p.rejected)   # seq 0 again: refused
+(0, {'bad_key': 1, 'out_of_order': 1})
 """
 
 from __future__ import annotations
@@ -22,22 +28,21 @@ from __future__ import annotations
 import logging
 import queue
 import time
-from collections import deque
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TypeVar
 
 import zenoh
 
-from ..errors import ConfigError
+from ..errors import ConfigError, InvalidBlock
 from ..io.contract import MAX_PAYLOAD_BYTES, screen_of_key
-from ..io.codec import LEAVES, encoding_of
-from ..io.feed import analysed, feed
+from ..io.codec import LEAVES, encoding_of, parse
+from ..io.feed import analysed, check_block
 from ..pipeline.core import Pipeline
-from ..records import Alert, Block, CentroidBlock, Output
+from ..records import AccelBlock, Block, CentroidBlock, Output
 from .supervise import MONITOR_ID
 
-__all__ = ["ingest", "Ingested", "Oversized", "AlertBudget", "ByteQueue", "payload_of", "item_of", "check_limits"]
+__all__ = ["ingest", "Ingested", "Oversized", "ByteQueue", "Payload", "payload_of", "item_of", "check_limits"]
 
 T = TypeVar("T")
 LIMITS = {"max_queue_bytes": "--max-queue-mb", "max_ahead_s": "", "evict_after_s": "--evict-after",
@@ -80,78 +85,68 @@ class Ingested:
     behind: Block | None = None  # refused as out of order: counts toward a resync
 
 
-def ingest(pipeline: Pipeline, prefix: str, k: str, payload: bytes, max_ahead_s: float,
-           encoding: str = "json") -> Ingested:
-    """One payload from key ``k`` in ``encoding`` (:func:`~monitor.io.codec.encoding_of` the sample's)
-    through the pipeline (the caller holds its lock); never raises."""
+Payload = tuple[str, bytes, str]  # key, payload, block encoding (json, protobuf)
+
+
+def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahead_s: float) -> list[Ingested]:
+    """Each payload (key, bytes, :func:`~monitor.io.codec.encoding_of` the sample's) through the pipeline,
+    in order (the caller holds its lock): what became of each; never raises."""
+    not_after = time.time() + max_ahead_s
+    gots: list[Ingested] = []
+    run: list[tuple[Ingested, Block]] = []  # parsed CentroidBlocks, not yet analysed
+    for k, payload, encoding in payloads:
+        got, block = _parsed(pipeline, prefix, k, payload, encoding, not_after)
+        gots.append(got)
+        if isinstance(block, AccelBlock):  # its fusion is read right after it: on its own
+            _analyse(pipeline, run)
+            _analyse(pipeline, [(got, block)])
+        elif block is not None:
+            run.append((got, block))
+    _analyse(pipeline, run)
+    return gots
+
+
+def _parsed(pipeline: Pipeline, prefix: str, k: str, payload: bytes, encoding: str,
+            not_after: float) -> tuple[Ingested, Block | None]:
+    """The key checked and the payload parsed and checked (None: refused, counted)."""
     leaf = k.rsplit("/", 1)[-1]
     got = Ingested(screen_of_key(prefix, k, leaf) if leaf in LEAVES else None, leaf)
     sid = got.screen_id
     if sid is None:
         pipeline.reject("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid or {prefix}/<id>/accel")
-        return got
-    if sid == MONITOR_ID:  # a sensor's blocks would mix with the monitor's own alerts there
+    elif sid == MONITOR_ID:  # a sensor's blocks would mix with the monitor's own alerts there
         pipeline.reject("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
-        return Ingested(None, leaf)
-    if isinstance(payload, Oversized):
+        return Ingested(None, leaf), None
+    elif isinstance(payload, Oversized):
         pipeline.reject("too_large", f"{payload!r}, never decoded", sid)
-        return got
+    else:
+        try:
+            block = parse(leaf, payload, encoding)
+            check_block(block, sid, not_after)
+            return got, block
+        except InvalidBlock as exc:
+            pipeline.reject(exc.reason, str(exc), sid)
+    return got, None
 
-    def on_reject(reason: str, block: Block | None) -> None:
-        if reason == "out_of_order":
-            got.behind = block
 
+def _analyse(pipeline: Pipeline, run: list[tuple[Ingested, Block]]) -> None:
+    """The parsed blocks through the pipeline, each screen's together; each result goes to its Ingested."""
+    if not run:
+        return
     try:
-        got.block, got.outputs = feed(pipeline, payload, sid, time.time() + max_ahead_s, on_reject, leaf, encoding)
-        got.analysed = None if got.block is None else analysed(pipeline, got.block)
+        results = pipeline.update_many([b for _, b in run])
     except Exception:  # noqa: BLE001 - a bug must not take the daemon down
-        pipeline.reject("internal_error", "pipeline failed on this block", sid)
-        log.exception("pipeline failed on a block of %s", sid)
-    return got
-
-
-class AlertBudget:
-    """Per screen and alert slot (the kind; a sensor fault's also its sensor): at most ``per_minute`` raises
-    go out; a clear goes out when its raise did."""
-
-    def __init__(self, per_minute: int, clock: Callable[[], float] = time.monotonic):
-        self.per_minute = per_minute
-        self.suppressed = 0
-        self._sent: dict[tuple[str, str], deque[float]] = {}
-        self._active: set[tuple[str, str]] = set()  # raised and published, not yet cleared
-        self._clock = clock
-        self._swept = clock()
-
-    def allow(self, alert: Alert) -> bool:
-        k, now = (alert.screen_id, alert.slot), self._clock()
-        if now - self._swept >= 60.0:
-            self._sweep(now)
-        if not alert.active:
-            ok = k in self._active
-            self._active.discard(k)
+        for got, _ in run:
+            pipeline.reject("internal_error", "pipeline failed on this block", got.screen_id)
+        log.exception("pipeline failed on %d blocks of %s", len(run), sorted({str(g.screen_id) for g, _ in run}))
+        results = []
+    for (got, block), res in zip(run, results):
+        if isinstance(res, InvalidBlock):
+            pipeline.reject(res.reason, str(res), got.screen_id)
+            got.behind = block if res.reason == "out_of_order" else None
         else:
-            sent = self._sent.setdefault(k, deque())
-            while sent and now - sent[0] >= 60.0:
-                sent.popleft()
-            ok = len(sent) < self.per_minute
-            if ok:
-                sent.append(now)
-                self._active.add(k)
-        self.suppressed += not ok
-        return ok
-
-    def _sweep(self, now: float) -> None:
-        """Drop the slots with no raise in the last minute and none standing (sensors renamed long ago)."""
-        self._swept = now
-        idle = [k for k, sent in self._sent.items() if k not in self._active and (not sent or now - sent[-1] >= 60.0)]
-        for k in idle:
-            del self._sent[k]
-
-    def forget(self, screen_id: str) -> None:
-        """An evicted screen: its budget goes with it."""
-        for k in [k for k in self._sent if k[0] == screen_id]:
-            del self._sent[k]
-            self._active.discard(k)
+            got.block, got.outputs, got.analysed = block, res, analysed(pipeline, block)
+    run.clear()
 
 
 def payload_of(sample: zenoh.Sample) -> bytes:
@@ -177,6 +172,27 @@ class ByteQueue(queue.Queue[Item]):
         super().__init__(maxsize)
         self.max_bytes, self.bytes = max_bytes, 0
         self._per_key: dict[str, list[int]] = {}  # key: [items, bytes] queued
+
+    def take(self, limit: int, timeout: float) -> list[Item]:
+        """The next item (waiting at most ``timeout`` s; none: ``[]``) and what else is queued, up to ``limit``."""
+        try:
+            items = [self.get(timeout=timeout)]
+        except queue.Empty:
+            return []
+        with self.mutex:
+            while self.queue and len(items) < limit:
+                items.append(self._get())
+            self.not_full.notify(len(items) - 1)
+        return items
+
+    def wait_done(self, timeout: float) -> bool:
+        """Block until every item put was taken and marked done (False: not within ``timeout`` s)."""
+        end = time.monotonic() + timeout
+        while self.unfinished_tasks:
+            if time.monotonic() > end:
+                return False
+            time.sleep(0.02)
+        return True
 
     def backlog_s(self) -> float:
         """How long the oldest item has waited (0 when empty), s."""

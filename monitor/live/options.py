@@ -76,4 +76,5 @@ class Counters:
     sink_errors: int = 0  # exceptions raised by a view of the fleet (live/sinks.py)
     worker_last_run: float = 0.0  # UNIX time the worker loop last went round
     dropped_at_stop: int = 0  # still queued when the stop's drain time ran out
+    largest_batch: int = 0  # the most payloads the worker took from its queue at once (1: never a backlog)
     published: Counter[str] = field(default_factory=Counter)  # messages published, by leaf

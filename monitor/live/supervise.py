@@ -14,7 +14,8 @@ from ..io.rotating import RotatingRecorder
 from ..records import Alert
 from .options import Counters
 
-__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "data_age", "log_stopped"]
+__all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counters_reply", "data_age", "log_stopped",
+           "worker_error"]
 
 log = logging.getLogger("monitor.daemon")
 MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
@@ -57,12 +58,20 @@ def discard_backlog(q: queue.Queue[Any]) -> int:
         q.task_done()
 
 
+def worker_error(c: Counters) -> None:
+    """Count an exception in the worker loop; log it with its traceback every 100th time."""
+    c.worker_errors += 1
+    if c.worker_errors % 100 == 1:
+        log.exception("worker error %d (logged every 100th)", c.worker_errors)
+
+
 def counters_reply(c: Counters, rejected: Mapping[str, int], rec: RotatingRecorder | None) -> dict[str, object]:
     """The status reply's ``monitor`` object: the daemon's counters, its worker's and recorder's health."""
     return {"received": c.received, "accepted": c.accepted, "dropped_queue_full": c.dropped_queue_full,
             "callback_errors": c.callback_errors, "worker_errors": c.worker_errors, "sink_errors": c.sink_errors,
             "published": dict(c.published), "rejected": dict(rejected),
             "worker_last_run": round(c.worker_last_run, 3), "worker_restarts": c.worker_restarts,
+            "largest_batch": c.largest_batch,
             "recording": bool(rec and rec.recording), "recorder_errors": rec.errors if rec else 0,
             "recorder_dropped": rec.dropped if rec else 0, "raw_ring": raw_ring_reply(rec)}
 
