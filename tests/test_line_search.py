@@ -39,7 +39,7 @@ def _expected(gn: GaussNewton, i: int, step: np.ndarray) -> tuple[float, float, 
     for f in FRACTIONS:
         x = np.clip(np.array([gn.h[i], gn.mu[i]]) + f * step[:2], gn.LO, gn.HI)
         c = gn.c[i] + f * (step[2] + 1j * step[3])
-        chi = float(gn._chi(np.array([c]), one.evaluate(x[:1], x[1:])[1])[0])
+        chi = float(gn._chi(np.array([c]), one.evaluate(x[:1], x[1:])[1], np.array([i]))[0])
         if chi <= gn.chi[i] + 1e-9:
             return float(x[0]), float(x[1]), complex(c), chi
     return None
@@ -58,7 +58,8 @@ def test_every_hypothesis_takes_the_first_fraction_of_its_step_that_does_not_rai
         groups = rng.integers(0, 4, n)
         h = rng.choice([H_MIN, 0.5, 1.0], n)  # at the bounds, and between
         mu = rng.choice([mu_range[0], 1.0, mu_range[1]], n)
-        gn = GaussNewton(est.response(groups, omega, cal), z, w, h, mu, rng.random(n) < 0.8, mu_range)
+        gn = GaussNewton(est.response(groups, omega, cal), np.broadcast_to(z, (n, 6)), np.broadcast_to(w, (n, 6)),
+                         h, mu, rng.random(n) < 0.8, mu_range)
         step = rng.normal(size=(n, 4)) * np.array([1.0, 1.0, 1e-3, 1e-3]) * 10 ** rng.uniform(-3, 3)
         before = copy.deepcopy(gn)
         gn.line_search(step.copy())

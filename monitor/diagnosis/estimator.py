@@ -36,10 +36,23 @@ from ..physics.model import ScreenModel, dynamic_stiffness, group_stiffness
 from .calibration import Calibration, Transferred
 from .gauss_newton import H_MIN, MU_RANGE, GaussNewton, Linearised, Response, chi2_best_scale
 
-__all__ = ["ModelEstimator", "Estimate", "GroupFit", "DOF", "H_MIN", "MU_RANGE"]
+__all__ = ["ModelEstimator", "Estimate", "GroupFit", "FitRequest", "DOF", "H_MIN", "MU_RANGE"]
 
 # χ², h, μ, c per hypothesis and their (n, 4, 4) parameter covariances
 Refined = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+HYPOTHESES = np.array([0, 0, 1, 2, 3])  # the healthy screen, then a fault in each group
+FREE = np.array([False, True, True, True, True])  # health fitted (the healthy screen's is 1)
+
+
+@dataclass(frozen=True)
+class FitRequest:
+    """One window to fit (:meth:`ModelEstimator.fit`'s arguments)."""
+
+    z: np.ndarray  # (6,) complex amplitudes
+    var: np.ndarray  # (6,) their noise variances
+    omega: float  # rad/s
+    prior: Estimate | None = None  # the previous window's fit
+    cal: Calibration | None = None  # the screen's commissioning
 
 
 @dataclass(frozen=True)
@@ -141,8 +154,8 @@ class ModelEstimator:
 
     chi2 = staticmethod(chi2_best_scale)
 
-    def _refine(self, z: np.ndarray, w: np.ndarray, groups: Sequence[int], h: Sequence[float],
-                mu: Sequence[float], free_h: Sequence[bool], omega: float, iterations: int,
+    def _refine(self, z: np.ndarray, w: np.ndarray, groups: Sequence[int] | np.ndarray, h: Sequence[float],
+                mu: Sequence[float], free_h: Sequence[bool] | np.ndarray, omega: float, iterations: int,
                 cal: Calibration | None = None) -> Refined:
         """Gauss-Newton on (h, μ, Re c, Im c) for several hypotheses at once (batched solves).
 
@@ -150,18 +163,46 @@ class ModelEstimator:
         ``free_h`` False keeps h fixed (the healthy screen, h = 1). Returns arrays of χ², h,
         μ, c and the parameter covariances (n, 4, 4).
         """
-        gn = GaussNewton(self.response(np.asarray(groups), omega, cal), z, w, np.array(h, float),
-                         np.array(mu, float), np.asarray(free_h, bool), MU_RANGE if cal is None else cal.mu_range)
-        for _ in range(iterations):
-            step = gn.step()
-            if step is None:
-                break  # converged (health is reported to 1e-4)
-            gn.line_search(step)
-        try:
-            cov = np.linalg.inv(gn.jtj)
-        except np.linalg.LinAlgError:
-            cov = np.full_like(gn.jtj, np.inf)
-        return gn.chi, gn.h, gn.mu, gn.c, cov
+        rows = (len(groups), 6)
+        return _iterate(GaussNewton(self.response(np.asarray(groups), omega, cal), np.broadcast_to(z, rows),
+                                    np.broadcast_to(w, rows), np.array(h, float), np.array(mu, float),
+                                    np.asarray(free_h, bool), MU_RANGE if cal is None else cal.mu_range), iterations)
+
+    def fit_many(self, requests: Sequence[FitRequest]) -> list[Estimate | None]:
+        """:meth:`fit` of each request (None: the fit failed, ``LinAlgError``), the same numbers. The windows
+        of nominal screens that have a previous fit (the common case: one step each) iterate together."""
+        out: list[Estimate | None] = [None] * len(requests)
+        together = [i for i, r in enumerate(requests) if r.prior is not None and r.cal is None]
+        if len(together) > 1:
+            try:
+                for i, est in zip(together, self._tracked([requests[i] for i in together])):
+                    out[i] = est
+            except np.linalg.LinAlgError:  # one window's: each on its own, as fit would
+                pass
+        for i, r in enumerate(requests):
+            if out[i] is None:
+                try:
+                    out[i] = self.fit(r.z, r.var, r.omega, r.prior, r.cal)
+                except np.linalg.LinAlgError:
+                    pass
+        return out
+
+    def _tracked(self, requests: Sequence[FitRequest]) -> list[Estimate]:
+        """Nominal windows with a previous fit, all five hypotheses of each in one iterate."""
+        parts, z, w, h, mu = [], [], [], [], []
+        for r in requests:
+            wr = 1.0 / np.maximum(r.var, 1e-300)
+            starts, mu_h, _ = self._starts(r.z, wr, r.omega, r.prior, None)
+            parts.append(self._linearise(HYPOTHESES, r.omega))
+            z.append(np.broadcast_to(r.z, (5, 6)))
+            w.append(np.broadcast_to(wr, (5, 6)))
+            h += [1.0] + [s[0] for s in starts]
+            mu += [mu_h] + [s[1] for s in starts]
+        chi, hh, mm, c, cov = _iterate(GaussNewton(Linearised.concat(parts), np.concatenate(z), np.concatenate(w),
+                                                   np.array(h), np.array(mu), np.tile(FREE, len(requests))), 1)
+        return [_estimate(chi[k:k + 5], hh[k:k + 5], mm[k:k + 5], c[k:k + 5], cov[k:k + 5],
+                          float(2.0 * np.sum(np.abs(r.z) ** 2 * w[i][0])))
+                for i, (r, k) in enumerate(zip(requests, range(0, 5 * len(requests), 5)))]
 
     def response(self, groups: np.ndarray, omega: float, cal: Calibration | None = None) -> Response:
         """The model's response for hypotheses ``groups`` (a fault's group; 0 for the healthy one)."""
@@ -178,7 +219,7 @@ class ModelEstimator:
         k0 = self._k_all - self._k_groups[groups]
         d0 = dynamic_stiffness(k0, self._m0, omega, self._a, self._b)
         rhs = np.broadcast_to(self._rhs, (len(groups), 6))[..., None]
-        return Linearised(d0, dd_h, dd_mu, rhs)
+        return Linearised(d0, dd_h, np.repeat(dd_mu[None], len(groups), axis=0), rhs)
 
     def fit(self, z: np.ndarray, var: np.ndarray, omega: float, prior: Estimate | None = None,
             cal: Calibration | None = None) -> Estimate:
@@ -192,10 +233,9 @@ class ModelEstimator:
         """
         w = 1.0 / np.maximum(var, 1e-300)
         starts, mu_start_h, iterations = self._starts(z, w, omega, prior, cal)
-        hyp = [0, 0, 1, 2, 3]  # the healthy screen, then a fault in each group
         chi, h, mu, c, cov = self._refine(
-            z, w, hyp, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],
-            [False, True, True, True, True], omega, iterations, cal)
+            z, w, HYPOTHESES, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],
+            FREE, omega, iterations, cal)
         return _estimate(chi, h, mu, c, cov, float(2.0 * np.sum(np.abs(z) ** 2 * w)))
 
     def _starts(self, z: np.ndarray, w: np.ndarray, omega: float, prior: Estimate | None,
@@ -210,6 +250,20 @@ class ModelEstimator:
             return starts, float(mu_h[0]), 20
         # the previous, overlapping window's fit: a few steps suffice to track it
         return [(f.health, f.mass_factor) for f in prior.groups], prior.mass_factor_healthy, 1
+
+
+def _iterate(gn: GaussNewton, iterations: int) -> Refined:
+    """At most ``iterations`` steps; χ², h, μ, c and the covariances (inf where the curvature is singular)."""
+    for _ in range(iterations):
+        step = gn.step()
+        if step is None:
+            break  # converged (health is reported to 1e-4)
+        gn.line_search(step)
+    try:
+        cov = np.linalg.inv(gn.jtj)
+    except np.linalg.LinAlgError:
+        cov = np.full_like(gn.jtj, np.inf)
+    return gn.chi, gn.h, gn.mu, gn.c, cov
 
 
 def _sd(v: np.ndarray) -> np.ndarray:

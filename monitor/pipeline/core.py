@@ -38,6 +38,7 @@ from ..errors import InvalidBlock
 from ..physics.model import ScreenModel
 from ..records import Alert, Block, CentroidBlock, Features, Output  # noqa: F401 (Features: the doctest)
 from .config import MonitorConfig
+from .judging import judge_hops
 from .screen import ScreenPipeline
 from .snapshot import ScreenSnapshot
 from .stage import BaselineStore
@@ -85,7 +86,8 @@ class Pipeline:
         """Process blocks (of any screens) in order: per block its outputs, or the ``InvalidBlock`` that
         refused it (the caller counts it with :meth:`reject`), exactly as :meth:`update` one block at a
         time would; each screen's consecutive blocks are analysed together
-        (:meth:`ScreenPipeline.update_many <monitor.pipeline.screen.ScreenPipeline.update_many>`)."""
+        (:meth:`ScreenPipeline.update_many <monitor.pipeline.screen.ScreenPipeline.update_many>`), and the
+        screens' hops are fitted together (:func:`~monitor.pipeline.judging.judge_hops`)."""
         results: list[list[Output] | InvalidBlock] = []
         runs: dict[str, list[int]] = {}
         for i, block in enumerate(blocks):
@@ -97,8 +99,9 @@ class Pipeline:
             results.append([])
             runs.setdefault(block.screen_id, []).append(i)
         for sid, at in runs.items():
-            for i, got in zip(at, self._screens[sid].update_many([blocks[i] for i in at])):
+            for i, got in zip(at, self._screens[sid].update_many([blocks[i] for i in at], defer=True)):
                 results[i] = got
+        judge_hops(self.estimator, [self._screens[sid] for sid in runs])  # their hops' fits together
         return results
 
     def _screen(self, block: Block) -> ScreenPipeline:

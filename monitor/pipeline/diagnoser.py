@@ -1,5 +1,9 @@
 """The diagnosis stage: per hop, the model fit, the trail of recent fits, the decision.
 
+:meth:`Diagnoser.update` judges one window; :meth:`~Diagnoser.request` and
+:meth:`~Diagnoser.judge` are its two halves, so that the fits of many screens'
+windows can be made together between them
+(:meth:`~monitor.diagnosis.estimator.ModelEstimator.fit_many`).
 A window that is not steady running is ``unknown`` and not fitted. Otherwise the
 five hypotheses are fitted (warm-started from the previous window's fit), each
 group's χ² (÷ the window's Birge ratio) joins a trail of recent windows, and the
@@ -18,7 +22,7 @@ import numpy as np
 from ..constants import GROUPS
 from ..diagnosis.calibration import Calibration
 from ..diagnosis.decision import Decision, DecisionSettings, decide, steady_reason, unknown
-from ..diagnosis.estimator import Estimate, GroupFit, ModelEstimator
+from ..diagnosis.estimator import Estimate, FitRequest, GroupFit, ModelEstimator
 from ..dsp.window import WindowAmplitudes
 
 __all__ = ["Diagnoser", "Diagnosis"]
@@ -51,12 +55,20 @@ class Diagnoser:
 
     def update(self, amp: WindowAmplitudes, cal: Calibration | None = None) -> Diagnosis:
         """Judge one window; ``cal``: the screen's commissioning (None: the nominal model)."""
+        got = self.request(amp, cal)
+        return got if isinstance(got, Diagnosis) else self.judge(self.estimator.fit_many([got])[0])
+
+    def request(self, amp: WindowAmplitudes, cal: Calibration | None = None) -> FitRequest | Diagnosis:
+        """The first half of :meth:`update`: the window's fit to make (from the last window's), or its
+        verdict when it is not fitted (not steady running)."""
         why = steady_reason(amp, self.drive_hz, self.settings)
         if why:
             return Diagnosis(unknown(why))
-        try:
-            est = self.estimator.fit(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal)
-        except np.linalg.LinAlgError:  # a degenerate window (no usable motion): not judged
+        return FitRequest(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal)
+
+    def judge(self, est: Estimate | None) -> Diagnosis:
+        """The second half of :meth:`update`: the verdict on the requested fit (None: it failed)."""
+        if est is None:  # a degenerate window (no usable motion): not judged
             self.estimate = None
             return Diagnosis(unknown("the model fit failed on this window (degenerate motion)"))
         self.estimate = est

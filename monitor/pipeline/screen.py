@@ -13,19 +13,18 @@ way) keeps the window; when it has enough, the screen's learned baseline takes o
 
 from __future__ import annotations
 
-import logging
 import math
 from bisect import bisect_left
+from collections import deque
 from collections.abc import Callable, Sequence
 from itertools import accumulate
 
 import numpy as np
 
 from ..diagnosis.alerts import SpringFaultTracker
-from ..diagnosis.as_built import Window
 from ..diagnosis.baseline import Baseline
 from ..diagnosis.commissioning import Commissioning
-from ..diagnosis.estimator import ModelEstimator
+from ..diagnosis.estimator import FitRequest, ModelEstimator
 from ..dsp.demod import Demodulator
 from ..dsp.window import WindowAmplitudes, amplitudes, referred_from_design
 from ..errors import InvalidBlock
@@ -35,13 +34,14 @@ from .config import MonitorConfig
 from .diagnoser import Diagnoser, Diagnosis
 from .features import blind_features, build_features
 from .hop import HopClock
+from .judging import PendingHop, judge_hops
+from .learning import learn
 from .sequencer import Admission, Sequencer
 from .snapshot import ScreenSnapshot
 from .summary import SummaryPolicy
 
 __all__ = ["ScreenPipeline"]
 
-log = logging.getLogger("monitor.pipeline")
 OnBaseline = Callable[[str, Baseline], None]
 
 
@@ -69,6 +69,7 @@ class ScreenPipeline:
         self.front: AccelFrontEnd | None = None  # an accelerometer screen's fusion
         self.fused: CentroidBlock | None = None  # the last AccelBlock, fused
         self._blind_next = -math.inf  # when the next unknown hop of a blind accelerometer screen is due
+        self.pending: deque[PendingHop] = deque()  # hops due, not yet judged (update_many's defer)
 
     def _demodulator(self, fs: float) -> Demodulator:
         ps = self.cfg.pipeline
@@ -87,12 +88,14 @@ class ScreenPipeline:
             raise got
         return got
 
-    def update_many(self, blocks: Sequence[Block]) -> list[list[Output] | InvalidBlock]:
+    def update_many(self, blocks: Sequence[Block], defer: bool = False) -> list[list[Output] | InvalidBlock]:
         """Process this screen's blocks in order: per block its outputs, or the ``InvalidBlock`` that
         refused it (it changed nothing), exactly as :meth:`update` block by block would.
 
         The sequencer admits each block in turn; consecutive CentroidBlocks with no alert, restart or
         new rate between them are demodulated in one call. An AccelBlock is analysed on its own.
+        With ``defer``, the hops of the last run of CentroidBlocks are left :attr:`pending` (their
+        outputs join the block lists returned when :func:`judge_hops` judges them).
         """
         results: list[list[Output] | InvalidBlock] = []
         run: list[tuple[list[Output], CentroidBlock]] = []  # admitted, not yet demodulated
@@ -111,6 +114,8 @@ class ScreenPipeline:
             else:
                 run.append((out, block))
         self._demodulate(run)
+        if not defer:
+            judge_hops(self.estimator, [self])
         return results
 
     def _admit(self, block: Block) -> Admission:
@@ -124,6 +129,8 @@ class ScreenPipeline:
 
     def _start(self, block: Block, adm: Admission) -> list[Output]:
         """Act on an admission (new filter, restart); returns its alerts, the block's first outputs."""
+        if adm.new_rate or adm.restart:
+            judge_hops(self.estimator, [self])  # against the fits they were due with
         if adm.new_rate:
             self.demod = self._demodulator(block.fs)
         if adm.new_rate or adm.restart:
@@ -135,27 +142,30 @@ class ScreenPipeline:
         data = self._fuse(block, restart, out)
         if data is None:
             return self._blind(block.t_end)
-        return self._signal(block.t0, [data])[0]
+        self._signal(block.t0, [data], [out])
+        judge_hops(self.estimator, [self])
+        return []
 
     def _demodulate(self, run: list[tuple[list[Output], CentroidBlock]]) -> None:
         """Demodulate a run of admitted CentroidBlocks in one call; each one's outputs join its list."""
         if run:
-            for out, got in zip([o for o, _ in run], self._signal(run[0][1].t0, [b.data for _, b in run])):
-                out += got
+            self._signal(run[0][1].t0, [b.data for _, b in run], [o for o, _ in run])
             run.clear()
 
-    def _signal(self, t0: float, data: list[np.ndarray]) -> list[list[Output]]:
-        """Consecutive blocks' samples (the first starting at UNIX ``t0``) through demodulator, hop clock
-        and hops: the outputs of each block (a hop belongs to the block that completed its segment)."""
+    def _signal(self, t0: float, data: list[np.ndarray], outs: list[list[Output]]) -> None:
+        """Consecutive blocks' samples (the first starting at UNIX ``t0``) through demodulator and hop clock:
+        each hop due is left :attr:`pending`, its outputs for the list in ``outs`` of the block that completed
+        its segment."""
         if self.demod.k == 0:
             self.t_ref = t0
         t_ref = t0 if self.t_ref is None else self.t_ref
         ends_at = list(accumulate((d.shape[1] for d in data), initial=self.demod.k))[1:]  # per block: no numpy
-        out: list[list[Output]] = [[] for _ in data]
         for end in self.demod.update(data[0] if len(data) == 1 else np.concatenate(data, axis=1)):
             if self.hops.update(end):
-                out[bisect_left(ends_at, end.k_end)] += self._hop(t_ref + end.t_end)
-        return out
+                amp = amplitudes(self.hops.rolling, self.demod.res)
+                if self.front is not None:  # fused displacements are exact at the design frequency
+                    amp = referred_from_design(amp, self.cfg.screen.drive_hz)
+                self.pending.append(PendingHop(outs[bisect_left(ends_at, end.k_end)], t_ref + end.t_end, amp))
 
     def _fuse(self, block: AccelBlock, restart: bool, out: list[Output]) -> np.ndarray | None:
         """The block's fused motion (None: blind); sensor alerts go to ``out``."""
@@ -193,11 +203,14 @@ class ScreenPipeline:
                 self.active.pop(a.slot, None)
         return alerts
 
-    def _hop(self, time: float) -> list[Output]:
-        amp = amplitudes(self.hops.rolling, self.demod.res)
-        if self.front is not None:  # fused displacements are exact at the design frequency
-            amp = referred_from_design(amp, self.cfg.screen.drive_hz)
-        diag = self.diagnoser.update(amp, self.baseline.calibration)
+    def hop_request(self) -> FitRequest | Diagnosis:
+        """The fit the oldest pending hop's window needs (or its verdict: not fitted)."""
+        return self.diagnoser.request(self.pending[0].amp, self.baseline.calibration)
+
+    def hop_judged(self, diag: Diagnosis) -> None:
+        """The oldest pending hop, judged: its features and alerts join its block's outputs."""
+        hop = self.pending.popleft()
+        time, amp = hop.time, hop.amp
         progress = self.learner.progress() if self.learner is not None else ""
         sensors = (self.front.status(), self.front.ratios) if self.front is not None else ({}, {})
         f = self.latest = build_features(self.screen_id, time, amp, diag, self.baseline, progress, *sensors)
@@ -205,29 +218,14 @@ class ScreenPipeline:
         dec = diag.decision
         alerts = self._track(self.tracker.update(time, dec.state, dec.location, dec.health))
         self._learn(time, amp, diag)
-        return [f, *alerts]
+        hop.out += [f, *alerts]
 
     def _learn(self, time: float, amp: WindowAmplitudes, diag: Diagnosis) -> None:
-        if self.learner is None:
-            return
-        dec, est = diag.decision, diag.estimate
-        window = None if est is None else Window(
-            amp.z, amp.var, 2 * math.pi * amp.frequency_hz, est.group, est.health,
-            1.0 - est.chi2_fault / est.chi2_healthy if est.chi2_healthy > 0 else 0.0)
-        note = f"group {dec.location} at {dec.health:.0%}" if dec.location and dec.health is not None else ""
-        was_refused = bool(self.learner.refused)
-        if not self.learner.update(dec.state, window, note, dec.unexplained):
-            if self.learner.refused and not was_refused:
-                log.warning("%s: commissioning refused: %s", self.screen_id, self.learner.refused)
-            return
-        learned = self.learner.finish(self.estimator, time)
+        learned = None if self.learner is None else learn(self.learner, self.estimator, self.screen_id, time, amp, diag)
         if learned is None:
-            log.warning("%s: commissioning refused: %s", self.screen_id, self.learner.refused)
             return
         self.baseline, self.learner = learned, None
         self.diagnoser.reset()  # the next window is judged against the screen's own motion
-        log.info("%s: commissioned from %.0f s of steady running; %.1f %% from the drawing", self.screen_id,
-                 learned.learned_from_s, 100 * (learned.deviation or 0.0))
         if self.on_baseline is not None:
             self.on_baseline(self.screen_id, learned)
 
