@@ -27,13 +27,12 @@ the model (:class:`~monitor.diagnosis.calibration.Transferred`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
-from ..constants import GROUPS
 from ..physics.model import ScreenModel, dynamic_stiffness, group_stiffness
 from .calibration import Calibration, Transferred
+from .estimate import DOF, Estimate, FitRequest, GroupFit
 from .gauss_newton import H_MIN, MU_RANGE, GaussNewton, Linearised, Response, chi2_best_scale
 
 __all__ = ["ModelEstimator", "Estimate", "GroupFit", "FitRequest", "DOF", "H_MIN", "MU_RANGE"]
@@ -42,88 +41,6 @@ __all__ = ["ModelEstimator", "Estimate", "GroupFit", "FitRequest", "DOF", "H_MIN
 Refined = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 HYPOTHESES = np.array([0, 0, 1, 2, 3])  # the healthy screen, then a fault in each group
 FREE = np.array([False, True, True, True, True])  # health fitted (the healthy screen's is 1)
-
-
-@dataclass(frozen=True)
-class FitRequest:
-    """One window to fit (:meth:`ModelEstimator.fit`'s arguments)."""
-
-    z: np.ndarray  # (6,) complex amplitudes
-    var: np.ndarray  # (6,) their noise variances
-    omega: float  # rad/s
-    prior: Estimate | None = None  # the previous window's fit
-    cal: Calibration | None = None  # the screen's commissioning
-
-
-@dataclass(frozen=True)
-class GroupFit:
-    """The best fit of one group's fault hypothesis."""
-
-    chi2: float
-    health: float
-    mass_factor: float
-    sigma: float  # of the health
-    force_scale: float
-    mass_sigma: float = float("inf")
-    force_sigma: float = float("inf")
-
-
-DOF = 2 * 6 - 4  # degrees of freedom of a fit: 12 real residuals, 4 parameters
-
-
-@dataclass
-class Estimate:
-    """Every group's fault hypothesis against the healthy one, for one window."""
-
-    groups: list[GroupFit]  # per group A..D
-    chi2_healthy: float
-    mass_factor_healthy: float  # μ of the healthy hypothesis' fit
-    chi2_signal: float = float("inf")  # χ² of no motion at all: 2·Σ|Z|²/v
-
-    @property
-    def scale(self) -> float:
-        """Birge ratio max(1, χ²/dof) of the best fit: how far the misfit exceeds the noise."""
-        return max(1.0, self.chi2_fault / DOF)
-
-    @property
-    def misfit(self) -> float:
-        """Fraction of the (noise-weighted) motion the best hypothesis leaves unexplained."""
-        return float(np.sqrt(self.chi2_fault / self.chi2_signal)) if self.chi2_signal > 0 else 1.0
-
-    @property
-    def best(self) -> GroupFit:
-        """The fit of the group this window alone favours."""
-        return min(self.groups, key=lambda f: f.chi2)
-
-    @property
-    def group(self) -> str:
-        return GROUPS[self.groups.index(self.best)]
-
-    @property
-    def health(self) -> float:
-        return self.best.health
-
-    @property
-    def health_sigma(self) -> float:
-        return self.best.sigma
-
-    @property
-    def mass_factor(self) -> float:
-        return self.best.mass_factor
-
-    @property
-    def force_scale(self) -> float:
-        """|c|: exciting force relative to the screen's nominal."""
-        return self.best.force_scale
-
-    @property
-    def chi2_fault(self) -> float:
-        return self.best.chi2
-
-    @property
-    def evidence(self) -> float:
-        """Δχ² of the fault hypothesis over the healthy screen (≥ 0)."""
-        return max(self.chi2_healthy - self.chi2_fault, 0.0)
 
 
 class ModelEstimator:
