@@ -1,9 +1,11 @@
 """Per-screen runs of blocks for :meth:`Pipeline.update_many <monitor.pipeline.core.Pipeline.update_many>`.
 
 Recordings (and a fleet's stream) interleave screens block by block. A
-:class:`Batcher` keeps a short pending list per screen and hands a screen's
-list to the pipeline when it holds ``size`` blocks, or when :meth:`Batcher.flush`
-is called (end of a file, end of the run, a refused payload of that screen).
+:class:`Batcher` keeps a short pending list per screen and hands every screen's
+list to the pipeline at once when one holds ``size`` blocks (their hops are then
+fitted together: :func:`~monitor.pipeline.judging.judge_hops`), or one screen's
+when :meth:`Batcher.flush` is called for it (a refused payload of that screen;
+end of a file, end of the run: all).
 Screens are independent, so every screen's outputs, alerts and refusals are the
 same, in the same order, as one block at a time; only the order across screens
 differs, and each result comes back with the caller's tag (e.g. the message's
@@ -18,10 +20,10 @@ ones: screens start in order of first sight, as block by block.
 >>> from monitor.records import CentroidBlock
 >>> b = Batcher(Pipeline(), size=3)
 >>> blk = lambda sid, k: CentroidBlock(sid, k, 1765000000.0 + 0.1 * k, 1000.0, np.zeros((6, 100)))
->>> [len(b.add(blk(sid, k), (sid, k))) for k in range(4) for sid in "xy"]   # first sight, then runs of 3
-[1, 1, 0, 0, 0, 0, 3, 3]
->>> b.add(blk("x", 2), "again"), [(tag, r.reason) for tag, r in b.flush()]   # seq 2 again: refused
-([], [('again', 'out_of_order')])
+>>> [len(b.add(blk(sid, k), (sid, k))) for k in range(4) for sid in "xy"]   # first sight; x has 3: all go
+[1, 1, 0, 0, 0, 0, 5, 0]
+>>> b.add(blk("x", 2), "again"), [(tag, getattr(r, "reason", "analysed")) for tag, r in b.flush()]
+([], [(('y', 3), 'analysed'), ('again', 'out_of_order')])
 """
 
 from __future__ import annotations
@@ -53,16 +55,14 @@ class Batcher(Generic[T]):
         sid = block.screen_id
         pending = self._pending.setdefault(sid, [])
         pending.append((tag, block))
-        if len(pending) >= self.size or isinstance(block, AccelBlock) or sid not in self.pipeline:
+        if isinstance(block, AccelBlock) or sid not in self.pipeline:
             return self.flush(sid)
+        if len(pending) >= self.size:
+            return self.flush()  # every screen's: their hops are fitted together
         return []
 
     def flush(self, screen_id: str | None = None) -> list[tuple[T, Result]]:
-        """Process one screen's pending blocks (None: every screen's); returns (tag, result) of each."""
+        """Process one screen's pending blocks (None: every screen's, in one call); returns (tag, result) of each."""
         ids = list(self._pending) if screen_id is None else [screen_id]
-        done: list[tuple[T, Result]] = []
-        for sid in ids:
-            items = self._pending.pop(sid, [])
-            if items:
-                done += zip([tag for tag, _ in items], self.pipeline.update_many([b for _, b in items]))
-        return done
+        items = [item for sid in ids for item in self._pending.pop(sid, [])]
+        return list(zip([tag for tag, _ in items], self.pipeline.update_many([b for _, b in items]))) if items else []
