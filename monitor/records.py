@@ -29,12 +29,26 @@ ValueError: not an alert: health is 'high', not float | None
 from __future__ import annotations
 
 import typing
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 from typing import Any, TypeAlias, TypeVar
 
 import numpy as np
 
 from .constants import AlertKind, BaselineSource, Level, Side, State, valid_screen_id
+
+
+def _as_dict(record: Any) -> dict[str, Any]:
+    """A record's fields as plain dicts and lists (what ``dataclasses.asdict`` gives, without its deep copy of
+    every number and string: they are immutable)."""
+    return {f.name: _plain(getattr(record, f.name)) for f in fields(record)}
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return type(v)(_plain(x) for x in v)
+    return v
 
 __all__ = ["CentroidBlock", "AccelBlock", "Block", "Features", "Alert", "Output"]
 
@@ -156,7 +170,7 @@ class Alert:
         return f"{self.kind}:{self.location}" if self.kind == AlertKind.SENSOR_FAULT else str(self.kind)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return _as_dict(self)
 
     @classmethod
     def from_dict(cls, d: Any) -> "Alert":
@@ -198,7 +212,7 @@ class Features:
     sensor_disagreement: dict[str, float] = field(default_factory=dict)  # name -> last relative RMS miss
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        return _as_dict(self)
 
     @classmethod
     def from_dict(cls, d: Any) -> "Features":
