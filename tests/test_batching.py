@@ -208,3 +208,25 @@ def test_a_backlogged_daemon_analyses_in_batches_and_gives_the_one_at_a_time_res
     same(by_screen([f.to_dict() for f in one.features]), by_screen(live_features), "features")
     same(by_screen([a.to_dict() for a in one.alerts]), by_screen(live_alerts), "alerts")
     assert len(live_features) > 10 and live_alerts
+
+
+def test_the_daemon_s_ingest_of_a_backlog_counts_each_screen_s_refusals_as_one_payload_at_a_time():
+    """A new screen's first blocks and its refused payloads (bad JSON, another screen's block, one too
+    large) in one backlog: the screen's own refusal counts (its status reply) are those of one at a time."""
+    from monitor.live.ingest import Oversized, ingest
+
+    a = list(simulate(MODEL, Scenario(screen_id="a", duration_s=12, seed=1)))
+    b = list(simulate(MODEL, Scenario(screen_id="b", duration_s=12, seed=2)))
+    items = [(key("screens", blk.screen_id, "centroid"), encode(blk, "json"), "json") for blk in interleaved(a, b)]
+    items[4:4] = [("screens/a/centroid", b"{not json", "json"), ("screens/b/centroid", encode(a[9], "json"), "json"),
+                  ("screens/a/centroid", Oversized(1 << 30), "json"), ("screens/c/centroid", b"{", "json")]
+    items += [("screens/c/centroid", encode(replace(a[0], screen_id="c"), "json"), "json")]
+    one, many = Pipeline(), Pipeline()
+    expected = [ingest(one, "screens", [item], 10 ** 10)[0] for item in items]
+    got = ingest(many, "screens", items, 10 ** 10)
+    outcome = lambda gs: [(g.screen_id, g.block and g.block.seq, [o.to_dict() for o in g.outputs]) for g in gs]  # noqa: E731
+    assert outcome(expected) == outcome(got)
+    assert one.rejected == many.rejected and sum(one.rejected.values()) == 4
+    for sid in ("a", "b", "c"):
+        assert one.snapshot(sid).rejected == many.snapshot(sid).rejected, sid
+    assert one.snapshot("a").rejected == {"bad_json": 1, "too_large": 1}

@@ -97,7 +97,11 @@ def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahe
     for k, payload, encoding in payloads:
         got, block = _parsed(pipeline, prefix, k, payload, encoding, not_after)
         gots.append(got)
-        if isinstance(block, AccelBlock):  # its fusion is read right after it: on its own
+        if isinstance(block, InvalidBlock):
+            if got.screen_id not in pipeline and any(g.screen_id == got.screen_id for g, _ in run):
+                _analyse(pipeline, run)  # its blocks before start the screen whose counts take this, as one by one
+            pipeline.reject(block.reason, str(block), got.screen_id)
+        elif isinstance(block, AccelBlock):  # its fusion is read right after it: on its own
             _analyse(pipeline, run)
             _analyse(pipeline, [(got, block)])
         elif block is not None:
@@ -107,8 +111,9 @@ def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahe
 
 
 def _parsed(pipeline: Pipeline, prefix: str, k: str, payload: bytes, encoding: str,
-            not_after: float) -> tuple[Ingested, Block | None]:
-    """The key checked and the payload parsed and checked (None: refused, counted)."""
+            not_after: float) -> tuple[Ingested, Block | InvalidBlock | None]:
+    """The key checked and the payload parsed and checked (None: refused, counted; ``InvalidBlock``: refused,
+    for the caller to count)."""
     leaf = k.rsplit("/", 1)[-1]
     got = Ingested(screen_of_key(prefix, k, leaf) if leaf in LEAVES else None, leaf)
     sid = got.screen_id
@@ -118,14 +123,14 @@ def _parsed(pipeline: Pipeline, prefix: str, k: str, payload: bytes, encoding: s
         pipeline.reject("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
         return Ingested(None, leaf), None
     elif isinstance(payload, Oversized):
-        pipeline.reject("too_large", f"{payload!r}, never decoded", sid)
+        return got, InvalidBlock("too_large", f"{payload!r}, never decoded")
     else:
         try:
             block = parse(leaf, payload, encoding)
             check_block(block, sid, not_after)
             return got, block
         except InvalidBlock as exc:
-            pipeline.reject(exc.reason, str(exc), sid)
+            return got, exc
     return got, None
 
 
