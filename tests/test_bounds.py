@@ -59,6 +59,26 @@ def test_the_queue_is_bounded_in_bytes_and_per_key():
     assert fits("f", 1) and fits("f", 1) and not fits("f", 1)  # and a quarter of the items
 
 
+
+def test_a_lot_the_worker_took_counts_against_the_byte_bound_until_it_is_done():
+    """The daemon's worker takes a backlog at once: the payloads it holds still count, so the queue and
+    the lot in hand together stay within ``max_bytes``."""
+    q = ByteQueue(8, max_bytes=1000)
+    for k in "abcd":
+        q.put_nowait((k, b"x" * 250, 0.0, "json"))
+    lot = q.take(10, timeout=0.1)
+    assert [i[0] for i in lot] == list("abcd") and q.empty() and q.unfinished_tasks == 4
+    try:
+        q.put_nowait(("e", b"x" * 100, 0.0, "json"))
+        refused = False
+    except queue.Full:
+        refused = True
+    assert refused and q.bytes == 1000  # the lot's 1000 bytes are still in memory
+    q.done(lot)
+    assert q.bytes == 0 and q.unfinished_tasks == 0
+    q.put_nowait(("e", b"x" * 100, 0.0, "json"))
+    assert q.bytes == 100
+
 def test_alert_chatter_is_rate_limited_and_every_published_raise_is_cleared():
     budget = AlertBudget(3)
     out = []

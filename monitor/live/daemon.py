@@ -146,8 +146,7 @@ class Monitor:
             except Exception:  # noqa: BLE001 - whatever it is, log it, keep serving
                 worker_error(self.counters)
             finally:
-                for _ in items:
-                    self._queue.task_done()
+                self._queue.done(items)
 
     def _handle(self, items: Sequence[Item]) -> None:
         self.counters.received += len(items)

@@ -179,7 +179,8 @@ class ByteQueue(queue.Queue[Item]):
         self._per_key: dict[str, list[int]] = {}  # key: [items, bytes] queued
 
     def take(self, limit: int, timeout: float) -> list[Item]:
-        """The next item (waiting at most ``timeout`` s; none: ``[]``) and what else is queued, up to ``limit``."""
+        """The next item (waiting at most ``timeout`` s; none: ``[]``) and what else is queued, up to ``limit``;
+        their bytes count against ``max_bytes`` until :meth:`done` (the lot is still in memory)."""
         try:
             items = [self.get(timeout=timeout)]
         except queue.Empty:
@@ -187,8 +188,17 @@ class ByteQueue(queue.Queue[Item]):
         with self.mutex:
             while self.queue and len(items) < limit:
                 items.append(self._get())
+            self.bytes += sum(len(item[1]) for item in items)
             self.not_full.notify(len(items) - 1)
         return items
+
+    def done(self, items: Sequence[Item]) -> None:
+        """The lot from :meth:`take` processed: its bytes freed, each item's task done."""
+        with self.mutex:
+            self.bytes -= sum(len(item[1]) for item in items)
+            self.not_full.notify(len(items))
+        for _ in items:
+            self.task_done()
 
     def wait_done(self, timeout: float) -> bool:
         """Block until every item put was taken and marked done (False: not within ``timeout`` s)."""
