@@ -230,3 +230,34 @@ def test_the_daemon_s_ingest_of_a_backlog_counts_each_screen_s_refusals_as_one_p
     for sid in ("a", "b", "c"):
         assert one.snapshot(sid).rejected == many.snapshot(sid).rejected, sid
     assert one.snapshot("a").rejected == {"bad_json": 1, "too_large": 1}
+
+
+@pytest.mark.parametrize("where", ["_signal", "hop_judged"])
+def test_a_bug_in_one_screen_s_analysis_costs_the_daemon_only_that_screen_s_blocks_of_the_backlog(monkeypatch, where):
+    """Fault injection (a stand-in for a bug): screen b's analysis raises in the middle of a backlog. The
+    daemon's ingest counts b's blocks as ``internal_error``; every other screen's blocks are analysed and
+    published exactly as one payload at a time, and no hop of theirs is left behind unjudged."""
+    from monitor.live.ingest import ingest
+    from monitor.pipeline.screen import ScreenPipeline
+
+    real = getattr(ScreenPipeline, where)
+
+    def buggy(self, *args):
+        if self.screen_id == "b" and self.sequencer.blocks > 110:
+            raise RuntimeError("injected")
+        return real(self, *args)
+
+    monkeypatch.setattr(ScreenPipeline, where, buggy)
+    a, b, c = (list(simulate(MODEL, Scenario(screen_id=sid, duration_s=16, seed=k))) for k, sid in enumerate("abc"))
+    items = [(key("screens", blk.screen_id, "centroid"), encode(blk, "json"), "json") for blk in interleaved(a, b, c)]
+    ref, many = Pipeline(), Pipeline()
+    alone = [ingest(ref, "screens", [item], 10 ** 10)[0] for item in items if "/b/" not in item[0]]  # no b at all
+    got = [ingest(many, "screens", [item], 10 ** 10)[0] for item in items[:300]]  # 100 blocks each, one at a time
+    got += ingest(many, "screens", items[300:], 10 ** 10)  # then the rest as a backlog
+    outcome = lambda gs: [(g.block and g.block.seq, [o.to_dict() for o in g.outputs])  # noqa: E731
+                          for g in gs if g.screen_id != "b"]
+    assert outcome(got) == outcome(alone) and all(g.block is not None for g in got if g.screen_id != "b")
+    assert sum(len(g.outputs) for g in got if g.screen_id == "a") >= 3 and ref.rejected == {}
+    assert set(many.rejected) == {"internal_error"} and many.snapshot("a").rejected == {}
+    assert many.snapshot("b").rejected["internal_error"] >= 1
+    assert not any(many._screens[sid].pending for sid in "abc")

@@ -139,7 +139,7 @@ def _analyse(pipeline: Pipeline, run: list[tuple[Ingested, Block]]) -> None:
     if not run:
         return
     try:
-        results = pipeline.update_many([b for _, b in run])
+        results = pipeline.update_many([b for _, b in run], isolate=True)  # one screen's bug: its blocks
     except Exception:  # noqa: BLE001 - a bug must not take the daemon down
         for got, _ in run:
             pipeline.reject("internal_error", "pipeline failed on this block", got.screen_id)

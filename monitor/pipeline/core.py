@@ -28,6 +28,7 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from collections.abc import Sequence
+from functools import partial
 from typing import Any
 
 from ..constants import BaselineSource
@@ -38,7 +39,7 @@ from ..errors import InvalidBlock
 from ..physics.model import ScreenModel
 from ..records import Alert, Block, CentroidBlock, Features, Output  # noqa: F401 (Features: the doctest)
 from .config import MonitorConfig
-from .judging import judge_hops
+from .judging import guarded, judge_hops
 from .screen import ScreenPipeline
 from .snapshot import ScreenSnapshot
 from .stage import BaselineStore
@@ -82,12 +83,14 @@ class Pipeline:
         repeated ones (they change nothing)."""
         return self._screen(block).update(block)
 
-    def update_many(self, blocks: Sequence[Block]) -> list[list[Output] | InvalidBlock]:
+    def update_many(self, blocks: Sequence[Block], isolate: bool = False) -> list[list[Output] | InvalidBlock]:
         """Process blocks (of any screens) in order: per block its outputs, or the ``InvalidBlock`` that
         refused it (the caller counts it with :meth:`reject`), exactly as :meth:`update` one block at a
         time would; each screen's consecutive blocks are analysed together
         (:meth:`ScreenPipeline.update_many <monitor.pipeline.screen.ScreenPipeline.update_many>`), and the
-        screens' hops are fitted together (:func:`~monitor.pipeline.judging.judge_hops`)."""
+        screens' hops are fitted together (:func:`~monitor.pipeline.judging.judge_hops`). With ``isolate`` (a
+        daemon), a screen whose analysis raises (a bug) has each of its blocks here refused as ``internal_error``
+        (logged), and the other screens' results are unchanged; without, the exception goes on."""
         results: list[list[Output] | InvalidBlock] = []
         runs: dict[str, list[int]] = {}
         for i, block in enumerate(blocks):
@@ -98,10 +101,16 @@ class Pipeline:
                 continue
             results.append([])
             runs.setdefault(block.screen_id, []).append(i)
+        failed: set[str] = set()
         for sid, at in runs.items():
-            for i, got in zip(at, self._screens[sid].update_many([blocks[i] for i in at], defer=True)):
+            st = self._screens[sid]
+            step = partial(st.update_many, [blocks[i] for i in at], defer=True)
+            for i, got in zip(at, guarded(st, step, isolate, failed) or []):
                 results[i] = got
-        judge_hops(self.estimator, [self._screens[sid] for sid in runs])  # their hops' fits together
+        failed |= judge_hops(self.estimator, [self._screens[sid] for sid in runs if sid not in failed], isolate)
+        for sid in failed:  # what of its blocks was done is unknown: each refused, as one block's bug was
+            for i in runs[sid]:
+                results[i] = InvalidBlock("internal_error", f"the analysis of {sid}'s blocks failed (logged)")
         return results
 
     def _screen(self, block: Block) -> ScreenPipeline:

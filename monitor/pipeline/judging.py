@@ -12,18 +12,24 @@ any hop, so a screen's hops are always judged in order, one per round.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import logging
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from functools import partial
+from typing import TYPE_CHECKING, TypeVar
 
-from ..diagnosis.estimator import FitRequest, ModelEstimator
+from ..diagnosis.estimator import Estimate, FitRequest, ModelEstimator
 from ..dsp.window import WindowAmplitudes
 from ..records import Output
 
 if TYPE_CHECKING:
+    from .diagnoser import Diagnosis
     from .screen import ScreenPipeline
 
-__all__ = ["PendingHop", "judge_hops"]
+__all__ = ["PendingHop", "judge_hops", "guarded"]
+
+T = TypeVar("T")
+log = logging.getLogger("monitor.pipeline")
 
 
 @dataclass
@@ -35,13 +41,38 @@ class PendingHop:
     amp: WindowAmplitudes
 
 
-def judge_hops(estimator: ModelEstimator, screens: Sequence[ScreenPipeline]) -> None:
+def judge_hops(estimator: ModelEstimator, screens: Sequence[ScreenPipeline], isolate: bool = False) -> set[str]:
     """Every pending hop of ``screens``: each screen's in turn, as block by block, and the n-th of every
-    screen fitted together (:meth:`~monitor.diagnosis.estimator.ModelEstimator.fit_many`: the same numbers)."""
+    screen fitted together (:meth:`~monitor.diagnosis.estimator.ModelEstimator.fit_many`: the same numbers).
+
+    With ``isolate``, a screen whose hop raises is logged, its pending hops dropped, the others judged on;
+    returns the ids of those screens (without: the exception goes on)."""
+    failed: set[str] = set()
     waiting = [s for s in screens if s.pending]
     while waiting:
-        asked = [s.hop_request() for s in waiting]
+        asked = [guarded(s, s.hop_request, isolate, failed) for s in waiting]
         fits = iter(estimator.fit_many([a for a in asked if isinstance(a, FitRequest)]))
         for s, a in zip(waiting, asked):
-            s.hop_judged(s.diagnoser.judge(next(fits)) if isinstance(a, FitRequest) else a)
-        waiting = [s for s in waiting if s.pending]
+            est = next(fits) if isinstance(a, FitRequest) else None
+            if a is not None:
+                guarded(s, partial(_judged, s, a, est), isolate, failed)
+        waiting = [s for s in waiting if s.pending and s.screen_id not in failed]
+    return failed
+
+
+def _judged(screen: ScreenPipeline, asked: FitRequest | Diagnosis, est: Estimate | None) -> None:
+    """The screen's oldest hop judged: on its fit ``est`` if it asked for one, else the verdict it gave."""
+    screen.hop_judged(screen.diagnoser.judge(est) if isinstance(asked, FitRequest) else asked)
+
+
+def guarded(screen: ScreenPipeline, step: Callable[[], T], isolate: bool, failed: set[str]) -> T | None:
+    """``step()``; with ``isolate``, an exception is logged and ``screen`` failed (its pending hops dropped)."""
+    if not isolate:
+        return step()
+    try:
+        return step()
+    except Exception:  # noqa: BLE001 - one screen's bug must not cost the others their hops
+        log.exception("%s: the analysis failed; its pending hops are dropped", screen.screen_id)
+        screen.pending.clear()
+        failed.add(screen.screen_id)
+        return None
