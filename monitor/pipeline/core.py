@@ -110,7 +110,8 @@ class Pipeline:
         failed |= judge_hops(self.estimator, [self._screens[sid] for sid in runs if sid not in failed], isolate)
         for sid in failed:  # what of its blocks was done is unknown: each refused, as one block's bug was
             for i in runs[sid]:
-                results[i] = InvalidBlock("internal_error", f"the analysis of {sid}'s blocks failed (logged)")
+                if not isinstance(results[i], InvalidBlock):  # a refusal stands (an out-of-order block is recorded)
+                    results[i] = InvalidBlock("internal_error", f"the analysis of {sid}'s blocks failed (logged)")
         return results
 
     def _screen(self, block: Block) -> ScreenPipeline:
