@@ -10,12 +10,13 @@ for any fraction, and for no hypothesis or one.
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from monitor.diagnosis.as_built import Window, calibrate
-from monitor.diagnosis.estimator import ModelEstimator
+from monitor.diagnosis.estimator import FitRequest, ModelEstimator
 from monitor.diagnosis.gauss_newton import H_MIN, MU_RANGE, GaussNewton
 from monitor.physics.asbuilt import AsBuiltModel, draw
 from monitor.physics.model import ScreenModel
@@ -76,3 +77,36 @@ def test_every_hypothesis_takes_the_first_fraction_of_its_step_that_does_not_rai
             solved, g = gn.lin.take(np.array([i])).evaluate(gn.h[i:i + 1], gn.mu[i:i + 1])
             assert np.allclose(gn.g[i], g[0]) and all(np.allclose(a[i], b[0]) for a, b in zip(gn.d, solved))
     assert min(kinds.values()) > 0, kinds  # every branch was taken
+
+
+def test_many_windows_fitted_together_are_each_fitted_as_alone():
+    """``fit_many`` over windows of many screens (faulty, healthy, a degenerate one, a commissioned one, one
+    with no previous fit) gives each window's ``fit`` bit for bit, None where the fit fails."""
+    model = ScreenModel()
+    est, omega, rng = ModelEstimator(model), model.params.omega_rad_s, np.random.default_rng(11)
+    requests = []
+    for i in range(60):
+        om = omega * (1 + 0.003 * rng.standard_normal())
+        fault = {"ABCD"[i % 4]: rng.uniform(0.3, 1.0)} if i % 3 else {}
+        z = 0.9 * np.exp(0.3j) * model.harmonic(fault, rng.uniform(0.8, 1.2))
+        var = (1e-4 * np.abs(z).max()) ** 2 * (1 + rng.random(6))
+        z = z + np.sqrt(var / 2) * (rng.normal(size=6) + 1j * rng.normal(size=6))
+        prior = est.fit(z, var, om)
+        requests.append(FitRequest(z * (1 + 1e-2 * rng.standard_normal(6)), var, om, prior))
+    cal = _commissioned(est, omega, rng)
+    requests[7] = FitRequest(np.zeros(6, complex), np.full(6, 1e-300), omega, requests[7].prior)  # no motion
+    requests[9] = replace(requests[9], prior=None)  # the coarse start
+    requests[11] = replace(requests[11], cal=cal, prior=est.fit(requests[11].z, requests[11].var, omega, cal=cal))
+
+    def alone(r):
+        try:
+            return est.fit(r.z, r.var, r.omega, r.prior, r.cal)
+        except np.linalg.LinAlgError:
+            return None
+
+    sound = requests[:7] + requests[8:]  # in one iterate (a window that fails sends its round one by one)
+    got, want = est.fit_many(sound), [alone(r) for r in sound]
+    assert got == want  # dataclass equality: every float equal
+    assert all(got) and len({g.group for g in got}) == 4
+    with_bad = est.fit_many(requests)
+    assert with_bad[7] is None and alone(requests[7]) is None and with_bad[:7] + with_bad[8:] == want
