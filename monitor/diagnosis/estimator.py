@@ -116,7 +116,7 @@ class ModelEstimator:
             h += [1.0] + [s[0] for s in starts]
             mu += [mu_h] + [s[1] for s in starts]
         chi, hh, mm, c, cov = _iterate(GaussNewton(Linearised.concat(parts), np.concatenate(z), np.concatenate(w),
-                                                   np.array(h), np.array(mu), np.tile(FREE, len(requests))), 1)
+                                                   np.array(h), np.array(mu), np.tile(FREE, len(requests))), 1, 5)
         return [_estimate(chi[k:k + 5], hh[k:k + 5], mm[k:k + 5], c[k:k + 5], cov[k:k + 5],
                           float(2.0 * np.sum(np.abs(r.z) ** 2 * w[i][0])))
                 for i, (r, k) in enumerate(zip(requests, range(0, 5 * len(requests), 5)))]
@@ -169,18 +169,35 @@ class ModelEstimator:
         return [(f.health, f.mass_factor) for f in prior.groups], prior.mass_factor_healthy, 1
 
 
-def _iterate(gn: GaussNewton, iterations: int) -> Refined:
-    """At most ``iterations`` steps; χ², h, μ, c and the covariances (inf where the curvature is singular)."""
+def _iterate(gn: GaussNewton, iterations: int, per: int | None = None) -> Refined:
+    """At most ``iterations`` steps; χ², h, μ, c and the covariances of each window's ``per`` rows (None: all
+    rows are one window's)."""
     for _ in range(iterations):
         step = gn.step()
         if step is None:
             break  # converged (health is reported to 1e-4)
         gn.line_search(step)
+    return gn.chi, gn.h, gn.mu, gn.c, _covariances(gn.jtj, per or len(gn.jtj))
+
+
+def _covariances(jtj: np.ndarray, per: int) -> np.ndarray:
+    """The inverse of each row's curvature; inf for all ``per`` rows of a window where one is singular, so that
+    a window's covariances do not depend on the windows fitted with it.
+
+    >>> jtj = np.tile(np.eye(4), (4, 1, 1)); jtj[3] = 0.0
+    >>> cov = _covariances(jtj, 2); bool(np.isinf(cov[2:]).all()), bool((cov[:2] == np.eye(4)).all())
+    (True, True)
+    """
     try:
-        cov = np.linalg.inv(gn.jtj)
+        return np.linalg.inv(jtj)
     except np.linalg.LinAlgError:
-        cov = np.full_like(gn.jtj, np.inf)
-    return gn.chi, gn.h, gn.mu, gn.c, cov
+        cov = np.empty_like(jtj)
+        for k in range(0, len(jtj), per):
+            try:
+                cov[k:k + per] = np.linalg.inv(jtj[k:k + per])
+            except np.linalg.LinAlgError:
+                cov[k:k + per] = np.inf
+        return cov
 
 
 def _sd(v: np.ndarray) -> np.ndarray:
