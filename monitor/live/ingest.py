@@ -95,7 +95,7 @@ def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahe
     gots: list[Ingested] = []
     run: list[tuple[Ingested, Block]] = []  # parsed CentroidBlocks, not yet analysed
     for k, payload, encoding in payloads:
-        got, block = _parsed(pipeline, prefix, k, payload, encoding, not_after)
+        got, block = _parsed(prefix, k, payload, encoding, not_after)
         gots.append(got)
         if isinstance(block, InvalidBlock):
             if got.screen_id not in pipeline and any(g.screen_id == got.screen_id for g, _ in run):
@@ -104,34 +104,28 @@ def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahe
         elif isinstance(block, AccelBlock):  # its fusion is read right after it: on its own
             _analyse(pipeline, run)
             _analyse(pipeline, [(got, block)])
-        elif block is not None:
+        else:
             run.append((got, block))
     _analyse(pipeline, run)
     return gots
 
 
-def _parsed(pipeline: Pipeline, prefix: str, k: str, payload: bytes, encoding: str,
-            not_after: float) -> tuple[Ingested, Block | InvalidBlock | None]:
-    """The key checked and the payload parsed and checked (None: refused, counted; ``InvalidBlock``: refused,
-    for the caller to count)."""
+def _parsed(prefix: str, k: str, payload: bytes, encoding: str, not_after: float) -> tuple[Ingested, Block | InvalidBlock]:
+    """The key checked and the payload parsed and checked: the block, or why it is refused (for the caller to count)."""
     leaf = k.rsplit("/", 1)[-1]
     got = Ingested(screen_of_key(prefix, k, leaf) if leaf in LEAVES else None, leaf)
-    sid = got.screen_id
-    if sid is None:
-        pipeline.reject("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid or {prefix}/<id>/accel")
-    elif sid == MONITOR_ID:  # a sensor's blocks would mix with the monitor's own alerts there
-        pipeline.reject("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
-        return Ingested(None, leaf), None
-    elif isinstance(payload, Oversized):
+    if got.screen_id is None:
+        return got, InvalidBlock("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid or {prefix}/<id>/accel")
+    if got.screen_id == MONITOR_ID:  # a sensor's blocks would mix with the monitor's own alerts there
+        return Ingested(None, leaf), InvalidBlock("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
+    if isinstance(payload, Oversized):
         return got, InvalidBlock("too_large", f"{payload!r}, never decoded")
-    else:
-        try:
-            block = parse(leaf, payload, encoding)
-            check_block(block, sid, not_after)
-            return got, block
-        except InvalidBlock as exc:
-            return got, exc
-    return got, None
+    try:
+        block = parse(leaf, payload, encoding)
+        check_block(block, got.screen_id, not_after)
+        return got, block
+    except InvalidBlock as exc:
+        return got, exc
 
 
 def _analyse(pipeline: Pipeline, run: list[tuple[Ingested, Block]]) -> None:
@@ -189,7 +183,6 @@ class ByteQueue(queue.Queue[Item]):
             while self.queue and len(items) < limit:
                 items.append(self._get())
             self.bytes += sum(len(item[1]) for item in items)
-            self.not_full.notify(len(items) - 1)
         return items
 
     def done(self, items: Sequence[Item]) -> None:
