@@ -1,9 +1,10 @@
 """The diagnosis stage: per hop, the model fit, the trail of recent fits, the decision.
 
-:meth:`Diagnoser.update` judges one window; :meth:`~Diagnoser.request` and
-:meth:`~Diagnoser.judge` are its two halves, so that the fits of many screens'
-windows can be made together between them
-(:meth:`~monitor.diagnosis.estimator.ModelEstimator.fit_many`).
+A window is judged in two halves, :meth:`Diagnoser.request` (the fit it needs)
+and :meth:`Diagnoser.judge` (the verdict on that fit), so that the fits of many
+screens' windows can be made together between them
+(:meth:`~monitor.diagnosis.estimator.ModelEstimator.fit_many`,
+:func:`~monitor.pipeline.judging.judge_hops`).
 A window that is not steady running is ``unknown`` and not fitted. Otherwise the
 five hypotheses are fitted (warm-started from the previous window's fit), each
 group's χ² (÷ the window's Birge ratio) joins a trail of recent windows, and the
@@ -53,21 +54,16 @@ class Diagnoser:
     def get(self) -> Estimate | None:
         return self.estimate
 
-    def update(self, amp: WindowAmplitudes, cal: Calibration | None = None) -> Diagnosis:
-        """Judge one window; ``cal``: the screen's commissioning (None: the nominal model)."""
-        got = self.request(amp, cal)
-        return got if isinstance(got, Diagnosis) else self.judge(self.estimator.fit_many([got])[0])
-
     def request(self, amp: WindowAmplitudes, cal: Calibration | None = None) -> FitRequest | Diagnosis:
-        """The first half of :meth:`update`: the window's fit to make (from the last window's), or its
-        verdict when it is not fitted (not steady running)."""
+        """The window's fit to make (from the last window's; ``cal``: the screen's commissioning, None: the
+        nominal model), or its verdict when it is not fitted (not steady running)."""
         why = steady_reason(amp, self.drive_hz, self.settings)
         if why:
             return Diagnosis(unknown(why))
         return FitRequest(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal)
 
     def judge(self, est: Estimate | None) -> Diagnosis:
-        """The second half of :meth:`update`: the verdict on the requested fit (None: it failed)."""
+        """The verdict on the requested fit (None: it failed)."""
         if est is None:  # a degenerate window (no usable motion): not judged
             self.estimate = None
             return Diagnosis(unknown("the model fit failed on this window (degenerate motion)"))
