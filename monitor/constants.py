@@ -57,6 +57,8 @@ class AlertKind(_Name):
     SENSOR_STALE = "sensor_stale"
     SENSOR_FAULT = "sensor_fault"
     RECORDER_FAILED = "recorder_failed"  # on <prefix>/_monitor/alerts: the recording stopped
+    OVERLOAD = "overload"  # on <prefix>/_monitor/alerts: some screens are shed (live/overload.py)
+    NOT_MONITORED = "not_monitored"  # a screen shed: its blocks are turned away, not analysed
 
 
 class Side(_Name):

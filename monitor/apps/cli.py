@@ -184,6 +184,9 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="s of silence before a screen is forgotten (default 3600)")
     p.add_argument("--max-queue-mb", type=number(lo=0, lo_open=True, hi=MAX_MB), default=256.0,
                    help="payload MB queued at most (default 256)")
+    p.add_argument("--no-shed", action="store_true",
+                   help="under sustained overload, drop blocks of every screen alike rather than turn a stable "
+                        "subset of screens away (the default: the rest are analysed whole)")
     p.add_argument("--screens", default="*", type=screens_expr, metavar="KEYEXPR",
                    help="serve only these screens: a Zenoh key expression for the id, e.g. 'north-$*' (default *)")
     add_raw_options(p)

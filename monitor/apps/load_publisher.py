@@ -6,7 +6,7 @@ join and a Zenoh put per block. In protobuf the header is a message of its own,
 put after the pre-encoded block: where a field comes twice the last one counts, so
 the two make one ``vibscreen.CentroidBlock`` with this screen's header. Screen 0 is faulty (group B at 60 %), the
 rest healthy. Run by ``monitor bench --live`` as
-``python -m monitor.apps.load_publisher ENDPOINT SCREENS SECONDS [ENCODING]``.
+``python -m monitor.apps.load_publisher ENDPOINT SCREENS SECONDS [ENCODING [SPEED]]``.
 
 >>> from monitor.io.protobuf_codec import parse_block_pb
 >>> b = parse_block_pb(_join("protobuf", _header("protobuf", 3, 7, 1765000000.5), bodies(1.0, "protobuf")[0][0]))
@@ -57,16 +57,20 @@ def _join(encoding: str, header: bytes, body: bytes) -> bytes:
     return header + body if encoding == "json" else body + header
 
 
-def publish(endpoint: str, screens: int, seconds: float, prefix: str = "screens", encoding: str = "json") -> int:
-    """Stream ``screens`` screens for ``seconds`` at 10 blocks/s each in ``encoding``; returns the blocks put."""
+def publish(endpoint: str, screens: int, seconds: float, prefix: str = "screens", encoding: str = "json",
+            speed: float = 1.0) -> int:
+    """Stream ``screens`` screens for ``seconds`` of sample time at 10 blocks/s each in ``encoding``, ``speed``
+    times faster than real time (above 1 the sample time starts ``seconds`` in the past, so no block is
+    from the future); returns the blocks put."""
     data = bodies(seconds, encoding)
     with open_session(zenoh_config(connect=[endpoint])) as session:
         pubs = [session.declare_publisher(f"{prefix}/load{i:05d}/centroid", encoding=zenoh_encoding(encoding),
                                           congestion_control=zenoh.CongestionControl.BLOCK) for i in range(screens)]
         time.sleep(1.0)  # let the routes settle
-        start, sent = round(time.time(), 1), 0
+        wall, sent = time.time(), 0
+        start = round(wall - (seconds if speed > 1 else 0.0), 1)
         for k in range(len(data[0])):
-            delay = start + (k + 1) * 0.1 - time.time()
+            delay = wall + (k + 1) * 0.1 / speed - time.time()
             if delay > 0:
                 time.sleep(delay)
             for i, pub in enumerate(pubs):
@@ -77,4 +81,5 @@ def publish(endpoint: str, screens: int, seconds: float, prefix: str = "screens"
 
 
 if __name__ == "__main__":
-    print(publish(sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), encoding=(sys.argv[4:] or ["json"])[0]))
+    print(publish(sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), encoding=(sys.argv[4:] or ["json"])[0],
+                  speed=float((sys.argv[5:] or ["1"])[0])))

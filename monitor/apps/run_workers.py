@@ -22,6 +22,7 @@ from .argtypes import MAX_MB, number, record_raw_expr
 
 if TYPE_CHECKING:
     from ..live.options import DaemonOptions
+    from ..live.shedding import ShedSettings
 
 __all__ = ["daemon_options", "add_raw_options", "check_workers", "worker_main"]
 
@@ -33,6 +34,7 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
     """The daemon's options from ``monitor run``'s parsed arguments (each already checked by its
     :mod:`.argtypes` type, so a bad one is the command's one line, with ``--workers N`` too)."""
     from ..live.options import DaemonOptions
+    from ..live.shedding import ShedSettings
 
     return DaemonOptions(prefix=args.prefix, record_dir=None if args.no_record else Path(args.record_dir),
                          rotate_bytes=int(args.rotate_mb * (1 << 20)), rotate_s=args.rotate_min * 60,
@@ -40,7 +42,7 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
                          summary_every_s=args.summary_every, evict_after_s=args.evict_after,
                          max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
                          failover=args.failover, record_raw=args.record_raw, ring_s=args.ring_s,
-                         ring_bytes=int(args.ring_mb * (1 << 20)))
+                         ring_bytes=int(args.ring_mb * (1 << 20)), shed=None if args.no_shed else ShedSettings())
 
 
 def add_raw_options(p: argparse.ArgumentParser) -> None:

@@ -2,9 +2,10 @@
 
 One row per screen, worst first: an active alert's level (critical, alarm,
 warning, then a stale sensor), then faulty before unknown before healthy, then
-the lower health. The state, group and health ± σ are the latest window's;
-the age of the last data is the reply's ``data_age_s`` (by the monitor's own
-clock, whatever the sensor's says).
+the lower health. The state, group and health ± σ are the latest window's, but
+a screen the overloaded monitor sheds (its blocks turned away, not analysed) is
+``SHED``, ranked as unknown; the age of the last data is the reply's ``data_age_s``
+(by the monitor's own clock, whatever the sensor's says).
 
 >>> ok = {"screen_id": "s2", "latest": {"time": 98.0, "state": "healthy", "location": None,
 ...       "health": 1.0, "health_sigma": 0.004}, "active_alerts": [], "blocks": 600, "rejected": {},
@@ -23,6 +24,13 @@ s2      healthy  -      100.0 ± 0.4  -        2.0 s ago     600         0
 2 screens, 0 with an active alert; 2 monitors (n-$*, s$*): 2400 blocks received, 2398 accepted, 0 dropped (queue full), recording
 >>> [r["screen_id"] for r in worst_first([ok, bad])]
 ['s1', 's2']
+>>> shed = {**ok, "screen_id": "s3", "shed": True, "latest": None, "blocks": 0, "monitor": {**ok["monitor"],
+...         "shedding": {"keep": 0.5, "screens_shed": 1, "blocks_shed": 900}}}
+>>> print(format_table([ok, shed]))
+screen  state    group     health %  alert  last data  blocks  rejected
+s3      SHED     -                -  -      2.0 s ago       0         0
+s2      healthy  -      100.0 ± 0.4  -      2.0 s ago     600         0
+2 screens, 0 with an active alert; monitor: 1200 blocks received, 1199 accepted, 0 dropped (queue full), recording; OVERLOADED: 1 screen shed (900 blocks turned away)
 """
 
 from __future__ import annotations
@@ -54,7 +62,7 @@ def _alert_rank(s: Status) -> int:
 def _sort_key(s: Status) -> tuple[int, int, float, str]:
     latest = _latest(s)
     health = latest.get("health")
-    return (_alert_rank(s), STATE_RANK.get(str(latest.get("state")), 1),
+    return (_alert_rank(s), 1 if s.get("shed") else STATE_RANK.get(str(latest.get("state")), 1),
             1.0 if health is None else float(health), str(s.get("screen_id")))
 
 
@@ -94,9 +102,9 @@ def _health_text(latest: Mapping[str, Any]) -> str:
 
 def _row(s: Status) -> list[str]:
     latest = _latest(s)
-    state = str(latest.get("state") or "no data")
+    state = "shed" if s.get("shed") else str(latest.get("state") or "no data")
     age = s.get("data_age_s")
-    return [str(s.get("screen_id")), state.upper() if state == "faulty" else state,
+    return [str(s.get("screen_id")), state.upper() if state in ("faulty", "shed") else state,
             str(latest.get("location") or "-") if state == "faulty" else "-", _health_text(latest),
             _alert_text(s), "-" if age is None else format_age(float(age)),
             str(s.get("blocks", 0)), str(sum(s.get("rejected", {}).values()))]
@@ -124,6 +132,10 @@ def _footer(statuses: Sequence[Status]) -> str:
                     f"NOT recording: {', '.join(off)}"))
         if total["worker_restarts"]:
             text += f", worker restarted {total['worker_restarts']} time(s)"
+        shedding = [m["shedding"] for m in ms if m.get("shedding")]
+        if (shed := sum(x.get("screens_shed", 0) for x in shedding)):
+            text += (f"; OVERLOADED: {shed} screen{'s' if shed != 1 else ''} shed "
+                     f"({sum(x.get('blocks_shed', 0) for x in shedding)} blocks turned away)")
     return text
 
 

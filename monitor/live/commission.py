@@ -1,4 +1,5 @@
-"""The ``<prefix>/<id>/status`` and ``<prefix>/<id>/commission`` queryables of the monitor daemon.
+"""The ``<prefix>/<id>/status`` and ``<prefix>/<id>/commission`` queryables of the monitor daemon, and
+the status replies and summary lines they and its log give.
 
 Of ``--workers N``, only the worker that serves a screen answers for it. A standby of a failover
 group (:mod:`.failover`) answers neither; it restarts a commissioning
@@ -9,16 +10,20 @@ from __future__ import annotations
 
 import json
 import logging
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import zenoh
 
 from ..io.contract import key, screen_of_key
+from ..pipeline.text import format_summary, unknown_reason
+from .overload import shed_status
+from .supervise import counters_reply, data_age
 
 if TYPE_CHECKING:
     from .daemon import Monitor
 
-__all__ = ["answer_commission", "answer_status"]
+__all__ = ["answer_commission", "answer_status", "status_replies", "summary_lines"]
 
 log = logging.getLogger("monitor.daemon")
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -63,3 +68,24 @@ def answer_commission(mon: Monitor, query: zenoh.Query) -> None:
     except Exception:  # noqa: BLE001
         mon.counters.callback_errors += 1
         log.exception("commission query failed")
+
+
+def status_replies(mon: Monitor, screen_ids: Sequence[str] | None) -> list[dict[str, Any]]:
+    """:meth:`Monitor.status <monitor.live.daemon.Monitor.status>`."""
+    with mon._lock:
+        shed = mon.overload.arrived
+        asked = [*mon.pipeline.screen_ids, *(i for i in list(shed) if i not in mon.pipeline)] \
+            if screen_ids is None else screen_ids
+        daemon = {**counters_reply(mon.counters, mon.pipeline.rejected, mon.recorder), "screens": mon.screens,
+                  "role": "active" if mon.active else "standby", "worker": str(mon.owns),
+                  "shedding": mon.overload.reply()}
+        return [{**(mon.pipeline.status(i) if i in mon.pipeline else shed_status(i)),
+                 **data_age(shed if i in shed else mon._last_arrival, i),
+                 "shed": mon.overload.is_shed(i), "monitor": daemon} for i in asked if i in mon.pipeline or i in shed]
+
+
+def summary_lines(mon: Monitor) -> list[str]:
+    """One health summary line per screen, sorted by id (the daemon logs them every ``--summary-every`` s)."""
+    with mon._lock:
+        snaps = {sid: mon.pipeline.snapshot(sid) for sid in sorted(mon.pipeline.screen_ids)}
+        return [format_summary(mon.pipeline.summary(sid), s.blocks, unknown_reason(s.latest)) for sid, s in snaps.items()]

@@ -4,7 +4,8 @@ The Zenoh subscriber callback only copies the key, the payload and its encoding 
 protobuf, from the sample's Zenoh encoding) into a bounded queue (counted when full); one worker
 thread runs the pipeline, publishes features and alerts, records, answers status queries and
 watches for silent sensors; a watchdog restarts it should it ever die. A failing recorder is an
-alert (``recorder_failed`` on ``<prefix>/_monitor/alerts``), never a stop.
+alert (``recorder_failed`` on ``<prefix>/_monitor/alerts``), never a stop. Under sustained overload
+the callback turns some screens' blocks away, so the others are analysed whole (:mod:`.overload`).
 Stopping (``stop()``, SIGINT or SIGTERM) drains the queue for at most
 ``STOP_DRAIN_S``, counts what is left, then finishes the MCAP file.
 """
@@ -29,18 +30,18 @@ from ..io.recorder import record_fused, record_outputs
 from ..io.rotating import RotatingRecorder
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
-from ..pipeline.text import format_alert, format_summary, unknown_reason
+from ..pipeline.text import format_alert
 from ..records import Alert, Features, Output
-from .commission import answer_commission, answer_status
+from .commission import answer_commission, answer_status, status_replies, summary_lines
 from .failover import Failover
 from .options import Counters, DaemonOptions
 from .outlets import Outlets
 from .sinks import Sink, call_sinks
 from .subset import WorkerShare, canonical_screens, worker_tag
-from .supervise import (MONITOR_ID, RecorderWatch, counters_reply, data_age, discard_backlog, log_stopped, watchdog,
-                        worker_error)
+from .supervise import MONITOR_ID, RecorderWatch, discard_backlog, log_stopped, watchdog, worker_error
 from .alert_budget import AlertBudget
 from .ingest import ByteQueue, Ingested, Item, check_limits, ingest, item_of
+from .overload import Overload
 
 __all__ = ["Monitor", "DaemonOptions", "Counters", "MONITOR_ID", "STOP_DRAIN_S"]
 
@@ -59,11 +60,9 @@ class Monitor:
         self.session, self.opts = session, check_limits(options or DaemonOptions())
         self.screens = canonical_screens(self.opts.screens)  # Zenoh routes only these screens' keys to us
         self.owns = WorkerShare(self.opts.worker)  # owns(key): always, but one of --workers N (live/subset.py)
-        store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
-        self.store = store
-        self.pipeline = Pipeline(config, baselines=store)
-        self.cfg = self.pipeline.cfg
-        self.counters = Counters()
+        self.store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
+        self.pipeline = Pipeline(config, baselines=self.store)
+        self.cfg, self.counters = self.pipeline.cfg, Counters()
         self.recorder: RotatingRecorder | None = None
         if self.opts.record_dir:
             Path(self.opts.record_dir).mkdir(parents=True, exist_ok=True)  # fail now, not at the first block
@@ -78,6 +77,7 @@ class Monitor:
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
+        self.overload = Overload(self.opts.shed, self.opts.evict_after_s)
         p = self.opts.prefix
         self._subs = [session.declare_subscriber(f"{p}/{self.screens}/{leaf}", self._on_sample) for leaf in LEAVES]
         self._queryable = session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q))
@@ -99,23 +99,19 @@ class Monitor:
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
             k = str(sample.key_expr)
-            if not self.owns(k):
-                return  # another worker process's screen (--workers N)
-            self._queue.put_nowait(item_of(sample, k))
+            if self.owns(k) and self.overload.admits(k):  # else another worker's screen (--workers N), or shed
+                self._queue.put_nowait(item := item_of(sample, k))
+                self.overload.queued(k, item[2])
         except queue.Full:
             self.counters.dropped_queue_full += 1
+            self.overload.lost(k)
         except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead
             self.counters.callback_errors += 1
 
     def status(self, screen_ids: Sequence[str] | None = None) -> list[dict[str, Any]]:
-        """The status reply (README: Contract additions) of each screen in ``screen_ids`` that was seen
-        (None: all, in order of first sight), each with the daemon's own counters under ``monitor``.
-        Safe from any thread."""
-        with self._lock:
-            ids = [i for i in (self.pipeline.screen_ids if screen_ids is None else screen_ids) if i in self.pipeline]
-            daemon = {**counters_reply(self.counters, self.pipeline.rejected, self.recorder), "screens": self.screens,
-                      "role": "active" if self.active else "standby", "worker": str(self.owns)}
-            return [{**self.pipeline.status(i), **data_age(self._last_arrival, i), "monitor": daemon} for i in ids]
+        """The status reply (README: Contract additions) of each screen in ``screen_ids`` seen (None: all, in
+        order of first sight, shed ones last), each with the daemon's counters under ``monitor``; any thread."""
+        return status_replies(self, screen_ids)
 
     def _to_sinks(self, method: str, *args: Any) -> None:
         if method == "close" or self.active:  # a standby shows nothing: its views would double the active one's
@@ -151,13 +147,17 @@ class Monitor:
     def _handle(self, items: Sequence[Item]) -> None:
         self.counters.received += len(items)
         self.counters.largest_batch = max(self.counters.largest_batch, len(items))
+        start = time.perf_counter()
+        excused = self.overload.excused(items)
         with self._lock:
-            gots = ingest(self.pipeline, self.opts.prefix, [(k, p, e) for k, p, _, e in items], self.opts.max_ahead_s)
+            gots = ingest(self.pipeline, self.opts.prefix, [(k, p, e) for k, p, _, e in items], self.opts.max_ahead_s,
+                          excused)
         for (k, payload, arrival, encoding), got in zip(items, gots):
             try:  # one block's bug loses that block's outputs, never the rest of the batch's
                 self._handled(k, payload, arrival, encoding, got)
             except Exception:  # noqa: BLE001
                 worker_error(self.counters)
+        self.overload.worked(len(items), time.perf_counter() - start)
 
     def _handled(self, k: str, payload: bytes, arrival: float, encoding: str, got: Ingested) -> None:
         """Record, show and publish what became of one payload."""
@@ -178,6 +178,7 @@ class Monitor:
             self._emit(got.outputs)
 
     def _emit(self, outputs: Sequence[Output]) -> None:
+        self.overload.noted(outputs)
         for o in outputs:
             if isinstance(o, Alert) and not self._budget.allow(o):
                 continue  # chatter: recorded and counted, not published
@@ -198,9 +199,12 @@ class Monitor:
         self.counters.published[topic.rsplit("/", 1)[-1]] += 1
 
     def _tick(self, now: float) -> None:
-        stale_after = self.cfg.alerts.stale_after_s
-        backlogged = self._queue.backlog_s() > stale_after / 2  # then arrival times say nothing
+        stale_after, backlog = self.cfg.alerts.stale_after_s, self._queue.backlog_s()
+        backlogged = backlog > stale_after / 2  # then arrival times say nothing
+        self._emit(self.overload.tick(now, backlog, self.counters.dropped_queue_full, self.pipeline.screen_ids))
         for sid, last in list(self._last_arrival.items()):
+            if self.overload.is_shed(sid):
+                continue  # its blocks come, turned away: neither stale nor forgotten
             if now - last >= self.opts.evict_after_s:  # forgotten: frees the slot for a new screen
                 with self._lock:
                     self.pipeline.evict(sid)
@@ -218,10 +222,7 @@ class Monitor:
 
     # --- control ------------------------------------------------------------
     def summary_lines(self) -> list[str]:
-        with self._lock:
-            snaps = {sid: self.pipeline.snapshot(sid) for sid in sorted(self.pipeline.screen_ids)}
-            return [format_summary(self.pipeline.summary(sid), s.blocks, unknown_reason(s.latest))
-                    for sid, s in snaps.items()]
+        return summary_lines(self)
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until the queue is empty and the last item processed (tests, demo)."""

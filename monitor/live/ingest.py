@@ -28,7 +28,7 @@ from __future__ import annotations
 import logging
 import queue
 import time
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
 from typing import TypeVar
 
@@ -88,15 +88,21 @@ class Ingested:
 Payload = tuple[str, bytes, str]  # key, payload, block encoding (json, protobuf)
 
 
-def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahead_s: float) -> list[Ingested]:
+def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahead_s: float,
+           excused: Collection[int] = ()) -> list[Ingested]:
     """Each payload (key, bytes, :func:`~monitor.io.codec.encoding_of` the sample's) through the pipeline,
-    in order (the caller holds its lock): what became of each; never raises."""
+    in order (the caller holds its lock): what became of each; never raises. The gap before the payloads
+    at ``excused`` indexes is the monitor's own loss (``Pipeline.excuse_gap``)."""
     not_after = time.time() + max_ahead_s
     gots: list[Ingested] = []
     run: list[tuple[Ingested, Block]] = []  # parsed CentroidBlocks, not yet analysed
-    for k, payload, encoding in payloads:
+    for i, (k, payload, encoding) in enumerate(payloads):
         got, block = _parsed(prefix, k, payload, encoding, not_after)
         gots.append(got)
+        if i in excused and got.screen_id in pipeline:
+            if any(g.screen_id == got.screen_id for g, _ in run):
+                _analyse(pipeline, run)  # the excuse is for this block's gap, not for one before it
+            pipeline.excuse_gap(str(got.screen_id))
         if isinstance(block, InvalidBlock):
             if got.screen_id not in pipeline and any(g.screen_id == got.screen_id for g, _ in run):
                 _analyse(pipeline, run)  # its blocks before start the screen whose counts take this, as one by one

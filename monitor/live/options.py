@@ -25,6 +25,7 @@ from pathlib import Path
 from ..errors import ConfigError
 from ..io.contract import DEFAULT_PREFIX
 from ..io.raw_policy import RawRing
+from .shedding import ShedSettings
 from .subset import ALL_SCREENS, continuous_screens
 
 __all__ = ["DaemonOptions", "Counters"]
@@ -51,6 +52,7 @@ class DaemonOptions:
     ring_s: float = 60.0  # the others': the sample time held in memory, and recorded after each alert
     ring_screen_bytes: int = 32 << 20  # the ring's bound per screen
     ring_bytes: int = 1 << 30  # and over all screens
+    shed: ShedSettings | None = field(default_factory=ShedSettings)  # None: never shed screens (live/shedding.py)
 
     def raw_ring(self) -> RawRing | None:
         """The ring of the screens outside ``record_raw`` (None for every screen); raises :class:`ConfigError`."""

@@ -5,7 +5,8 @@ A block that overlaps data already accepted is refused (``repeated_seq``,
 a row mean the sensor's clock went back (or one block carried a bogus future
 time): the timeline starts over. A gap restarts the signal; a gap of
 ``stale_after_s`` or more raises ``sensor_stale`` first, and the next block
-clears it (never timed before its raise). A new sampling rate restarts the analysis.
+clears it (never timed before its raise), unless the monitor lost the blocks itself (``excused``: a
+full queue, or the screen shed). A new sampling rate restarts the analysis.
 
 >>> import numpy as np
 >>> from monitor.records import CentroidBlock
@@ -15,6 +16,10 @@ False
 >>> a = s.update(CentroidBlock("s1", 1, 110.0, 1000.0, np.zeros((6, 100))))
 >>> a.restart, [(x.kind, x.active) for x in a.alerts], s.get().gaps
 (True, [('sensor_stale', True), ('sensor_stale', False)], 1)
+>>> s.excused = True  # the daemon dropped the next blocks itself
+>>> a = s.update(CentroidBlock("s1", 9, 130.0, 1000.0, np.zeros((6, 100))))
+>>> a.restart, a.alerts, s.get().gaps, s.excused
+(True, [], 2, False)
 """
 
 from __future__ import annotations
@@ -64,6 +69,7 @@ class Sequencer:
         self.stale_time = 0.0  # UNIX s of the last sensor_stale raise
         self.blocks = self.samples = self.gaps = self.stale_raised = 0
         self.behind = 0  # consecutive blocks timed before data already accepted
+        self.excused = False  # the next gap is the monitor's doing (blocks dropped or shed): no sensor_stale
         self.t_first: float | None = None
         self.rejected: Counter[str] = Counter()
 
@@ -119,9 +125,9 @@ class Sequencer:
 
     def _gap(self, t0: float) -> list[Alert]:
         out = []
-        if not self.stale and t0 - self.expected_t0 >= self.stale_after_s:
+        if not self.stale and not self.excused and t0 - self.expected_t0 >= self.stale_after_s:
             out.append(self._stale_raise(self.expected_t0 + self.stale_after_s))
-        self.gaps += 1
+        self.gaps, self.excused = self.gaps + 1, False
         return out
 
     def _stale_raise(self, time: float) -> Alert:

@@ -1,0 +1,147 @@
+"""The daemon's side of load shedding (:mod:`.shedding`): the door the subscriber callback asks, the
+worker's figures, and the alerts and status replies that say which screens are not monitored.
+
+A shed screen raises ``not_monitored`` (level warning, on ``<prefix>/<id>/alerts``), cleared when its
+blocks are analysed again; while any screen is shed the monitor raises ``overload`` (alarm, on
+``<prefix>/_monitor/alerts``), raised again with the new counts whenever the kept fraction changes.
+A screen with an active spring fault is never shed. A shed screen's status reply says ``"shed": true``
+(one is given even for a screen none of whose blocks was ever analysed); it is never ``sensor_stale``
+and never forgotten while its blocks come, and the gap when it comes back restarts its analysis as any
+gap does. So does a gap the queue made by dropping blocks (:meth:`Overload.lost`): neither is the
+sensor's silence. Alert times are the wall clock's, as the monitor's other own alerts.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Collection, Sequence
+from typing import Any
+
+from ..constants import AlertKind, Level, valid_screen_id
+from ..pipeline.core import MAX_SCREENS
+from ..records import Alert, Output
+from .shedding import Load, Shedder, ShedSettings
+from .supervise import MONITOR_ID
+
+__all__ = ["Overload", "shed_status"]
+
+_KEYS_KEPT = 4 * MAX_SCREENS  # keys with a loss pending, and excused items, kept in mind at most
+
+
+class Overload:
+    """What the daemon sheds, and why (``settings`` None: nothing is ever shed)."""
+
+    def __init__(self, settings: ShedSettings | None, evict_after_s: float):
+        self.shedder = Shedder(settings) if settings is not None else None
+        self.evict_after_s = evict_after_s
+        self.arrived: dict[str, float] = {}  # screens shed: their last block's arrival (monotonic s)
+        self.blocks_shed = 0
+        self.alerted: set[str] = set()  # screens whose not_monitored alert is raised
+        self._pending: set[str] = set()  # keys that lost a block since their last queued one
+        self._excused: set[tuple[str, float]] = set()  # (key, arrival) of the first queued after a loss
+        self._offered = self._handled = self._dropped = 0
+        self._busy_s, self._last, self._keep_shown = 0.0, time.monotonic(), 1.0
+
+    def admits(self, key: str) -> bool:
+        """Whether a block on ``key`` (``<prefix>/<id>/<leaf>``) goes to the queue; the subscriber callback's."""
+        sh = self.shedder
+        sid = _screen(key) if sh is not None and sh.keep < 1.0 else None
+        if sid is None or sh is None or sh.keeps(sid):
+            self._offered += 1
+            return True
+        self.blocks_shed += 1
+        self.lost(key)
+        if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid):
+            self.arrived[sid] = time.monotonic()
+        return False
+
+    def lost(self, key: str) -> None:
+        """A block on ``key`` was dropped (the queue was full) or shed."""
+        if len(self._pending) < _KEYS_KEPT:
+            self._pending.add(key)
+
+    def queued(self, key: str, arrival: float) -> None:
+        """A block on ``key`` that arrived at ``arrival`` was queued: the first after a loss is excused."""
+        if self._pending and key in self._pending:
+            self._pending.discard(key)
+            if len(self._excused) < _KEYS_KEPT:
+                self._excused.add((key, arrival))
+
+    def excused(self, items: Sequence[tuple[str, bytes, float, str]]) -> set[int]:
+        """Indexes of the queued ``items`` (key, payload, arrival, encoding) that are the first after a
+        loss on their key: the gap before them is no sensor's silence."""
+        if not self._excused:
+            return set()
+        out = {i for i, (k, _, arrival, _) in enumerate(items) if (k, arrival) in self._excused}
+        for i in out:
+            self._excused.discard(items[i][:1] + items[i][2:3])
+        return out
+
+    def noted(self, outputs: Sequence[Output]) -> None:
+        """Follow the spring-fault alerts (a screen with one active is never shed)."""
+        if self.shedder is None:
+            return
+        for o in outputs:
+            if isinstance(o, Alert) and o.kind == AlertKind.SPRING_FAULT:
+                (self.shedder.protected.add if o.active else self.shedder.protected.discard)(o.screen_id)
+
+    def worked(self, blocks: int, seconds: float) -> None:
+        """The worker handled ``blocks`` in ``seconds`` of work."""
+        self._handled += blocks
+        self._busy_s += seconds
+
+    def is_shed(self, screen_id: str) -> bool:
+        return self.shedder is not None and not self.shedder.keeps(screen_id)
+
+    def tick(self, now: float, backlog_s: float, dropped: int, known: Collection[str]) -> list[Alert]:
+        """Once a second, in the worker: update the shedder from the figures since the last tick
+        (``dropped``: the queue's drops so far; ``known``: the pipeline's screens); the alerts that change."""
+        dt, self._last = now - self._last, now
+        if self.shedder is None:
+            return []
+        self.shedder.update(Load(dt, self._offered, self._handled, self._busy_s, dropped - self._dropped, backlog_s))
+        self._offered = self._handled = 0
+        self._busy_s, self._dropped = 0.0, dropped
+        for sid, t in list(self.arrived.items()):
+            if now - t >= self.evict_after_s or not self.is_shed(sid):
+                self.arrived.pop(sid, None)
+        if self.shedder.keep >= 1.0 and not self.alerted:
+            return []
+        return self._alerts(known)
+
+    def _alerts(self, known: Collection[str]) -> list[Alert]:
+        shed = {sid for sid in known if self.is_shed(sid)} | set(self.arrived)
+        sh = self.shedder
+        wall, keep = time.time(), sh.keep if sh else 1.0
+        out = [Alert(sid, wall, AlertKind.NOT_MONITORED, Level.WARNING, True, None, None, None,
+                     f"not analysed: the monitor is overloaded and analyses {keep:.0%} of its screens; this "
+                     "screen's blocks are turned away until it can take them again") for sid in sorted(shed - self.alerted)]
+        out += [Alert(sid, wall, AlertKind.NOT_MONITORED, Level.WARNING, False, None, None, None,
+                      "analysed again: the overload has eased") for sid in sorted(self.alerted - shed)]
+        self.alerted = shed
+        if keep != self._keep_shown:
+            self._keep_shown = keep
+            n = len(set(known) | shed)
+            out.append(Alert(MONITOR_ID, wall, AlertKind.OVERLOAD, Level.ALARM, keep < 1.0, None, None, None,
+                             f"overloaded: {len(shed)} of {n} screens not analysed (keeping {keep:.0%}: the "
+                             f"worker handled {sh.capacity if sh else 0:.0f} blocks per busy s, {sh.offered if sh else 0:.0f}/s "
+                             f"came); {self.blocks_shed} blocks shed so far" if keep < 1.0 else
+                             f"no longer overloaded: every screen analysed again ({self.blocks_shed} blocks shed)"))
+        return out
+
+    def reply(self) -> dict[str, Any] | None:
+        """The status reply's ``monitor.shedding`` (null when shedding is off)."""
+        if self.shedder is None:
+            return None
+        return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed}
+
+
+def _screen(key: str) -> str | None:
+    parts = key.rsplit("/", 2)
+    return parts[1] if len(parts) == 3 else None
+
+
+def shed_status(screen_id: str) -> dict[str, Any]:
+    """The status reply of a shed screen none of whose blocks was analysed (the pipeline has no state of it)."""
+    return {"screen_id": screen_id, "summary": None, "latest": None, "active_alerts": [], "blocks": 0, "samples": 0,
+            "gaps": 0, "rejected": {}, "stale": False, "baseline": None, "learning_baseline": False}

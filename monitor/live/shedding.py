@@ -1,0 +1,139 @@
+"""Load shedding: under sustained overload a daemon analyses a stable subset of its screens whole, rather
+than every screen in pieces.
+
+When blocks come faster than the worker can analyse them, the queue fills and blocks are dropped on
+every screen alike; with one block in ten lost, no screen gets a whole window and no features come out
+at all. A :class:`Shedder` instead keeps a fraction ``keep`` of the screens and turns the others'
+blocks away at the door, before they are queued or decoded (counted as shed). A screen is kept while
+its :func:`rank` (a hash of its id, in [0, 1)) is under ``keep``, so the subset is stable: the same
+screens go first and come back last, on every run and machine. Screens in ``protected`` (the daemon puts
+there those with an active spring fault) are always kept.
+
+Once a second :meth:`Shedder.update` looks at the worker's figures (:class:`Load`). A second is
+overloaded when blocks were dropped on a full queue, or the oldest queued block is older than
+``high_s`` and not getting younger (the worker is not catching up). After ``sustain`` overloaded
+seconds in a row, ``keep`` is cut to what the worker was measured to manage: ``margin`` × the blocks
+it handles per busy second ÷ the blocks offered per second, and at least by ``1 - min_cut``. A burst
+the worker works off (a restart under a running fleet) is never an overload. After ``calm_s`` with the
+queue younger than ``low_s`` and nothing dropped, ``keep`` is raised to what the same measurement
+allows (all screens when nothing comes) if that is ``min_raise`` more, never by guessing, so the subset
+does not flap.
+
+>>> s = Shedder(ShedSettings(sustain=2))
+>>> busy = Load(dt=1.0, offered=2000, handled=1000, busy_s=1.0, dropped=50, backlog_s=3.0)
+>>> s.update(busy), s.keep            # one overloaded second: not yet
+(False, 1.0)
+>>> s.update(busy), round(s.keep, 2)  # sustained: cut to 0.8 x 1000 / 2000
+(True, 0.4)
+>>> kept = [f"s{i}" for i in range(1000) if s.keeps(f"s{i}")]
+>>> 350 < len(kept) < 450, all(rank(i) < s.keep for i in kept)
+(True, True)
+>>> calm = Load(dt=1.0, offered=0, handled=0, busy_s=0.0, dropped=0, backlog_s=0.0)
+>>> [s.update(calm) for _ in range(10)][-1], s.keep  # nothing comes for calm_s: every screen again
+(True, 1.0)
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+__all__ = ["rank", "ShedSettings", "Load", "Shedder"]
+
+_RANKS_KEPT = 8192  # screen ids whose rank is remembered (the callback asks for every block)
+
+
+def rank(screen_id: str) -> float:
+    """The screen's place in the shedding order, in [0, 1): a hash of its id, unrelated to ``worker_of``'s.
+
+    >>> rank("north-1") == rank("north-1"), 0 <= rank("x") < 1
+    (True, True)
+    """
+    digest = hashlib.blake2b(screen_id.encode(), digest_size=8, person=b"monitor-shed").digest()
+    return int.from_bytes(digest, "big") / 2**64
+
+
+@dataclass(frozen=True)
+class ShedSettings:
+    """When and how far a daemon sheds screens (times in s of the daemon's monotonic clock)."""
+
+    high_s: float = 5.0  # the oldest queued block older than this, and not getting younger: overloaded
+    low_s: float = 0.5  # younger than this, nothing dropped: calm
+    sustain: int = 3  # overloaded seconds in a row before a cut
+    calm_s: float = 10.0  # calm this long before a raise
+    margin: float = 0.8  # the share of the worker's measured capacity the kept screens may offer
+    min_cut: float = 0.1  # a cut takes at least this share of the kept screens away
+    min_raise: float = 0.05  # a raise adds at least this share of them (else none)
+    min_keep: float = 0.01  # never below: some screens stay monitored whatever the load
+
+
+@dataclass(frozen=True)
+class Load:
+    """One tick of the worker's figures: ``dt`` s long; blocks ``offered`` by kept screens (queued or
+    dropped), ``handled`` by the worker in ``busy_s`` s of work, ``dropped`` on a full queue; the
+    oldest queued block's age at the end, ``backlog_s``."""
+
+    dt: float
+    offered: int
+    handled: int
+    busy_s: float
+    dropped: int
+    backlog_s: float
+
+
+class Shedder:
+    """The keep fraction and its controller; ``update`` once a tick, ``keeps(id)`` for every block."""
+
+    def __init__(self, settings: ShedSettings | None = None):
+        self.settings = settings or ShedSettings()
+        self.keep = 1.0  # the fraction of screens analysed (by rank)
+        self.protected: set[str] = set()  # kept whatever their rank
+        self.capacity = self.offered = 0.0  # blocks/s the worker handled per busy second, and were offered, at the last change
+        self._ranks: dict[str, float] = {}
+        self._overloaded = 0  # overloaded ticks in a row
+        self._calm_s = 0.0
+        self._backlog_s = 0.0  # at the last tick
+        self._seen = Load(0.0, 0, 0, 0.0, 0, 0.0)  # summed over the ticks since the last change
+
+    def keeps(self, screen_id: str) -> bool:
+        """Whether this screen's blocks are analysed now."""
+        if self.keep >= 1.0:
+            return True
+        r = self._ranks.get(screen_id)
+        if r is None:
+            if len(self._ranks) >= _RANKS_KEPT:
+                self._ranks.clear()
+            r = self._ranks[screen_id] = rank(screen_id)
+        return r < self.keep or screen_id in self.protected
+
+    def update(self, load: Load) -> bool:
+        """Take one tick's figures; True when ``keep`` changed."""
+        s, before = self.settings, self.keep
+        w = self._seen = Load(self._seen.dt + load.dt, self._seen.offered + load.offered,
+                              self._seen.handled + load.handled, self._seen.busy_s + load.busy_s,
+                              self._seen.dropped + load.dropped, load.backlog_s)
+        stuck = load.backlog_s > s.high_s and load.backlog_s >= self._backlog_s
+        self._backlog_s = load.backlog_s
+        if load.dropped or stuck:
+            self._overloaded, self._calm_s = self._overloaded + 1, 0.0
+            if self._overloaded >= s.sustain:
+                self.keep = max(s.min_keep, min(self.keep * (1 - s.min_cut), self._affordable(w)))
+        else:
+            self._overloaded = 0
+            self._calm_s = self._calm_s + load.dt if load.backlog_s < s.low_s else 0.0
+            if self._calm_s >= s.calm_s and self.keep < 1.0:
+                target = self._affordable(w)
+                if target >= self.keep * (1 + s.min_raise):  # not for a screen or two: no creeping
+                    self.keep = min(1.0, target)
+                self._calm_s = 0.0
+        if self.keep != before or self._calm_s == 0.0 and not self._overloaded:
+            self._seen, self._overloaded = Load(0.0, 0, 0, 0.0, 0, 0.0), 0
+        return self.keep != before
+
+    def _affordable(self, w: Load) -> float:
+        """The keep fraction whose blocks the worker handles with ``margin`` to spare, by ``w``'s figures."""
+        if w.offered <= 0 or w.dt <= 0:
+            return 1.0
+        self.capacity = w.handled / w.busy_s if w.busy_s > 0 else float("inf")  # blocks per busy second
+        self.offered = w.offered / w.dt
+        return self.keep * self.settings.margin * self.capacity / self.offered

@@ -1,0 +1,140 @@
+"""Load shedding: under sustained overload the daemon keeps a stable subset of its screens whole and says
+which screens it sheds; the blocks it loses itself are never a sensor's silence."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import zenoh
+
+from monitor.io.codec import encode
+from monitor.live.shedding import Load, Shedder, ShedSettings, rank
+from monitor.physics.model import ScreenModel
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate
+from monitor.records import CentroidBlock
+
+from .zenoh_helpers import Collector, live_monitor, wait_until
+
+
+def _run(shedder: Shedder, screens: int, per_screen: float, capacity: float, ticks: int,
+         max_queue: float = 20000.0) -> list[tuple[float, int]]:
+    """A fluid model of the daemon: ``screens`` offering ``per_screen`` blocks/s each, a worker handling
+    ``capacity`` blocks per busy second from a queue of ``max_queue``; per tick (keep, blocks dropped)."""
+    ids = [f"s{i}" for i in range(screens)]
+    queue, out = 0.0, []
+    for _ in range(ticks):
+        offered = sum(per_screen for sid in ids if shedder.keeps(sid))
+        queue += offered
+        dropped = max(0.0, queue - max_queue)
+        queue -= dropped
+        handled = min(queue, capacity)
+        queue -= handled
+        shedder.update(Load(1.0, int(offered), int(handled), handled / capacity, int(dropped), queue / capacity))
+        out.append((shedder.keep, int(dropped)))
+    return out
+
+
+def test_the_shedder_settles_on_what_the_worker_can_take_and_holds_it():
+    """1,000 screens at 10 blocks/s into a worker of 4,000 blocks/s: the kept screens offer between 60 %
+    and 100 % of that, nothing is dropped once settled, the kept subset never changes after, and all
+    screens come back once the load is gone."""
+    s = Shedder()
+    got = _run(s, 1000, 10.0, 4000.0, 120)
+    settled = got[40:]
+    assert {keep for keep, _ in settled} == {settled[0][0]}, "the kept fraction moved after settling"
+    assert all(dropped == 0 for _, dropped in settled)
+    kept = sum(1 for i in range(1000) if s.keeps(f"s{i}"))
+    assert 0.6 * 4000 <= kept * 10 <= 4000, kept
+    assert got[0][0] == 1.0 and min(k for k, _ in got) >= s.settings.min_keep
+    _run(s, 1000, 0.0, 4000.0, 21)  # at most two calm_s: the first may still see the load
+    assert s.keep == 1.0
+
+
+def test_a_burst_the_worker_works_off_sheds_nothing():
+    """A restart under a running fleet: 30 s of blocks at once, then the fleet's own rate, which the worker
+    handles with room: the backlog shrinks every second, so no screen is shed."""
+    s = Shedder()
+    s.update(Load(1.0, 30000, 4000, 1.0, 0, 26000 / 4000))
+    got = _run(s, 200, 10.0, 4000.0, 30, max_queue=1e9)
+    assert s.keep == 1.0 and all(keep == 1.0 for keep, _ in got)
+
+
+def test_a_screen_with_an_active_spring_fault_is_never_shed():
+    s = Shedder()
+    s.keep = 0.05
+    worst = max((f"s{i}" for i in range(100)), key=rank)
+    assert not s.keeps(worst)
+    s.protected.add(worst)
+    assert s.keeps(worst)
+
+
+def _blocks(seconds: float) -> list[CentroidBlock]:
+    return [b for b in simulate(ScreenModel(), Scenario(duration_s=seconds, seed=3)) if isinstance(b, CentroidBlock)]
+
+
+def test_blocks_the_daemon_drops_on_a_full_queue_are_a_gap_but_never_sensor_stale(tmp_path):
+    """Over real Zenoh: the worker held up while 10 s of one screen's blocks arrive into a queue that takes
+    a few, so the rest are dropped; the screen's analysis restarts at the gap, and no sensor_stale is
+    raised, though the sequencer raises one for any gap of 5 s or more that the sensor makes."""
+    blocks = _blocks(16.0)
+    with live_monitor(tmp_path / "rec", max_queue_bytes=400_000) as (mon, s):
+        c = Collector(s)
+        for b in blocks[:20]:
+            s.put(f"screens/{b.screen_id}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
+        assert mon.wait_idle(30)
+        with mon._lock:  # the worker stops at its next payload; the queue fills behind it
+            for b in blocks[20:120]:
+                s.put(f"screens/{b.screen_id}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
+            assert wait_until(lambda: mon._queue.unfinished_tasks + mon.counters.dropped_queue_full >= 100, 20)
+        for b in blocks[120:]:
+            s.put(f"screens/{b.screen_id}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
+        assert mon.wait_idle(30)
+        snap = mon.pipeline.snapshot(blocks[0].screen_id)
+        assert mon.counters.dropped_queue_full >= 60 and snap.gaps >= 1
+        time.sleep(0.5)
+        assert not [a for a in c.alerts if a["kind"] == "sensor_stale"], c.alerts
+
+
+def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_whole(tmp_path):
+    """Over real Zenoh: 60 screens at 20x real time, several times what the worker can analyse. The daemon
+    sheds screens (their status says so, each raises not_monitored, the monitor raises overload); the kept
+    screens get their features on every hop of the run's last part, the shed ones none; no sensor_stale
+    while the blocks come; when the load ends every screen is taken back and the alerts clear."""
+    seconds, speed, n = 200.0, 20.0, 60
+    with live_monitor(tmp_path / "rec", shed=ShedSettings(sustain=2, calm_s=3.0)) as (mon, s):
+        c = Collector(s)
+        pub = subprocess.Popen([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
+                                str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
+        seen: list[dict] = []
+        while pub.poll() is None:
+            time.sleep(0.5)
+            seen = mon.status() or seen
+        assert pub.returncode == 0 and int(pub.stdout.read()) == n * seconds * 10
+        assert mon.wait_idle(60)
+        shed = {st["screen_id"] for st in seen if st["shed"]}
+        keep = seen[0]["monitor"]["shedding"]["keep"]
+        assert shed and len(shed) < n and keep < 1.0
+        by_rank = {f"load{i:05d}" for i in range(n) if rank(f"load{i:05d}") >= keep}
+        assert shed <= by_rank and by_rank - shed <= {"load00000"}  # the faulty one, if already alerted
+        raised = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and a["active"]}
+        assert shed <= raised
+        assert any(a["screen_id"] == "_monitor" and a["kind"] == "overload" and a["active"] for a in c.alerts)
+        times = [f["time"] for f in c.features]
+        stale = [a for a in c.alerts if a["kind"] == "sensor_stale" and a["time"] < max(times)]
+        assert not stale, stale[:3]  # only the silence after the run's end
+        late = min(times) + 0.6 * (max(times) - min(times))  # well after the cuts
+        due = int((max(times) - late) // 2)
+        per: dict[str, int] = {}
+        for f in c.features:
+            if f["time"] > late:
+                per[f["screen_id"]] = per.get(f["screen_id"], 0) + 1
+        kept = {f"load{i:05d}" for i in range(n)} - raised
+        assert kept and all(per.get(sid, 0) >= due - 1 for sid in kept), (due, {k: per.get(k, 0) for k in kept})
+        assert not any(per.get(sid) for sid in shed)
+        assert wait_until(lambda: not mon.overload.alerted and mon.overload.shedder.keep == 1.0, 15)
+        assert c.wait(lambda c: any(a["kind"] == "overload" and not a["active"] for a in c.alerts), 10)
+        cleared = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and not a["active"]}
+        assert cleared == raised
