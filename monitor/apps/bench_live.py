@@ -4,8 +4,8 @@ A ``monitor run`` subprocess (recording with its defaults) takes N screens at
 1 kHz in 100-sample JSON blocks from a cheap publisher process
 (:mod:`monitor.apps.load_publisher`: pre-encoded payloads, one faulty screen).
 Measured in the same run: the daemon's cores (its CPU time ÷ wall time, from
-/proc), its peak memory, blocks dropped (its own counters), each screen's
-features against the hops due, the latency from a window's last sample to its
+/proc), its peak memory, blocks dropped (its own counters), the screens it sheds
+at the end (overload), each kept screen's features against the hops due, the latency from a window's last sample to its
 features arriving at a subscriber, and the alerts. ``views``: the same with the
 dashboard (a fleet page open), the Foxglove server and the OPC UA server on.
 """
@@ -42,13 +42,14 @@ class LiveRun:
     dropped: int
     cores: float
     rss_mb: float
-    hops_min: int  # features of the screen that got fewest
+    hops_min: int  # features of the kept screen that got fewest
     hops_due: int
     p50_s: float
     p99_s: float
     alerts: list[tuple[str, str | None]]  # (screen, location) of the spring_fault raises
     restarts: int = 0  # worker processes that died and were started again during the run
     encoding: str = "json"  # the blocks' (json or protobuf)
+    shed: int = 0  # screens the daemon sheds at the end (overload: their blocks turned away, not analysed)
 
 
 def _tree(pid: int) -> list[int]:
@@ -140,6 +141,7 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
                 time.sleep(2.0)  # the last hops
                 end = _tree(proc.pid)
                 cores = (_cpu_s(end) - cpu0) / (time.monotonic() - t0)
+                _settle(got)  # a backlog's features still coming count (late: the latency says so)
                 status = [json.loads(r.ok.payload.to_bytes()) for r in s.get("screens/*/status", timeout=10)
                           if r.ok is not None]
             rss = _rss_mb(end)
@@ -153,20 +155,31 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
     lat = np.array([arr - t for _, t, arr in got]) if got else np.array([np.nan])
     daemons: dict[Any, dict[str, Any]] = {m.get("worker"): m for st in status if (m := st.get("monitor"))}
     dropped = sum(int(m.get("dropped_queue_full", 0)) for m in daemons.values()) if len(daemons) == workers else -1
+    shed = {f"screens/{st['screen_id']}/features" for st in status if st.get("shed")}
+    kept = [counts.get(f"screens/load{i:05d}/features", 0) for i in range(screens)
+            if f"screens/load{i:05d}/features" not in shed]
     return LiveRun(screens, views, workers, seconds, int(pub.stdout.strip() or 0), dropped, cores, rss,
-                   min(counts.values(), default=0) if len(counts) == screens else 0,
+                   min(kept, default=0),
                    int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
-                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding)
+                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding, len(shed))
+
+
+def _settle(got: list[Any], quiet_s: float = 3.0, limit_s: float = 120.0) -> None:
+    """Wait until ``got`` has not grown for ``quiet_s`` (at most ``limit_s``)."""
+    end, n = time.monotonic() + limit_s, -1
+    while len(got) != n and time.monotonic() < end:
+        n = len(got)
+        time.sleep(quiet_s)
 
 
 def format_live(runs: list[LiveRun]) -> list[str]:
     lines = ["\nlive: N screens at 1 kHz in real time (100-sample blocks) into a recording daemon"]
-    lines.append(f"  {'screens':>7} {'blocks in':>9} {'workers':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'cores':>5} {'RSS MB':>6} "
-                 f"{'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
+    lines.append(f"  {'screens':>7} {'blocks in':>9} {'workers':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'shed':>5} "
+                 f"{'cores':>5} {'RSS MB':>6} {'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
     for r in runs:
         alerts = ", ".join(f"{sid} {loc}" for sid, loc in r.alerts) or "none"
         lines.append(f"  {r.screens:7d} {r.encoding:>9} {r.workers:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
-                     f"{r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
+                     f"{r.shed:5d} {r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
                      f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}"
                      + (f"  ({r.restarts} worker restarts)" if r.restarts else ""))
     pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and a.workers == b.workers

@@ -23,6 +23,7 @@ from typing import Any
 
 import zenoh
 
+from ..constants import AlertKind
 from ..io.baseline_store import BaselineFiles
 from ..io.contract import key
 from ..io.codec import LEAVES, REJECTED
@@ -71,8 +72,7 @@ class Monitor:
         self.on_alert = on_alert or (lambda a: None)
         self.sinks: list[Sink] = list(sinks)  # views of the fleet (live/sinks.py); add before data flows
         self._queue = ByteQueue(self.opts.queue_size, self.opts.max_queue_bytes)
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
+        self._lock, self._stop = threading.Lock(), threading.Event()
         self.outlets = Outlets(session)  # features and alerts publishers, by key
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
@@ -147,8 +147,7 @@ class Monitor:
     def _handle(self, items: Sequence[Item]) -> None:
         self.counters.received += len(items)
         self.counters.largest_batch = max(self.counters.largest_batch, len(items))
-        start = time.perf_counter()
-        excused = self.overload.excused(items)
+        start, excused = time.perf_counter(), self.overload.excused(items)
         with self._lock:
             gots = ingest(self.pipeline, self.opts.prefix, [(k, p, e) for k, p, _, e in items], self.opts.max_ahead_s,
                           excused)
@@ -157,7 +156,8 @@ class Monitor:
                 self._handled(k, payload, arrival, encoding, got)
             except Exception:  # noqa: BLE001
                 worker_error(self.counters)
-        self.overload.worked(len(items), time.perf_counter() - start)
+        self.overload.worked(len(items), time.perf_counter() - start,
+                             {g.block.screen_id: g.block.fs / g.block.n for g in gots if g.block is not None})
 
     def _handled(self, k: str, payload: bytes, arrival: float, encoding: str, got: Ingested) -> None:
         """Record, show and publish what became of one payload."""
@@ -187,7 +187,8 @@ class Monitor:
             leaf = "features" if isinstance(o, Features) else "alerts"
             self._publish(key(self.opts.prefix, o.screen_id, leaf), json.dumps(o.to_dict()).encode())
             if isinstance(o, Alert):
-                log.log(logging.WARNING if o.active else logging.INFO, "ALERT %s", format_alert(o))
+                log.log(logging.DEBUG if o.kind == AlertKind.NOT_MONITORED else logging.WARNING if o.active else
+                        logging.INFO, "ALERT %s", format_alert(o))  # the overload line names how many are shed
                 self.on_alert(o)
         if self.recorder:  # after publishing: what the recorder does cannot hold back an alert
             record_outputs(self.recorder, self.opts.prefix, outputs)
@@ -220,7 +221,6 @@ class Monitor:
             for line in self.summary_lines():
                 log.info("%s", line)
 
-    # --- control ------------------------------------------------------------
     def summary_lines(self) -> list[str]:
         return summary_lines(self)
 

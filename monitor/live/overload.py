@@ -14,7 +14,7 @@ sensor's silence. Alert times are the wall clock's, as the monitor's other own a
 from __future__ import annotations
 
 import time
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from typing import Any
 
 from ..constants import AlertKind, Level, valid_screen_id
@@ -41,6 +41,7 @@ class Overload:
         self._excused: set[tuple[str, float]] = set()  # (key, arrival) of the first queued after a loss
         self._offered = self._handled = self._dropped = 0
         self._busy_s, self._last, self._keep_shown = 0.0, time.monotonic(), 1.0
+        self._pace: dict[str, float] = {}  # screen: blocks per second at its own pace
 
     def admits(self, key: str) -> bool:
         """Whether a block on ``key`` (``<prefix>/<id>/<leaf>``) goes to the queue; the subscriber callback's."""
@@ -85,10 +86,13 @@ class Overload:
             if isinstance(o, Alert) and o.kind == AlertKind.SPRING_FAULT:
                 (self.shedder.protected.add if o.active else self.shedder.protected.discard)(o.screen_id)
 
-    def worked(self, blocks: int, seconds: float) -> None:
-        """The worker handled ``blocks`` in ``seconds`` of work."""
+    def worked(self, blocks: int, seconds: float, paces: Mapping[str, float]) -> None:
+        """The worker handled ``blocks`` in ``seconds`` of work; ``paces``: blocks per second (1 / a block's
+        length) of the screens whose blocks it accepted."""
         self._handled += blocks
         self._busy_s += seconds
+        if len(self._pace) < MAX_SCREENS:
+            self._pace.update(paces)
 
     def is_shed(self, screen_id: str) -> bool:
         return self.shedder is not None and not self.shedder.keeps(screen_id)
@@ -99,12 +103,16 @@ class Overload:
         dt, self._last = now - self._last, now
         if self.shedder is None:
             return []
-        self.shedder.update(Load(dt, self._offered, self._handled, self._busy_s, dropped - self._dropped, backlog_s))
+        pace = sum(p for sid, p in list(self._pace.items()) if self.shedder.keeps(sid))
+        self.shedder.update(Load(dt, self._offered, self._handled, self._busy_s, dropped - self._dropped, backlog_s,
+                                 pace))
         self._offered = self._handled = 0
         self._busy_s, self._dropped = 0.0, dropped
         for sid, t in list(self.arrived.items()):
             if now - t >= self.evict_after_s or not self.is_shed(sid):
                 self.arrived.pop(sid, None)
+        for sid in [sid for sid in self._pace if sid not in known and sid not in self.arrived]:
+            del self._pace[sid]  # forgotten
         if self.shedder.keep >= 1.0 and not self.alerted:
             return []
         return self._alerts(known)

@@ -13,7 +13,8 @@ Once a second :meth:`Shedder.update` looks at the worker's figures (:class:`Load
 overloaded when blocks were dropped on a full queue, or the oldest queued block is older than
 ``high_s`` and not getting younger (the worker is not catching up). After ``sustain`` overloaded
 seconds in a row, ``keep`` is cut to what the worker was measured to manage: ``margin`` × the blocks
-it handles per busy second ÷ the blocks offered per second, and at least by ``1 - min_cut``. A burst
+it handles per busy second ÷ the blocks offered per second (or the kept screens' own pace, if more
+came than got through), and at least by ``1 - min_cut``. A burst
 the worker works off (a restart under a running fleet) is never an overload. After ``calm_s`` with the
 queue younger than ``low_s`` and nothing dropped, ``keep`` is raised to what the same measurement
 allows (all screens when nothing comes) if that is ``min_raise`` more, never by guessing, so the subset
@@ -59,7 +60,7 @@ class ShedSettings:
 
     high_s: float = 5.0  # the oldest queued block older than this, and not getting younger: overloaded
     low_s: float = 0.5  # younger than this, nothing dropped: calm
-    sustain: int = 3  # overloaded seconds in a row before a cut
+    sustain: int = 10  # overloaded seconds in a row before a cut (a burst of every hop at once is shorter)
     calm_s: float = 10.0  # calm this long before a raise
     margin: float = 0.8  # the share of the worker's measured capacity the kept screens may offer
     min_cut: float = 0.1  # a cut takes at least this share of the kept screens away
@@ -71,7 +72,8 @@ class ShedSettings:
 class Load:
     """One tick of the worker's figures: ``dt`` s long; blocks ``offered`` by kept screens (queued or
     dropped), ``handled`` by the worker in ``busy_s`` s of work, ``dropped`` on a full queue; the
-    oldest queued block's age at the end, ``backlog_s``."""
+    oldest queued block's age at the end, ``backlog_s``; ``nominal``, the blocks per second the kept screens
+send by their blocks' length, whatever got through (Zenoh holds back sensors a slow daemon cannot take)."""
 
     dt: float
     offered: int
@@ -79,6 +81,7 @@ class Load:
     busy_s: float
     dropped: int
     backlog_s: float
+    nominal: float = 0.0  # blocks/s the kept screens send at their own pace (their blocks' length)
 
 
 class Shedder:
@@ -111,7 +114,7 @@ class Shedder:
         s, before = self.settings, self.keep
         w = self._seen = Load(self._seen.dt + load.dt, self._seen.offered + load.offered,
                               self._seen.handled + load.handled, self._seen.busy_s + load.busy_s,
-                              self._seen.dropped + load.dropped, load.backlog_s)
+                              self._seen.dropped + load.dropped, load.backlog_s, load.nominal)
         stuck = load.backlog_s > s.high_s and load.backlog_s >= self._backlog_s
         self._backlog_s = load.backlog_s
         if load.dropped or stuck:
@@ -132,8 +135,8 @@ class Shedder:
 
     def _affordable(self, w: Load) -> float:
         """The keep fraction whose blocks the worker handles with ``margin`` to spare, by ``w``'s figures."""
-        if w.offered <= 0 or w.dt <= 0:
+        if w.offered <= 0 or w.dt <= 0:  # nothing came: every screen
             return 1.0
         self.capacity = w.handled / w.busy_s if w.busy_s > 0 else float("inf")  # blocks per busy second
-        self.offered = w.offered / w.dt
+        self.offered = max(w.offered / w.dt, w.nominal)
         return self.keep * self.settings.margin * self.capacity / self.offered
