@@ -99,10 +99,8 @@ def ingest(pipeline: Pipeline, prefix: str, payloads: Sequence[Payload], max_ahe
     for i, (k, payload, encoding) in enumerate(payloads):
         got, block = _parsed(prefix, k, payload, encoding, not_after)
         gots.append(got)
-        if i in excused and got.screen_id in pipeline:
-            if any(g.screen_id == got.screen_id for g, _ in run):
-                _analyse(pipeline, run)  # the excuse is for this block's gap, not for one before it
-            pipeline.excuse_gap(str(got.screen_id))
+        if i in excused and got.screen_id is not None and not isinstance(block, InvalidBlock):
+            pipeline.excuse_gap(got.screen_id, block.t0)
         if isinstance(block, InvalidBlock):
             if got.screen_id not in pipeline and any(g.screen_id == got.screen_id for g, _ in run):
                 _analyse(pipeline, run)  # its blocks before start the screen whose counts take this, as one by one

@@ -11,8 +11,9 @@ there those with an active spring fault) are always kept.
 
 Once a second :meth:`Shedder.update` looks at the worker's figures (:class:`Load`). A second is
 overloaded when blocks were dropped on a full queue, or the oldest queued block is older than
-``high_s`` and not getting younger (the worker is not catching up). After ``sustain`` overloaded
-seconds in a row, ``keep`` is cut to what the worker was measured to manage: ``margin`` × the blocks
+``high_s`` and not getting younger (the worker is not catching up); calm when the queue is younger
+than ``low_s`` and nothing was dropped. After ``sustain`` overloaded seconds without a calm one,
+``keep`` is cut to what the worker was measured to manage: ``margin`` × the blocks
 it handles per busy second ÷ the blocks offered per second (or the kept screens' own pace, if more
 came than got through), and at least by ``1 - min_cut``. A burst
 the worker works off (a restart under a running fleet) is never an overload. After ``calm_s`` with the
@@ -121,9 +122,11 @@ class Shedder:
             self._overloaded, self._calm_s = self._overloaded + 1, 0.0
             if self._overloaded >= s.sustain:
                 self.keep = max(s.min_keep, min(self.keep * (1 - s.min_cut), self._affordable(w)))
+        elif load.backlog_s < s.low_s:  # calm: only this ends an overload (drops every other second are one)
+            self._overloaded, self._calm_s = 0, self._calm_s + load.dt
         else:
-            self._overloaded = 0
-            self._calm_s = self._calm_s + load.dt if load.backlog_s < s.low_s else 0.0
+            self._calm_s = 0.0
+        if not self._overloaded:
             if self._calm_s >= s.calm_s and self.keep < 1.0:
                 target = self._affordable(w)
                 if target >= self.keep * (1 + s.min_raise):  # not for a screen or two: no creeping

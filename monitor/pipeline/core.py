@@ -157,12 +157,12 @@ class Pipeline:
         self.rejected.update(other.rejected)
         self.evicted += other.evicted
 
-    def excuse_gap(self, screen_id: str) -> None:
-        """The monitor itself lost blocks of this screen (a full queue, or shed): the gap before its next
-        block restarts the analysis as any gap does, but is no ``sensor_stale``."""
+    def excuse_gap(self, screen_id: str, t0: float) -> None:
+        """The monitor itself lost blocks of this screen before its block at ``t0`` (a full queue, or
+        shed): the gap before that block restarts the analysis as any gap does, but is no ``sensor_stale``."""
         st = self._screens.get(screen_id)
-        if st is not None:
-            st.sequencer.excused = True
+        if st is not None and len(st.sequencer.excused) < 1000:
+            st.sequencer.excused.add(t0)
 
     def mark_stale(self, screen_id: str) -> list[Alert]:
         """The sensor has been silent for ``stale_after_s`` (the daemon's wall clock says so)."""

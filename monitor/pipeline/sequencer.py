@@ -5,8 +5,8 @@ A block that overlaps data already accepted is refused (``repeated_seq``,
 a row mean the sensor's clock went back (or one block carried a bogus future
 time): the timeline starts over. A gap restarts the signal; a gap of
 ``stale_after_s`` or more raises ``sensor_stale`` first, and the next block
-clears it (never timed before its raise), unless the monitor lost the blocks itself (``excused``: a
-full queue, or the screen shed). A new sampling rate restarts the analysis.
+clears it (never timed before its raise), unless the monitor lost the blocks itself (``excused``, by
+the next block's t0: a full queue, or the screen shed). A new sampling rate restarts the analysis.
 
 >>> import numpy as np
 >>> from monitor.records import CentroidBlock
@@ -16,10 +16,12 @@ False
 >>> a = s.update(CentroidBlock("s1", 1, 110.0, 1000.0, np.zeros((6, 100))))
 >>> a.restart, [(x.kind, x.active) for x in a.alerts], s.get().gaps
 (True, [('sensor_stale', True), ('sensor_stale', False)], 1)
->>> s.excused = True  # the daemon dropped the next blocks itself
+>>> s.excused.update({130.0, 150.0})  # the daemon lost the blocks before these itself
 >>> a = s.update(CentroidBlock("s1", 9, 130.0, 1000.0, np.zeros((6, 100))))
 >>> a.restart, a.alerts, s.get().gaps, s.excused
-(True, [], 2, False)
+(True, [], 2, {150.0})
+>>> [(x.kind, x.active) for x in s.update(CentroidBlock("s1", 11, 140.0, 1000.0, np.zeros((6, 100)))).alerts]
+[('sensor_stale', True), ('sensor_stale', False)]
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ class Sequencer:
         self.stale_time = 0.0  # UNIX s of the last sensor_stale raise
         self.blocks = self.samples = self.gaps = self.stale_raised = 0
         self.behind = 0  # consecutive blocks timed before data already accepted
-        self.excused = False  # the next gap is the monitor's doing (blocks dropped or shed): no sensor_stale
+        self.excused: set[float] = set()  # t0 of blocks whose gap before is the monitor's doing (dropped, shed)
         self.t_first: float | None = None
         self.rejected: Counter[str] = Counter()
 
@@ -94,8 +96,10 @@ class Sequencer:
                 log.info("%s: sampling rate %g -> %g Hz, restarting its analysis", self.screen_id, self.fs, block.fs)
                 self.fs, adm.new_rate = block.fs, True
             elif block.t0 > self.expected_t0 + tol:
-                adm.alerts += self._gap(block.t0)
+                adm.alerts += self._gap(block.t0, block.t0 in self.excused)
                 adm.restart = True
+        if self.excused:  # each was for one block's gap only
+            self.excused = {t for t in self.excused if t > block.t0}
         if self.stale:
             adm.alerts.append(self._stale_clear(block.t0))
         if self.t_first is None:
@@ -123,11 +127,11 @@ class Sequencer:
             return []
         return [self._stale_raise(self.expected_t0 + self.stale_after_s)]
 
-    def _gap(self, t0: float) -> list[Alert]:
+    def _gap(self, t0: float, excused: bool) -> list[Alert]:
         out = []
-        if not self.stale and not self.excused and t0 - self.expected_t0 >= self.stale_after_s:
+        if not self.stale and not excused and t0 - self.expected_t0 >= self.stale_after_s:
             out.append(self._stale_raise(self.expected_t0 + self.stale_after_s))
-        self.gaps, self.excused = self.gaps + 1, False
+        self.gaps += 1
         return out
 
     def _stale_raise(self, time: float) -> Alert:
