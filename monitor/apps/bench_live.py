@@ -50,6 +50,7 @@ class LiveRun:
     restarts: int = 0  # worker processes that died and were started again during the run
     encoding: str = "json"  # the blocks' (json or protobuf)
     shed: int = 0  # screens the daemon sheds at the end (overload: their blocks turned away, not analysed)
+    shedding: bool = True  # the daemon may shed (False: run with --no-shed)
 
 
 def _tree(pid: int) -> list[int]:
@@ -89,10 +90,11 @@ def _rss_mb(pids: list[int]) -> float:
     return total / 1024
 
 
-def _start_daemon(port: int, record: str, views: bool, workers: int) -> tuple[subprocess.Popen[str], int | None]:
+def _start_daemon(port: int, record: str, views: bool, workers: int, shed: bool) -> tuple[subprocess.Popen[str], int | None]:
     http = free_port() if views else None
     extra = ["--http", f"127.0.0.1:{http}", "--foxglove", f"127.0.0.1:{free_port()}",
              "--opcua", f"opc.tcp://127.0.0.1:{free_port()}"] if views else []
+    extra += [] if shed else ["--no-shed"]
     proc = subprocess.Popen([sys.executable, "-m", "monitor", "run", "--listen", loopback(port), "--record-dir",
                              record, "--summary-every", "3600", "--workers", str(workers), *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -116,12 +118,12 @@ def _watch_fleet_page(port: int, stop: threading.Event) -> None:
 
 
 def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers: int = 1,
-               encoding: str = "json") -> LiveRun:
+               encoding: str = "json", shed: bool = True) -> LiveRun:
     port = free_port()
     got: list[tuple[str, float, float]] = []  # (screen, feature time, arrival)
     alerts: list[tuple[str, str | None] | None] = []
     with tempfile.TemporaryDirectory() as tmp:
-        proc, http = _start_daemon(port, tmp, views, workers)
+        proc, http = _start_daemon(port, tmp, views, workers, shed)
         pids = _tree(proc.pid)
         stop = threading.Event()
         try:
@@ -155,13 +157,13 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
     lat = np.array([arr - t for _, t, arr in got]) if got else np.array([np.nan])
     daemons: dict[Any, dict[str, Any]] = {m.get("worker"): m for st in status if (m := st.get("monitor"))}
     dropped = sum(int(m.get("dropped_queue_full", 0)) for m in daemons.values()) if len(daemons) == workers else -1
-    shed = {f"screens/{st['screen_id']}/features" for st in status if st.get("shed")}
+    shed_keys = {f"screens/{st['screen_id']}/features" for st in status if st.get("shed")}
     kept = [counts.get(f"screens/load{i:05d}/features", 0) for i in range(screens)
-            if f"screens/load{i:05d}/features" not in shed]
+            if f"screens/load{i:05d}/features" not in shed_keys]
     return LiveRun(screens, views, workers, seconds, int(pub.stdout.strip() or 0), dropped, cores, rss,
                    min(kept, default=0),
                    int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
-                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding, len(shed))
+                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding, len(shed_keys), shed)
 
 
 def _settle(got: list[Any], quiet_s: float = 3.0, limit_s: float = 120.0) -> None:
@@ -173,13 +175,22 @@ def _settle(got: list[Any], quiet_s: float = 3.0, limit_s: float = 120.0) -> Non
 
 
 def format_live(runs: list[LiveRun]) -> list[str]:
+    """The table: one line per run; ``shed`` is ``off`` for a daemon run with ``--no-shed``.
+
+    >>> from dataclasses import replace
+    >>> r = LiveRun(1000, False, 2, 120.0, 1200000, 30619, 1.79, 1044.0, 42, 55, 30.98, 58.68,
+    ...             [("load00000", "B")], shed=592)
+    >>> print("\\n".join(format_live([r, replace(r, shedding=False, shed=0, dropped=204146, hops_min=5)])[2:]))
+         1000      json       2   off 1200000   30619   592  1.79   1044    42/55      30.98/ 58.68 s  load00000 B
+         1000      json       2   off 1200000  204146   off  1.79   1044     5/55      30.98/ 58.68 s  load00000 B
+    """
     lines = ["\nlive: N screens at 1 kHz in real time (100-sample blocks) into a recording daemon"]
     lines.append(f"  {'screens':>7} {'blocks in':>9} {'workers':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'shed':>5} "
                  f"{'cores':>5} {'RSS MB':>6} {'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
     for r in runs:
         alerts = ", ".join(f"{sid} {loc}" for sid, loc in r.alerts) or "none"
         lines.append(f"  {r.screens:7d} {r.encoding:>9} {r.workers:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
-                     f"{r.shed:5d} {r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
+                     f"{r.shed if r.shedding else 'off':>5} {r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
                      f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}"
                      + (f"  ({r.restarts} worker restarts)" if r.restarts else ""))
     pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and a.workers == b.workers

@@ -21,7 +21,7 @@ from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from .argtypes import LOG_LEVELS, MAX_MB, Parser, integer, key_segment, number, path, screen_id, screens_expr
 from .cli_checks import add_checks
 from .dashboard_cli import add_http_option
-from .run_workers import add_raw_options
+from .run_workers import add_intake_options, add_raw_options
 from .security_config import add_security_config
 from .sim_args import check_drive, check_encoding, scenarios_from_args
 from .outputs import check_folder, check_output
@@ -182,11 +182,7 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--duration", type=number(lo=0, lo_open=True), help="stop after this many seconds (default: run until signalled)")
     p.add_argument("--evict-after", type=number(lo=0, lo_open=True), default=3600.0,
                    help="s of silence before a screen is forgotten (default 3600)")
-    p.add_argument("--max-queue-mb", type=number(lo=0, lo_open=True, hi=MAX_MB), default=256.0,
-                   help="payload MB queued at most (default 256)")
-    p.add_argument("--no-shed", action="store_true",
-                   help="under sustained overload, drop blocks of every screen alike rather than turn a stable "
-                        "subset of screens away (the default: the rest are analysed whole)")
+    add_intake_options(p)
     p.add_argument("--screens", default="*", type=screens_expr, metavar="KEYEXPR",
                    help="serve only these screens: a Zenoh key expression for the id, e.g. 'north-$*' (default *)")
     add_raw_options(p)

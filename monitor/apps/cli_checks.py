@@ -77,14 +77,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import bench, format_bench
 
     alone = [flag for flag, given in (("--workers", args.workers != [1]), ("--views", args.views),
-                                      ("--live-encoding", args.live_encoding != "json")) if given]
+                                      ("--live-encoding", args.live_encoding != "json"),
+                                      ("--live-no-shed", args.live_no_shed)) if given]
     if alone and not args.live:
         raise MonitorError(f"{alone[0]} is for the live load test: give --live N too")
     if args.live:
         from .bench_live import bench_live, format_live
 
-        runs = [bench_live(n, args.live_seconds, views, w, args.live_encoding) for n in args.live
-                for w in args.workers for views in (False, True)[: 1 + args.views]]
+        runs = [bench_live(n, args.live_seconds, views, w, args.live_encoding, shed) for n in args.live
+                for w in args.workers for views in (False, True)[: 1 + args.views]
+                for shed in (True, False)[: 1 + args.live_no_shed]]
         print("\n".join(format_live(runs)))
         return 0
     print(format_bench(bench(args.seconds, args.screens, args.recordings)))
@@ -138,6 +140,8 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--live-encoding", choices=ENCODINGS, default="json",
                    help="with --live: the blocks' encoding (default json, the contract's)")
     p.add_argument("--live-seconds", type=number(lo=15, hi=3600), default=40.0, help="s per live run (default 40)")
+    p.add_argument("--live-no-shed", action="store_true",
+                   help="with --live: each N again with the daemon's --no-shed (overload drops blocks of every screen)")
     p.add_argument("--views", action="store_true", help="with --live: each N again with the dashboard (a page "
                    "open), the Foxglove and the OPC UA servers on")
     p.add_argument("--workers", type=lambda t: _counts(t, "worker counts", 64), default=[1], metavar="N[,N...]",

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from ..live.options import DaemonOptions
     from ..live.shedding import ShedSettings
 
-__all__ = ["daemon_options", "add_raw_options", "check_workers", "worker_main"]
+__all__ = ["daemon_options", "add_intake_options", "add_raw_options", "check_workers", "worker_main"]
 
 SECURITY_FLAGS = {"tls_cert": "--tls-cert", "users_file": "--users-file", "acl": "--acl", "user": "--user"}
 FILE_SECURITY = (("transport", "auth"), ("access_control",))  # what those flags set, in a --zenoh-config file
@@ -43,6 +43,15 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
                          max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
                          failover=args.failover, record_raw=args.record_raw, ring_s=args.ring_s,
                          ring_bytes=int(args.ring_mb * (1 << 20)), shed=None if args.no_shed else ShedSettings())
+
+
+def add_intake_options(p: argparse.ArgumentParser) -> None:
+    """How much ``monitor run`` queues, and what it does when it cannot keep up (README: The monitor daemon)."""
+    p.add_argument("--max-queue-mb", type=number(lo=0, lo_open=True, hi=MAX_MB), default=256.0,
+                   help="payload MB queued at most (default 256)")
+    p.add_argument("--no-shed", action="store_true",
+                   help="under sustained overload, drop blocks of every screen alike rather than turn a stable "
+                        "subset of screens away (the default: the rest are analysed whole)")
 
 
 def add_raw_options(p: argparse.ArgumentParser) -> None:
