@@ -142,3 +142,24 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         assert c.wait(lambda c: any(a["kind"] == "overload" and not a["active"] for a in c.alerts), 10)
         cleared = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and not a["active"]}
         assert cleared == raised
+
+
+
+def test_the_overload_alarm_clears_though_no_screen_was_shed():
+    """A cut that sheds none of the known screens (all rank under the new keep) still raises overload on
+    _monitor; when every screen is taken back, that alarm is cleared."""
+    from monitor.live.overload import Overload
+
+    ov = Overload(ShedSettings(sustain=1, calm_s=1.0), evict_after_s=600.0)
+    assert rank("a") < 0.5  # kept at any cut this test makes
+    for _ in range(100):
+        ov.admits("screens/a/centroid")
+    ov.worked(100, 1.0, {"a": 10.0})  # 100 blocks/s offered, 100 handled per busy s, some dropped
+    now = time.monotonic() + 1.0
+    alerts = ov.tick(now, 6.0, 5, ["a"])
+    assert 0.5 < ov.shedder.keep < 1.0 and not ov.alerted
+    assert [(a.kind, a.active) for a in alerts] == [("overload", True)]
+    for i in range(1, 6):  # calm, nothing offered: every screen again
+        alerts += ov.tick(now + i, 0.0, 5, ["a"])
+    assert ov.shedder.keep == 1.0
+    assert [(a.kind, a.active) for a in alerts if a.screen_id == "_monitor"] == [("overload", True), ("overload", False)]

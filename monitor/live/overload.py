@@ -113,8 +113,8 @@ class Overload:
                 self.arrived.pop(sid, None)
         for sid in [sid for sid in self._pace if sid not in known and sid not in self.arrived]:
             del self._pace[sid]  # forgotten
-        if self.shedder.keep >= 1.0 and not self.alerted:
-            return []
+        if self.shedder.keep >= 1.0 and not self.alerted and self._keep_shown >= 1.0:
+            return []  # nothing raised, nothing to clear
         return self._alerts(known)
 
     def _alerts(self, known: Collection[str]) -> list[Alert]:
