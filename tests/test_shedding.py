@@ -63,6 +63,21 @@ def test_a_burst_the_worker_works_off_sheds_nothing():
     assert s.keep == 1.0 and all(keep == 1.0 for keep, _ in got)
 
 
+
+def test_a_cut_after_a_long_calm_is_sized_by_the_overload_not_by_the_calm_before():
+    """An hour of a light load, then 3,000 blocks/s into a worker of 1,000: the first cut sheds what the
+    overload needs at once (0.8 x 1,000 / 3,000), as it does for a daemon just started."""
+    s, fresh = Shedder(), Shedder()
+    for _ in range(3600):
+        s.update(Load(1.0, 100, 100, 0.1, 0, 0.0))
+    heavy = Load(1.0, 3000, 1000, 1.0, 2000, 6.0)
+    for _ in range(s.settings.sustain):
+        s.update(heavy)
+        fresh.update(heavy)
+    assert fresh.keep < 0.3
+    assert s.keep == fresh.keep
+
+
 def test_a_screen_with_an_active_spring_fault_is_never_shed():
     s = Shedder()
     s.keep = 0.05

@@ -97,7 +97,7 @@ class Shedder:
         self._overloaded = 0  # overloaded ticks in a row
         self._calm_s = 0.0
         self._backlog_s = 0.0  # at the last tick
-        self._seen = Load(0.0, 0, 0, 0.0, 0, 0.0)  # summed over the ticks since the last change
+        self._seen = Load(0.0, 0, 0, 0.0, 0, 0.0)  # summed over this run of overloaded (or calm) ticks
 
     def keeps(self, screen_id: str) -> bool:
         """Whether this screen's blocks are analysed now."""
@@ -113,16 +113,19 @@ class Shedder:
     def update(self, load: Load) -> bool:
         """Take one tick's figures; True when ``keep`` changed."""
         s, before = self.settings, self.keep
+        stuck = load.backlog_s > s.high_s and load.backlog_s >= self._backlog_s
+        over, calm = bool(load.dropped or stuck), not load.dropped and not stuck and load.backlog_s < s.low_s
+        if over and not self._overloaded or calm and self._calm_s == 0.0:  # a new run: measured alone
+            self._seen = Load(0.0, 0, 0, 0.0, 0, 0.0)
         w = self._seen = Load(self._seen.dt + load.dt, self._seen.offered + load.offered,
                               self._seen.handled + load.handled, self._seen.busy_s + load.busy_s,
                               self._seen.dropped + load.dropped, load.backlog_s, load.nominal)
-        stuck = load.backlog_s > s.high_s and load.backlog_s >= self._backlog_s
         self._backlog_s = load.backlog_s
-        if load.dropped or stuck:
+        if over:
             self._overloaded, self._calm_s = self._overloaded + 1, 0.0
             if self._overloaded >= s.sustain:
                 self.keep = max(s.min_keep, min(self.keep * (1 - s.min_cut), self._affordable(w)))
-        elif load.backlog_s < s.low_s:  # calm: only this ends an overload (drops every other second are one)
+        elif calm:  # calm: only this ends an overload (drops every other second are one)
             self._overloaded, self._calm_s = 0, self._calm_s + load.dt
         else:
             self._calm_s = 0.0
