@@ -171,10 +171,46 @@ def test_the_overload_alarm_clears_though_no_screen_was_shed():
         ov.admits("screens/a/centroid")
     ov.worked(100, 1.0, {"a": 10.0})  # 100 blocks/s offered, 100 handled per busy s, some dropped
     now = time.monotonic() + 1.0
-    alerts = ov.tick(now, 6.0, 5, ["a"])
+    alerts = ov.tick(now, 6.0, 5, ["a"], {})
     assert 0.5 < ov.shedder.keep < 1.0 and not ov.alerted
     assert [(a.kind, a.active) for a in alerts] == [("overload", True)]
     for i in range(1, 6):  # calm, nothing offered: every screen again
-        alerts += ov.tick(now + i, 0.0, 5, ["a"])
+        alerts += ov.tick(now + i, 0.0, 5, ["a"], {})
     assert ov.shedder.keep == 1.0
     assert [(a.kind, a.active) for a in alerts if a.screen_id == "_monitor"] == [("overload", True), ("overload", False)]
+
+
+
+def test_a_screen_taken_back_while_its_blocks_come_raises_no_sensor_stale(tmp_path):
+    """Over real Zenoh: the worker held up while a burst of one screen's blocks fills the queue, so the
+    controller cuts and sheds the screen; its blocks keep coming at their own pace for longer than
+    stale_after_s, and the controller takes it back (calm, nothing offered): no sensor_stale at all."""
+    from monitor.diagnosis.alerts import AlertSettings
+    from monitor.pipeline.config import MonitorConfig
+
+    blocks = _blocks(14.0)
+    sid = blocks[0].screen_id
+    assert rank(sid) > 0.5
+    cfg = MonitorConfig(alerts=AlertSettings(stale_after_s=2.0))
+    settings = ShedSettings(sustain=1, calm_s=4.0, min_cut=0.5)  # one drop tick sheds it
+    with live_monitor(tmp_path / "rec", config=cfg, shed=settings, max_queue_bytes=400_000) as (mon, s):
+        c = Collector(s)
+
+        def put(b):
+            s.put(f"screens/{sid}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
+
+        for b in blocks[:10]:
+            put(b)
+        assert mon.wait_idle(30)
+        with mon._lock:  # the worker stops at its next payload; the queue fills behind it
+            for b in blocks[10:70]:
+                put(b)
+            assert wait_until(lambda: mon._queue.unfinished_tasks + mon.counters.dropped_queue_full >= 60, 20)
+        for b in blocks[70:]:
+            put(b)
+            time.sleep(b.n / b.fs)
+        assert mon.wait_idle(30)
+        assert mon.counters.dropped_queue_full > 0 and mon.overload.blocks_shed >= 20
+        assert mon.overload.shedder.keep == 1.0 and not mon.overload.is_shed(sid)
+        assert c.wait(lambda c: any(a["kind"] == "not_monitored" and not a["active"] for a in c.alerts), 5)
+        assert not [a for a in c.alerts if a["kind"] == "sensor_stale"], c.alerts

@@ -202,7 +202,7 @@ class Monitor:
     def _tick(self, now: float) -> None:
         stale_after, backlog = self.cfg.alerts.stale_after_s, self._queue.backlog_s()
         backlogged = backlog > stale_after / 2  # then arrival times say nothing
-        self._emit(self.overload.tick(now, backlog, self.counters.dropped_queue_full, self.pipeline.screen_ids))
+        self._emit(self.overload.tick(now, backlog, self.counters.dropped_queue_full, self.pipeline.screen_ids, self._last_arrival))
         for sid, last in list(self._last_arrival.items()):
             if self.overload.is_shed(sid):
                 continue  # its blocks come, turned away: neither stale nor forgotten

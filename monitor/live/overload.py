@@ -97,9 +97,12 @@ class Overload:
     def is_shed(self, screen_id: str) -> bool:
         return self.shedder is not None and not self.shedder.keeps(screen_id)
 
-    def tick(self, now: float, backlog_s: float, dropped: int, known: Collection[str]) -> list[Alert]:
+    def tick(self, now: float, backlog_s: float, dropped: int, known: Collection[str],
+             last_arrival: dict[str, float]) -> list[Alert]:
         """Once a second, in the worker: update the shedder from the figures since the last tick
-        (``dropped``: the queue's drops so far; ``known``: the pipeline's screens); the alerts that change."""
+        (``dropped``: the queue's drops so far; ``known``: the pipeline's screens); the alerts that change.
+        A screen taken back gets its last shed block's arrival in ``last_arrival`` (the daemon's, by which
+        it judges silence), if it is there: its blocks came all along."""
         dt, self._last = now - self._last, now
         if self.shedder is None:
             return []
@@ -109,8 +112,12 @@ class Overload:
         self._offered = self._handled = 0
         self._busy_s, self._dropped = 0.0, dropped
         for sid, t in list(self.arrived.items()):
-            if now - t >= self.evict_after_s or not self.is_shed(sid):
+            if now - t >= self.evict_after_s:
                 self.arrived.pop(sid, None)
+            elif not self.is_shed(sid):
+                self.arrived.pop(sid, None)
+                if sid in last_arrival:
+                    last_arrival[sid] = max(last_arrival[sid], t)
         for sid in [sid for sid in self._pace if sid not in known and sid not in self.arrived]:
             del self._pace[sid]  # forgotten
         if self.shedder.keep >= 1.0 and not self.alerted and self._keep_shown >= 1.0:
