@@ -214,3 +214,24 @@ def test_a_screen_taken_back_while_its_blocks_come_raises_no_sensor_stale(tmp_pa
         assert mon.overload.shedder.keep == 1.0 and not mon.overload.is_shed(sid)
         assert c.wait(lambda c: any(a["kind"] == "not_monitored" and not a["active"] for a in c.alerts), 5)
         assert not [a for a in c.alerts if a["kind"] == "sensor_stale"], c.alerts
+
+
+def test_a_churn_of_ids_never_seen_again_does_not_use_up_the_excuses():
+    """Shed blocks of 10,000 ids that never come back, and excuses never claimed (a block the worker took
+    before its excuse was written, or left at stop): a real screen's loss afterwards is still excused."""
+    from monitor.live.overload import Overload
+
+    ov = Overload(ShedSettings(), evict_after_s=600.0)
+    ov.shedder.keep = 0.01
+    churn = [f"screens/churn{i}/centroid" for i in range(10_000)]
+    assert sum(not ov.admits(k) for k in churn) > 9000
+    ov.shedder.keep = 1.0
+    for i, k in enumerate(churn):  # each gets an excuse no batch ever asks for
+        ov.queued(k, float(i))
+    for i in range(10_000):
+        ov.lost(f"screens/gone{i}/centroid")
+        ov.queued(f"screens/gone{i}/centroid", 1e5 + i)
+    k = "screens/s1/centroid"
+    ov.lost(k)
+    ov.queued(k, 5.0)
+    assert ov.excused([(k, b"", 4.0, "json"), (k, b"", 5.0, "json")]) == {1}

@@ -100,8 +100,8 @@ class Monitor:
         try:
             k = str(sample.key_expr)
             if self.owns(k) and self.overload.admits(k):  # else another worker's screen (--workers N), or shed
-                self._queue.put_nowait(item := item_of(sample, k))
-                self.overload.queued(k, item[2])
+                self.overload.queued(k, (item := item_of(sample, k))[2])  # first: the worker may take it at once
+                self._queue.put_nowait(item)
         except queue.Full:
             self.counters.dropped_queue_full += 1
             self.overload.lost(k)

@@ -13,6 +13,7 @@ sensor's silence. Alert times are the wall clock's, as the monitor's other own a
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Collection, Mapping, Sequence
 from typing import Any
@@ -37,8 +38,8 @@ class Overload:
         self.arrived: dict[str, float] = {}  # screens shed: their last block's arrival (monotonic s)
         self.blocks_shed = 0
         self.alerted: set[str] = set()  # screens whose not_monitored alert is raised
-        self._pending: set[str] = set()  # keys that lost a block since their last queued one
-        self._excused: set[tuple[str, float]] = set()  # (key, arrival) of the first queued after a loss
+        self._pending: dict[str, None] = {}  # keys that lost a block since their last queued one (oldest first)
+        self._excused: dict[tuple[str, float], None] = {}  # (key, arrival) of the first queued after a loss
         self._offered = self._handled = self._dropped = 0
         self._busy_s, self._last, self._keep_shown = 0.0, time.monotonic(), 1.0
         self._pace: dict[str, float] = {}  # screen: blocks per second at its own pace
@@ -58,15 +59,13 @@ class Overload:
 
     def lost(self, key: str) -> None:
         """A block on ``key`` was dropped (the queue was full) or shed."""
-        if len(self._pending) < _KEYS_KEPT:
-            self._pending.add(key)
+        _remember(self._pending, key)
 
     def queued(self, key: str, arrival: float) -> None:
-        """A block on ``key`` that arrived at ``arrival`` was queued: the first after a loss is excused."""
-        if self._pending and key in self._pending:
-            self._pending.discard(key)
-            if len(self._excused) < _KEYS_KEPT:
-                self._excused.add((key, arrival))
+        """A block on ``key`` that arrived at ``arrival`` is being queued (called before: the worker may take
+        it at once): the first after a loss is excused."""
+        if self._pending and self._pending.pop(key, 0) is None:
+            _remember(self._excused, (key, arrival))
 
     def excused(self, items: Sequence[tuple[str, bytes, float, str]]) -> set[int]:
         """Indexes of the queued ``items`` (key, payload, arrival, encoding) that are the first after a
@@ -75,7 +74,7 @@ class Overload:
             return set()
         out = {i for i, (k, _, arrival, _) in enumerate(items) if (k, arrival) in self._excused}
         for i in out:
-            self._excused.discard(items[i][:1] + items[i][2:3])
+            self._excused.pop((items[i][0], items[i][2]), None)
         return out
 
     def noted(self, outputs: Sequence[Output]) -> None:
@@ -149,6 +148,16 @@ class Overload:
         if self.shedder is None:
             return None
         return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed}
+
+
+def _remember(d: dict[Any, None], k: Any) -> None:
+    """Add ``k`` to ``d``, forgetting the oldest entry when it holds ``_KEYS_KEPT`` (ids that never came
+    back, excuses never asked for: refusing the new ones instead would leave every later loss a false
+    sensor_stale). Called from several Zenoh callback threads at once."""
+    if len(d) >= _KEYS_KEPT:
+        with contextlib.suppress(StopIteration, KeyError, RuntimeError):  # another thread took it first
+            d.pop(next(iter(d)))
+    d[k] = None
 
 
 def _screen(key: str) -> str | None:
