@@ -165,7 +165,7 @@ def test_the_overload_alarm_clears_though_no_screen_was_shed():
     _monitor; when every screen is taken back, that alarm is cleared."""
     from monitor.live.overload import Overload
 
-    ov = Overload(ShedSettings(sustain=1, calm_s=1.0), evict_after_s=600.0)
+    ov = Overload(ShedSettings(sustain=1, calm_s=1.0), evict_after_s=600.0, stale_after_s=5.0)
     assert rank("a") < 0.5  # kept at any cut this test makes
     for _ in range(100):
         ov.admits("screens/a/centroid")
@@ -221,17 +221,35 @@ def test_a_churn_of_ids_never_seen_again_does_not_use_up_the_excuses():
     before its excuse was written, or left at stop): a real screen's loss afterwards is still excused."""
     from monitor.live.overload import Overload
 
-    ov = Overload(ShedSettings(), evict_after_s=600.0)
+    ov = Overload(ShedSettings(), evict_after_s=600.0, stale_after_s=5.0)
     ov.shedder.keep = 0.01
     churn = [f"screens/churn{i}/centroid" for i in range(10_000)]
     assert sum(not ov.admits(k) for k in churn) > 9000
     ov.shedder.keep = 1.0
-    for i, k in enumerate(churn):  # each gets an excuse no batch ever asks for
-        ov.queued(k, float(i))
+    for k in churn:  # each gets an excuse no batch ever asks for
+        ov.queued(k, time.monotonic())
     for i in range(10_000):
         ov.lost(f"screens/gone{i}/centroid")
-        ov.queued(f"screens/gone{i}/centroid", 1e5 + i)
+        ov.queued(f"screens/gone{i}/centroid", time.monotonic())
     k = "screens/s1/centroid"
     ov.lost(k)
-    ov.queued(k, 5.0)
-    assert ov.excused([(k, b"", 4.0, "json"), (k, b"", 5.0, "json")]) == {1}
+    ov.queued(k, t := time.monotonic())
+    assert ov.excused([(k, b"", t - 0.1, "json"), (k, b"", t, "json")]) == {1}
+
+
+def test_a_block_that_comes_long_after_its_keys_last_loss_is_not_excused():
+    """The queue lost a block, then nothing came on that key for longer than stale_after_s: that silence is
+    the sensor's, so the block after it is no excused gap (while the daemon is backlogged, the sequencer's
+    judgement by the blocks' times is the only sensor_stale there is)."""
+    from monitor.live.overload import Overload
+
+    ov = Overload(ShedSettings(), evict_after_s=600.0, stale_after_s=0.3)
+    k = "screens/s1/centroid"
+    ov.lost(k)
+    soon = time.monotonic()
+    ov.queued(k, soon)
+    ov.lost(k)
+    time.sleep(0.4)
+    late = time.monotonic()
+    ov.queued(k, late)
+    assert ov.excused([(k, b"", soon, "json"), (k, b"", late, "json")]) == {0}

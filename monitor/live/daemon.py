@@ -77,7 +77,7 @@ class Monitor:
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
-        self.overload = Overload(self.opts.shed, self.opts.evict_after_s)
+        self.overload = Overload(self.opts.shed, self.opts.evict_after_s, self.cfg.alerts.stale_after_s)
         p = self.opts.prefix
         self._subs = [session.declare_subscriber(f"{p}/{self.screens}/{leaf}", self._on_sample) for leaf in LEAVES]
         self._queryable = session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q))

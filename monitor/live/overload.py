@@ -32,13 +32,13 @@ _KEYS_KEPT = 4 * MAX_SCREENS  # keys with a loss pending, and excused items, kep
 class Overload:
     """What the daemon sheds, and why (``settings`` None: nothing is ever shed)."""
 
-    def __init__(self, settings: ShedSettings | None, evict_after_s: float):
+    def __init__(self, settings: ShedSettings | None, evict_after_s: float, stale_after_s: float):
         self.shedder = Shedder(settings) if settings is not None else None
-        self.evict_after_s = evict_after_s
+        self.evict_after_s, self.stale_after_s = evict_after_s, stale_after_s
         self.arrived: dict[str, float] = {}  # screens shed: their last block's arrival (monotonic s)
         self.blocks_shed = 0
         self.alerted: set[str] = set()  # screens whose not_monitored alert is raised
-        self._pending: dict[str, None] = {}  # keys that lost a block since their last queued one (oldest first)
+        self._pending: dict[str, float] = {}  # keys that lost a block since their last queued one: when (oldest first)
         self._excused: dict[tuple[str, float], None] = {}  # (key, arrival) of the first queued after a loss
         self._offered = self._handled = self._dropped = 0
         self._busy_s, self._last, self._keep_shown = 0.0, time.monotonic(), 1.0
@@ -59,13 +59,15 @@ class Overload:
 
     def lost(self, key: str) -> None:
         """A block on ``key`` was dropped (the queue was full) or shed."""
-        _remember(self._pending, key)
+        self._pending.pop(key, None)  # to the end: the order is the last loss's
+        _remember(self._pending, key, time.monotonic())
 
     def queued(self, key: str, arrival: float) -> None:
         """A block on ``key`` that arrived at ``arrival`` is being queued (called before: the worker may take
-        it at once): the first after a loss is excused."""
-        if self._pending and self._pending.pop(key, 0) is None:
-            _remember(self._excused, (key, arrival))
+        it at once): the first after a loss is excused, unless it came ``stale_after_s`` after the loss (a
+        silence that long, after it, is the sensor's)."""
+        if self._pending and arrival - self._pending.pop(key, -float("inf")) < self.stale_after_s:
+            _remember(self._excused, (key, arrival), None)
 
     def excused(self, items: Sequence[tuple[str, bytes, float, str]]) -> set[int]:
         """Indexes of the queued ``items`` (key, payload, arrival, encoding) that are the first after a
@@ -150,14 +152,14 @@ class Overload:
         return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed}
 
 
-def _remember(d: dict[Any, None], k: Any) -> None:
+def _remember(d: dict[Any, Any], k: Any, v: Any) -> None:
     """Add ``k`` to ``d``, forgetting the oldest entry when it holds ``_KEYS_KEPT`` (ids that never came
     back, excuses never asked for: refusing the new ones instead would leave every later loss a false
     sensor_stale). Called from several Zenoh callback threads at once."""
     if len(d) >= _KEYS_KEPT:
         with contextlib.suppress(StopIteration, KeyError, RuntimeError):  # another thread took it first
             d.pop(next(iter(d)))
-    d[k] = None
+    d[k] = v
 
 
 def _screen(key: str) -> str | None:
