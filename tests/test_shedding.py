@@ -15,7 +15,7 @@ from monitor.live.shedding import Load, Shedder, ShedSettings, rank
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
-from monitor.records import CentroidBlock
+from monitor.records import Alert, CentroidBlock
 
 from .zenoh_helpers import Collector, live_monitor, wait_until
 
@@ -253,3 +253,23 @@ def test_a_block_that_comes_long_after_its_keys_last_loss_is_not_excused():
     late = time.monotonic()
     ov.queued(k, late)
     assert ov.excused([(k, b"", soon, "json"), (k, b"", late, "json")]) == {0}
+
+
+def test_an_excused_gap_of_a_screen_new_in_the_batch_is_excused_as_one_block_at_a_time():
+    """The daemon's ingest of a backlog: a screen's first blocks, then blocks the queue lost (6 s), then the
+    excused one, all in one batch: no sensor_stale, as when each payload is ingested on its own."""
+    from monitor.live.ingest import ingest
+    from monitor.pipeline.core import Pipeline
+
+    blocks = _blocks(8.0)
+    kept = blocks[:5] + blocks[65:70]
+    payloads = [(f"screens/{b.screen_id}/centroid", encode(b, "json"), "json") for b in kept]
+
+    def kinds(gots):
+        return [a.kind for g in gots for a in g.outputs if isinstance(a, Alert)]
+
+    one = Pipeline()
+    alone = kinds([g for i, p in enumerate(payloads) for g in ingest(one, "screens", [p], 5.0, {0} if i == 5 else ())])
+    batched = kinds(ingest(Pipeline(), "screens", payloads, 5.0, {5}))
+    assert "sensor_stale" not in alone
+    assert batched == alone

@@ -67,6 +67,7 @@ class Pipeline:
         self.model_baseline = Baseline(BaselineSource.MODEL, 2 * abs(self.model.harmonic()[5]))
         self._screens: dict[str, ScreenPipeline] = {}
         self._commission_on_sight: set[str] = set()  # recommissioned before they were seen
+        self._excused_unseen: dict[str, set[float]] = {}  # excuse_gap before the screen started (one batch)
         self.rejected: Counter[str] = Counter()  # refused blocks by reason, all screens
         self.evicted = 0  # screens forgotten by :meth:`evict`
 
@@ -121,6 +122,7 @@ class Pipeline:
             if len(self._screens) >= MAX_SCREENS:
                 raise InvalidBlock("too_many_screens", f"already {MAX_SCREENS} screens; {block.screen_id!r} refused")
             st = self._screens[block.screen_id] = self._new_screen(block.screen_id, block.fs)
+            st.sequencer.excused |= self._excused_unseen.pop(block.screen_id, set())  # its blocks before came in its batch
         return st
 
     def fused(self, screen_id: str) -> CentroidBlock | None:
@@ -159,10 +161,14 @@ class Pipeline:
 
     def excuse_gap(self, screen_id: str, t0: float) -> None:
         """The monitor itself lost blocks of this screen before its block at ``t0`` (a full queue, or
-        shed): the gap before that block restarts the analysis as any gap does, but is no ``sensor_stale``."""
+        shed): the gap before that block restarts the analysis as any gap does, but is no ``sensor_stale``.
+        Of a screen not started yet, kept for when its first block starts it (in the same ingest batch)."""
         st = self._screens.get(screen_id)
-        if st is not None and len(st.sequencer.excused) < 1000:
-            st.sequencer.excused.add(t0)
+        if st is None and len(self._excused_unseen) >= MAX_SCREENS:
+            self._excused_unseen.clear()  # screens refused, never started
+        excused = st.sequencer.excused if st is not None else self._excused_unseen.setdefault(screen_id, set())
+        if len(excused) < 1000:
+            excused.add(t0)
 
     def mark_stale(self, screen_id: str) -> list[Alert]:
         """The sensor has been silent for ``stale_after_s`` (the daemon's wall clock says so)."""
