@@ -273,3 +273,17 @@ def test_an_excused_gap_of_a_screen_new_in_the_batch_is_excused_as_one_block_at_
     batched = kinds(ingest(Pipeline(), "screens", payloads, 5.0, {5}))
     assert "sensor_stale" not in alone
     assert batched == alone
+
+
+def test_blocks_on_the_monitor_s_own_id_are_never_a_shed_screen():
+    """A sensor publishing on <prefix>/_monitor/centroid while the daemon sheds (its rank is under 0.2):
+    _monitor is never listed as a shed screen nor raises not_monitored (its blocks are refused as ever)."""
+    from monitor.live.overload import Overload
+
+    ov = Overload(ShedSettings(), evict_after_s=600.0, stale_after_s=5.0)
+    ov.shedder.keep = 0.01
+    assert rank("_monitor") >= 0.01
+    ov.admits("screens/_monitor/centroid")
+    alerts = ov.tick(time.monotonic(), 0.0, 0, [], {})
+    assert "_monitor" not in ov.arrived
+    assert not [a for a in alerts if a.kind == "not_monitored"], alerts

@@ -53,7 +53,7 @@ class Overload:
             return True
         self.blocks_shed += 1
         self.lost(key)
-        if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid):
+        if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid) and sid != MONITOR_ID:
             self.arrived[sid] = time.monotonic()
         return False
 
