@@ -78,6 +78,17 @@ def test_a_cut_after_a_long_calm_is_sized_by_the_overload_not_by_the_calm_before
     assert s.keep == fresh.keep
 
 
+
+def test_a_drop_now_and_then_under_a_steady_backlog_is_no_sustained_overload():
+    """A worker that keeps up with a second of backlog (never under low_s, so never "calm"), and drops a
+    few blocks once every 30 s (a burst from a reconnecting router): ten such drops over five minutes
+    are not ten seconds of overload, and shed nothing."""
+    s = Shedder()
+    for t in range(600):
+        s.update(Load(1.0, 1000, 1000, 0.9, 5 if t % 30 == 0 else 0, 1.0))
+    assert s.keep == 1.0
+
+
 def test_a_screen_with_an_active_spring_fault_is_never_shed():
     s = Shedder()
     s.keep = 0.05

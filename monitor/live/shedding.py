@@ -12,7 +12,8 @@ there those with an active spring fault) are always kept.
 Once a second :meth:`Shedder.update` looks at the worker's figures (:class:`Load`). A second is
 overloaded when blocks were dropped on a full queue, or the oldest queued block is older than
 ``high_s`` and not getting younger (the worker is not catching up); calm when the queue is younger
-than ``low_s`` and nothing was dropped. After ``sustain`` overloaded seconds without a calm one,
+than ``low_s`` and nothing was dropped. After ``sustain`` overloaded seconds without a calm one (nor
+``sustain`` seconds in a row that are not overloaded),
 ``keep`` is cut to what the worker was measured to manage: ``margin`` × the blocks
 it handles per busy second ÷ the blocks offered per second (or the kept screens' own pace, if more
 came than got through), and at least by ``1 - min_cut``. A burst
@@ -95,6 +96,7 @@ class Shedder:
         self.capacity = self.offered = 0.0  # blocks/s the worker handled per busy second, and were offered, at the last change
         self._ranks: dict[str, float] = {}
         self._overloaded = 0  # overloaded ticks in a row
+        self._quiet = 0  # ticks since the last overloaded one
         self._calm_s = 0.0
         self._backlog_s = 0.0  # at the last tick
         self._seen = Load(0.0, 0, 0, 0.0, 0, 0.0)  # summed over this run of overloaded (or calm) ticks
@@ -122,13 +124,15 @@ class Shedder:
                               self._seen.dropped + load.dropped, load.backlog_s, load.nominal)
         self._backlog_s = load.backlog_s
         if over:
-            self._overloaded, self._calm_s = self._overloaded + 1, 0.0
+            self._overloaded, self._calm_s, self._quiet = self._overloaded + 1, 0.0, 0
             if self._overloaded >= s.sustain:
                 self.keep = max(s.min_keep, min(self.keep * (1 - s.min_cut), self._affordable(w)))
         elif calm:  # calm: only this ends an overload (drops every other second are one)
             self._overloaded, self._calm_s = 0, self._calm_s + load.dt
         else:
-            self._calm_s = 0.0
+            self._calm_s, self._quiet = 0.0, self._quiet + 1
+            if self._quiet >= s.sustain:  # as long with no overloaded tick as a cut takes: that one is over
+                self._overloaded = 0
         if not self._overloaded:
             if self._calm_s >= s.calm_s and self.keep < 1.0:
                 target = self._affordable(w)
