@@ -22,7 +22,6 @@ from .argtypes import MAX_MB, number, record_raw_expr
 
 if TYPE_CHECKING:
     from ..live.options import DaemonOptions
-    from ..live.shedding import ShedSettings
 
 __all__ = ["daemon_options", "add_raw_options", "check_workers", "worker_main"]
 
