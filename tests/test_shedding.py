@@ -298,3 +298,20 @@ def test_blocks_on_the_monitor_s_own_id_are_never_a_shed_screen():
     alerts = ov.tick(time.monotonic(), 0.0, 0, [], {})
     assert "_monitor" not in ov.arrived
     assert not [a for a in alerts if a.kind == "not_monitored"], alerts
+
+
+def test_the_excuses_of_blocks_the_full_queue_refused_never_push_out_those_of_queued_blocks():
+    """A queue full for a while: every block of a busy key is told queued, then refused; the excuse of a
+    block of another key that did get in, still waiting in the queue, is there when the worker asks."""
+    from monitor.live.overload import Overload
+
+    ov = Overload(ShedSettings(), evict_after_s=600.0, stale_after_s=5.0)
+    waiting = "screens/s1/centroid"
+    ov.lost(waiting)
+    ov.queued(waiting, t := time.monotonic())
+    busy = "screens/s2/centroid"
+    ov.lost(busy)
+    for _ in range(20_000):
+        ov.queued(busy, arrival := time.monotonic())
+        ov.lost(busy, arrival)  # queue.Full
+    assert ov.excused([(waiting, b"", t, "json")]) == {0}

@@ -104,7 +104,7 @@ class Monitor:
                 self._queue.put_nowait(item)
         except queue.Full:
             self.counters.dropped_queue_full += 1
-            self.overload.lost(k)
+            self.overload.lost(k, item[2])
         except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead
             self.counters.callback_errors += 1
 

@@ -57,8 +57,11 @@ class Overload:
             self.arrived[sid] = time.monotonic()
         return False
 
-    def lost(self, key: str) -> None:
-        """A block on ``key`` was dropped (the queue was full) or shed."""
+    def lost(self, key: str, arrival: float | None = None) -> None:
+        """A block on ``key`` was dropped (the queue was full: ``arrival``, the one :meth:`queued` was told
+        of) or shed."""
+        if arrival is not None:
+            self._excused.pop((key, arrival), None)  # it never reached the queue: its excuse goes to the next
         self._pending.pop(key, None)  # to the end: the order is the last loss's
         _remember(self._pending, key, time.monotonic())
 
