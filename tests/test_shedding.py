@@ -63,6 +63,32 @@ def test_a_burst_the_worker_works_off_sheds_nothing():
     assert s.keep == 1.0 and all(keep == 1.0 for keep, _ in got)
 
 
+
+def test_a_cut_after_a_long_calm_is_sized_by_the_overload_not_by_the_calm_before():
+    """An hour of a light load, then 3,000 blocks/s into a worker of 1,000: the first cut sheds what the
+    overload needs at once (0.8 x 1,000 / 3,000), as it does for a daemon just started."""
+    s, fresh = Shedder(), Shedder()
+    for _ in range(3600):
+        s.update(Load(1.0, 100, 100, 0.1, 0, 0.0))
+    heavy = Load(1.0, 3000, 1000, 1.0, 2000, 6.0)
+    for _ in range(s.settings.sustain):
+        s.update(heavy)
+        fresh.update(heavy)
+    assert fresh.keep < 0.3
+    assert s.keep == fresh.keep
+
+
+
+def test_a_drop_now_and_then_under_a_steady_backlog_is_no_sustained_overload():
+    """A worker that keeps up with a second of backlog (never under low_s, so never "calm"), and drops a
+    few blocks once every 30 s (a burst from a reconnecting router): ten such drops over five minutes
+    are not ten seconds of overload, and shed nothing."""
+    s = Shedder()
+    for t in range(600):
+        s.update(Load(1.0, 1000, 1000, 0.9, 5 if t % 30 == 0 else 0, 1.0))
+    assert s.keep == 1.0
+
+
 def test_a_screen_with_an_active_spring_fault_is_never_shed():
     s = Shedder()
     s.keep = 0.05
@@ -142,3 +168,60 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         assert c.wait(lambda c: any(a["kind"] == "overload" and not a["active"] for a in c.alerts), 10)
         cleared = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and not a["active"]}
         assert cleared == raised
+
+
+
+def test_the_overload_alarm_clears_though_no_screen_was_shed():
+    """A cut that sheds none of the known screens (all rank under the new keep) still raises overload on
+    _monitor; when every screen is taken back, that alarm is cleared."""
+    from monitor.live.overload import Overload
+
+    ov = Overload(ShedSettings(sustain=1, calm_s=1.0), evict_after_s=600.0, stale_after_s=5.0)
+    assert rank("a") < 0.5  # kept at any cut this test makes
+    for _ in range(100):
+        ov.admits("screens/a/centroid")
+    ov.worked(100, 1.0, {"a": 10.0})  # 100 blocks/s offered, 100 handled per busy s, some dropped
+    now = time.monotonic() + 1.0
+    alerts = ov.tick(now, 6.0, 5, ["a"], {})
+    assert 0.5 < ov.shedder.keep < 1.0 and not ov.alerted
+    assert [(a.kind, a.active) for a in alerts] == [("overload", True)]
+    for i in range(1, 6):  # calm, nothing offered: every screen again
+        alerts += ov.tick(now + i, 0.0, 5, ["a"], {})
+    assert ov.shedder.keep == 1.0
+    assert [(a.kind, a.active) for a in alerts if a.screen_id == "_monitor"] == [("overload", True), ("overload", False)]
+
+
+
+def test_a_screen_taken_back_while_its_blocks_come_raises_no_sensor_stale(tmp_path):
+    """Over real Zenoh: the worker held up while a burst of one screen's blocks fills the queue, so the
+    controller cuts and sheds the screen; its blocks keep coming at their own pace for longer than
+    stale_after_s, and the controller takes it back (calm, nothing offered): no sensor_stale at all."""
+    from monitor.diagnosis.alerts import AlertSettings
+    from monitor.pipeline.config import MonitorConfig
+
+    blocks = _blocks(14.0)
+    sid = blocks[0].screen_id
+    assert rank(sid) > 0.5
+    cfg = MonitorConfig(alerts=AlertSettings(stale_after_s=2.0))
+    settings = ShedSettings(sustain=1, calm_s=4.0, min_cut=0.5)  # one drop tick sheds it
+    with live_monitor(tmp_path / "rec", config=cfg, shed=settings, max_queue_bytes=400_000) as (mon, s):
+        c = Collector(s)
+
+        def put(b):
+            s.put(f"screens/{sid}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
+
+        for b in blocks[:10]:
+            put(b)
+        assert mon.wait_idle(30)
+        with mon._lock:  # the worker stops at its next payload; the queue fills behind it
+            for b in blocks[10:70]:
+                put(b)
+            assert wait_until(lambda: mon._queue.unfinished_tasks + mon.counters.dropped_queue_full >= 60, 20)
+        for b in blocks[70:]:
+            put(b)
+            time.sleep(b.n / b.fs)
+        assert mon.wait_idle(30)
+        assert mon.counters.dropped_queue_full > 0 and mon.overload.blocks_shed >= 20
+        assert mon.overload.shedder.keep == 1.0 and not mon.overload.is_shed(sid)
+        assert c.wait(lambda c: any(a["kind"] == "not_monitored" and not a["active"] for a in c.alerts), 5)
+        assert not [a for a in c.alerts if a["kind"] == "sensor_stale"], c.alerts

@@ -77,7 +77,7 @@ class Monitor:
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
-        self.overload = Overload(self.opts.shed, self.opts.evict_after_s)
+        self.overload = Overload(self.opts.shed, self.opts.evict_after_s, self.cfg.alerts.stale_after_s)
         p = self.opts.prefix
         self._subs = [session.declare_subscriber(f"{p}/{self.screens}/{leaf}", self._on_sample) for leaf in LEAVES]
         self._queryable = session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q))
@@ -100,11 +100,11 @@ class Monitor:
         try:
             k = str(sample.key_expr)
             if self.owns(k) and self.overload.admits(k):  # else another worker's screen (--workers N), or shed
-                self._queue.put_nowait(item := item_of(sample, k))
-                self.overload.queued(k, item[2])
+                self.overload.queued(k, (item := item_of(sample, k))[2])  # first: the worker may take it at once
+                self._queue.put_nowait(item)
         except queue.Full:
             self.counters.dropped_queue_full += 1
-            self.overload.lost(k)
+            self.overload.lost(k, item[2])
         except Exception:  # noqa: BLE001 - zenoh would swallow it; count it instead
             self.counters.callback_errors += 1
 
@@ -202,7 +202,7 @@ class Monitor:
     def _tick(self, now: float) -> None:
         stale_after, backlog = self.cfg.alerts.stale_after_s, self._queue.backlog_s()
         backlogged = backlog > stale_after / 2  # then arrival times say nothing
-        self._emit(self.overload.tick(now, backlog, self.counters.dropped_queue_full, self.pipeline.screen_ids))
+        self._emit(self.overload.tick(now, backlog, self.counters.dropped_queue_full, self.pipeline.screen_ids, self._last_arrival))
         for sid, last in list(self._last_arrival.items()):
             if self.overload.is_shed(sid):
                 continue  # its blocks come, turned away: neither stale nor forgotten

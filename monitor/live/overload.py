@@ -13,6 +13,7 @@ sensor's silence. Alert times are the wall clock's, as the monitor's other own a
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Collection, Mapping, Sequence
 from typing import Any
@@ -31,14 +32,14 @@ _KEYS_KEPT = 4 * MAX_SCREENS  # keys with a loss pending, and excused items, kep
 class Overload:
     """What the daemon sheds, and why (``settings`` None: nothing is ever shed)."""
 
-    def __init__(self, settings: ShedSettings | None, evict_after_s: float):
+    def __init__(self, settings: ShedSettings | None, evict_after_s: float, stale_after_s: float):
         self.shedder = Shedder(settings) if settings is not None else None
-        self.evict_after_s = evict_after_s
+        self.evict_after_s, self.stale_after_s = evict_after_s, stale_after_s
         self.arrived: dict[str, float] = {}  # screens shed: their last block's arrival (monotonic s)
         self.blocks_shed = 0
         self.alerted: set[str] = set()  # screens whose not_monitored alert is raised
-        self._pending: set[str] = set()  # keys that lost a block since their last queued one
-        self._excused: set[tuple[str, float]] = set()  # (key, arrival) of the first queued after a loss
+        self._pending: dict[str, float] = {}  # keys that lost a block since their last queued one: when (oldest first)
+        self._excused: dict[tuple[str, float], None] = {}  # (key, arrival) of the first queued after a loss
         self._offered = self._handled = self._dropped = 0
         self._busy_s, self._last, self._keep_shown = 0.0, time.monotonic(), 1.0
         self._pace: dict[str, float] = {}  # screen: blocks per second at its own pace
@@ -52,21 +53,24 @@ class Overload:
             return True
         self.blocks_shed += 1
         self.lost(key)
-        if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid):
+        if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid) and sid != MONITOR_ID:
             self.arrived[sid] = time.monotonic()
         return False
 
-    def lost(self, key: str) -> None:
-        """A block on ``key`` was dropped (the queue was full) or shed."""
-        if len(self._pending) < _KEYS_KEPT:
-            self._pending.add(key)
+    def lost(self, key: str, arrival: float | None = None) -> None:
+        """A block on ``key`` was dropped (the queue was full: ``arrival``, the one :meth:`queued` was told
+        of) or shed."""
+        if arrival is not None:
+            self._excused.pop((key, arrival), None)  # it never reached the queue: its excuse goes to the next
+        self._pending.pop(key, None)  # to the end: the order is the last loss's
+        _remember(self._pending, key, time.monotonic())
 
     def queued(self, key: str, arrival: float) -> None:
-        """A block on ``key`` that arrived at ``arrival`` was queued: the first after a loss is excused."""
-        if self._pending and key in self._pending:
-            self._pending.discard(key)
-            if len(self._excused) < _KEYS_KEPT:
-                self._excused.add((key, arrival))
+        """A block on ``key`` that arrived at ``arrival`` is being queued (called before: the worker may take
+        it at once): the first after a loss is excused, unless it came ``stale_after_s`` after the loss (a
+        silence that long, after it, is the sensor's)."""
+        if self._pending and arrival - self._pending.pop(key, -float("inf")) < self.stale_after_s:
+            _remember(self._excused, (key, arrival), None)
 
     def excused(self, items: Sequence[tuple[str, bytes, float, str]]) -> set[int]:
         """Indexes of the queued ``items`` (key, payload, arrival, encoding) that are the first after a
@@ -75,7 +79,7 @@ class Overload:
             return set()
         out = {i for i, (k, _, arrival, _) in enumerate(items) if (k, arrival) in self._excused}
         for i in out:
-            self._excused.discard(items[i][:1] + items[i][2:3])
+            self._excused.pop((items[i][0], items[i][2]), None)
         return out
 
     def noted(self, outputs: Sequence[Output]) -> None:
@@ -97,9 +101,12 @@ class Overload:
     def is_shed(self, screen_id: str) -> bool:
         return self.shedder is not None and not self.shedder.keeps(screen_id)
 
-    def tick(self, now: float, backlog_s: float, dropped: int, known: Collection[str]) -> list[Alert]:
+    def tick(self, now: float, backlog_s: float, dropped: int, known: Collection[str],
+             last_arrival: dict[str, float]) -> list[Alert]:
         """Once a second, in the worker: update the shedder from the figures since the last tick
-        (``dropped``: the queue's drops so far; ``known``: the pipeline's screens); the alerts that change."""
+        (``dropped``: the queue's drops so far; ``known``: the pipeline's screens); the alerts that change.
+        A screen taken back gets its last shed block's arrival in ``last_arrival`` (the daemon's, by which
+        it judges silence), if it is there: its blocks came all along."""
         dt, self._last = now - self._last, now
         if self.shedder is None:
             return []
@@ -109,12 +116,16 @@ class Overload:
         self._offered = self._handled = 0
         self._busy_s, self._dropped = 0.0, dropped
         for sid, t in list(self.arrived.items()):
-            if now - t >= self.evict_after_s or not self.is_shed(sid):
+            if now - t >= self.evict_after_s:
                 self.arrived.pop(sid, None)
+            elif not self.is_shed(sid):
+                self.arrived.pop(sid, None)
+                if sid in last_arrival:
+                    last_arrival[sid] = max(last_arrival[sid], t)
         for sid in [sid for sid in self._pace if sid not in known and sid not in self.arrived]:
             del self._pace[sid]  # forgotten
-        if self.shedder.keep >= 1.0 and not self.alerted:
-            return []
+        if self.shedder.keep >= 1.0 and not self.alerted and self._keep_shown >= 1.0:
+            return []  # nothing raised, nothing to clear
         return self._alerts(known)
 
     def _alerts(self, known: Collection[str]) -> list[Alert]:
@@ -142,6 +153,16 @@ class Overload:
         if self.shedder is None:
             return None
         return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed}
+
+
+def _remember(d: dict[Any, Any], k: Any, v: Any) -> None:
+    """Add ``k`` to ``d``, forgetting the oldest entry when it holds ``_KEYS_KEPT`` (ids that never came
+    back, excuses never asked for: refusing the new ones instead would leave every later loss a false
+    sensor_stale). Called from several Zenoh callback threads at once."""
+    if len(d) >= _KEYS_KEPT:
+        with contextlib.suppress(StopIteration, KeyError, RuntimeError):  # another thread took it first
+            d.pop(next(iter(d)))
+    d[k] = v
 
 
 def _screen(key: str) -> str | None:
