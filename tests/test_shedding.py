@@ -109,16 +109,22 @@ def test_blocks_the_daemon_drops_on_a_full_queue_are_a_gap_but_never_sensor_stal
     blocks = _blocks(16.0)
     with live_monitor(tmp_path / "rec", max_queue_bytes=400_000) as (mon, s):
         c = Collector(s)
-        for b in blocks[:20]:
+        arrived = lambda: mon.counters.received + mon.counters.dropped_queue_full + mon._queue.qsize()  # noqa: E731
+
+        def put(b: CentroidBlock) -> None:
             s.put(f"screens/{b.screen_id}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
-        assert mon.wait_idle(30)
+
+        for i, b in enumerate(blocks[:20]):  # one at a time: all taken
+            put(b)
+            assert wait_until(lambda: arrived() > i and mon.wait_idle(1), 20)
         with mon._lock:  # the worker stops at its next payload; the queue fills behind it
             for b in blocks[20:120]:
-                s.put(f"screens/{b.screen_id}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
+                put(b)
             assert wait_until(lambda: mon._queue.unfinished_tasks + mon.counters.dropped_queue_full >= 100, 20)
-        for b in blocks[120:]:
-            s.put(f"screens/{b.screen_id}/centroid", encode(b, "json"), congestion_control=zenoh.CongestionControl.BLOCK)
         assert mon.wait_idle(30)
+        for i, b in enumerate(blocks[120:], 120):  # one at a time again, after the backlog: all taken
+            put(b)
+            assert wait_until(lambda: arrived() > i and mon.wait_idle(1), 20)
         snap = mon.pipeline.snapshot(blocks[0].screen_id)
         assert mon.counters.dropped_queue_full >= 60 and snap.gaps >= 1
         time.sleep(0.5)
