@@ -22,6 +22,7 @@ from ..constants import AlertKind, Level, valid_screen_id
 from ..pipeline.core import MAX_SCREENS
 from ..records import Alert, Output
 from .shedding import Load, Shedder, ShedSettings
+from .subset import key_screen
 from .supervise import MONITOR_ID
 
 __all__ = ["Overload", "shed_status"]
@@ -47,7 +48,7 @@ class Overload:
     def admits(self, key: str) -> bool:
         """Whether a block on ``key`` (``<prefix>/<id>/<leaf>``) goes to the queue; the subscriber callback's."""
         sh = self.shedder
-        sid = _screen(key) if sh is not None and sh.keep < 1.0 else None
+        sid = key_screen(key) if sh is not None and sh.keep < 1.0 else None
         if sid is None or sh is None or sh.keeps(sid):
             self._offered += 1
             return True
@@ -126,12 +127,11 @@ class Overload:
             del self._pace[sid]  # forgotten
         if self.shedder.keep >= 1.0 and not self.alerted and self._keep_shown >= 1.0:
             return []  # nothing raised, nothing to clear
-        return self._alerts(known)
+        return self._alerts(self.shedder, known)
 
-    def _alerts(self, known: Collection[str]) -> list[Alert]:
+    def _alerts(self, sh: Shedder, known: Collection[str]) -> list[Alert]:
         shed = {sid for sid in known if self.is_shed(sid)} | set(self.arrived)
-        sh = self.shedder
-        wall, keep = time.time(), sh.keep if sh else 1.0
+        wall, keep = time.time(), sh.keep
         out = [Alert(sid, wall, AlertKind.NOT_MONITORED, Level.WARNING, True, None, None, None,
                      f"not analysed: the monitor is overloaded and analyses {keep:.0%} of its screens; this "
                      "screen's blocks are turned away until it can take them again") for sid in sorted(shed - self.alerted)]
@@ -143,7 +143,7 @@ class Overload:
             n = len(set(known) | shed)
             out.append(Alert(MONITOR_ID, wall, AlertKind.OVERLOAD, Level.ALARM, keep < 1.0, None, None, None,
                              f"overloaded: {len(shed)} of {n} screens not analysed (keeping {keep:.0%}: the "
-                             f"worker handled {sh.capacity if sh else 0:.0f} blocks per busy s, {sh.offered if sh else 0:.0f}/s "
+                             f"worker handled {sh.capacity:.0f} blocks per busy s, {sh.offered:.0f}/s "
                              f"came); {self.blocks_shed} blocks shed so far" if keep < 1.0 else
                              f"no longer overloaded: every screen analysed again ({self.blocks_shed} blocks shed)"))
         return out
@@ -163,11 +163,6 @@ def _remember(d: dict[Any, Any], k: Any, v: Any) -> None:
         with contextlib.suppress(StopIteration, KeyError, RuntimeError):  # another thread took it first
             d.pop(next(iter(d)))
     d[k] = v
-
-
-def _screen(key: str) -> str | None:
-    parts = key.rsplit("/", 2)
-    return parts[1] if len(parts) == 3 else None
 
 
 def shed_status(screen_id: str) -> dict[str, Any]:

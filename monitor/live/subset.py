@@ -39,7 +39,7 @@ from ..constants import worker_of
 from ..errors import ConfigError
 
 __all__ = ["canonical_screens", "continuous_screens", "group_of", "screen_matcher", "worker_of", "worker_tag",
-           "WorkerShare", "ALL_SCREENS", "NO_SCREENS"]
+           "WorkerShare", "key_screen", "ALL_SCREENS", "NO_SCREENS"]
 
 ALL_SCREENS = "*"  # every screen: the daemon's default share
 NO_SCREENS = "none"  # --record-raw none: no screen's raw blocks continuously, only around alerts
@@ -102,7 +102,7 @@ class WorkerShare:
             return True  # a lone daemon: every key, nothing to remember
         mine = self._owned.get(key)
         if mine is None:
-            mine = worker_of(key.rsplit("/", 2)[-2], self.n) == self.k
+            mine = worker_of(key_screen(key) or "", self.n) == self.k
             if len(self._owned) >= self.CACHE:
                 self._owned.clear()
             self._owned[key] = mine
@@ -110,3 +110,14 @@ class WorkerShare:
 
     def __str__(self) -> str:
         return f"{self.k + 1}/{self.n}"
+
+
+def key_screen(key: str) -> str | None:
+    """The screen id of a block's key ``<prefix>/<id>/<leaf>``, unchecked (the Zenoh callback's; ingest
+    checks it), or None for a key of fewer than three chunks.
+
+    >>> key_screen("screens/north-1/centroid"), key_screen("centroid")
+    ('north-1', None)
+    """
+    parts = key.rsplit("/", 2)
+    return parts[1] if len(parts) == 3 else None
