@@ -13,13 +13,12 @@ each member *is* its string, so it compares equal to, formats as, serialises
 
 from __future__ import annotations
 
-import hashlib
 import re
 from enum import StrEnum
 from typing import TypeGuard
 
 __all__ = ["CHANNELS", "GROUPS", "SIDE", "LEVELS", "SCREEN_ID", "State", "Level", "AlertKind", "Side",
-           "BaselineSource", "valid_screen_id", "worker_of", "MAX_POSITION_M", "SENSITIVITY_RANGE"]
+           "BaselineSource", "valid_screen_id", "MAX_POSITION_M", "SENSITIVITY_RANGE"]
 
 CHANNELS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")  # q: m, m, m, rad, rad, rad
 GROUPS = ("A", "B", "C", "D")  # spring groups: A, B at the feed end; C, D at the discharge end
@@ -79,10 +78,3 @@ def valid_screen_id(value: object) -> TypeGuard[str]:
     return isinstance(value, str) and SCREEN_ID.fullmatch(value) is not None
 
 
-def worker_of(screen_id: str, workers: int) -> int:
-    """Which of ``workers`` processes (0-based) serves ``screen_id`` (``run --workers``, and replay's jobs
-    for screens its plan does not know): a BLAKE2 hash of the id, modulo, the same on every machine and
-    run, and well mixed (ids that differ in one character spread over the workers too)."""
-    if workers <= 1:
-        return 0
-    return int.from_bytes(hashlib.blake2b(screen_id.encode(), digest_size=8).digest(), "little") % workers

@@ -133,12 +133,14 @@ def test_blocks_the_daemon_drops_on_a_full_queue_are_a_gap_but_never_sensor_stal
 
 def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_whole(tmp_path):
     """Over real Zenoh: 60 screens at 20x real time, several times what the worker can analyse. The daemon
-    sheds screens (their status says so, each raises not_monitored, the monitor raises overload); the kept
-    screens get their features on every hop of the run's last part, the shed ones none; no sensor_stale
-    while the blocks come; when the load ends every screen is taken back and the alerts clear."""
+    sheds screens (their status says so, each raises not_monitored, the monitor raises overload), never
+    those of --never-shed; the kept screens get their features on every hop of the run's last part, the
+    shed ones none; no sensor_stale while the blocks come; when the load ends every screen is taken back
+    and the alerts clear."""
     seconds, speed, n = 300.0, 20.0, 60
     settings = ShedSettings(sustain=2, calm_s=600.0)  # no screen taken back while the load lasts
-    with live_monitor(tmp_path / "rec", shed=settings) as (mon, s):
+    never = {f"load0005{i}" for i in range(10)}
+    with live_monitor(tmp_path / "rec", shed=settings, never_shed="load0005$*") as (mon, s):
         c = Collector(s)
         pub = subprocess.Popen([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
                                 str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
@@ -152,7 +154,8 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         keep = seen[0]["monitor"]["shedding"]["keep"]
         assert shed and len(shed) < n and keep < 1.0
         by_rank = {f"load{i:05d}" for i in range(n) if rank(f"load{i:05d}") >= keep}
-        assert shed <= by_rank and by_rank - shed <= {"load00000"}  # the faulty one, if already alerted
+        assert len(never & by_rank) >= 3 and seen[0]["monitor"]["shedding"]["never_shed"] == "load0005$*"
+        assert shed <= by_rank - never and by_rank - never - shed <= {"load00000"}  # the faulty one, if alerted
         raised = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and a["active"]}
         assert shed <= raised
         assert any(a["screen_id"] == "_monitor" and a["kind"] == "overload" and a["active"] for a in c.alerts)
@@ -166,7 +169,7 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
             if f["time"] > late:
                 per[f["screen_id"]] = per.get(f["screen_id"], 0) + 1
         kept = {f"load{i:05d}" for i in range(n)} - raised
-        assert kept and all(per.get(sid, 0) >= due - 1 for sid in kept), (due, {k: per.get(k, 0) for k in kept})
+        assert never <= kept and all(per.get(sid, 0) >= due - 1 for sid in kept), (due, {k: per.get(k, 0) for k in kept})
         last = {f["screen_id"]: f["time"] for f in c.features}
         assert all(last.get(sid, 0.0) < max(times) - 20.0 for sid in shed)  # they stopped when shed
         mon.overload.shedder.settings = replace(settings, calm_s=2.0)  # the load is gone: take them back soon

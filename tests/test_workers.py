@@ -22,7 +22,7 @@ import zenoh
 from monitor.io.reader import RecordingReader
 from monitor.io.replay import replay
 from monitor.live.publisher import stream
-from monitor.live.subset import worker_of
+from monitor.live.subset import canonical_screens, screen_matcher, share_chunks, share_of
 from monitor.live.transport import SOCKET_FOLDER_PREFIX, free_port, loopback, zenoh_config
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
@@ -70,7 +70,7 @@ def _fleet(ids: list[str], t0: float, seconds: float = 20) -> list[Scenario]:
 
 def test_two_workers_split_the_fleet_answer_once_each_and_record_what_replay_reproduces(tmp_path):
     ids = [f"w-{i:02d}" for i in range(8)]
-    assert {worker_of(sid, 2) for sid in ids} == {0, 1}  # both workers have screens
+    assert {share_of(sid, 2) for sid in ids} == {0, 1}  # both workers have screens
     d, endpoint = _workers(tmp_path)
     with zenoh.open(zenoh_config(connect=[endpoint])) as s:
         got = Collector(s)
@@ -83,7 +83,7 @@ def test_two_workers_split_the_fleet_answer_once_each_and_record_what_replay_rep
     assert d.stop() == 0, "".join(d.lines)
     # one status reply a screen, from the worker that serves it; one commissioning answer
     assert sorted(r["screen_id"] for r in replies) == ids
-    assert all(r["monitor"]["worker"] == f"{worker_of(r['screen_id'], 2) + 1}/2" for r in replies)
+    assert all(r["monitor"]["worker"] == f"{share_of(r['screen_id'], 2) + 1}/2" for r in replies)
     assert len(commission) == 1 and commission[0].ok is not None
     # every hop's features once; the faulty screen alerted at its group, no other spring alert
     per_hop = Counter((f["screen_id"], f["time"]) for f in got.features)
@@ -99,6 +99,21 @@ def test_two_workers_split_the_fleet_answer_once_each_and_record_what_replay_rep
     again = replay(files)
     live = sorted((f["screen_id"], f["time"], f["health"]) for f in got.features)
     assert sorted((f.screen_id, f.time, f.health) for f in again.features) == live
+
+
+@pytest.mark.parametrize("screens", ["*", "**", "north-$*", "$*-1$*", "north-7"])
+@pytest.mark.parametrize("n", [2, 3, 7])
+def test_each_screen_is_in_exactly_one_workers_subscriptions_by_zenohs_own_matching(screens, n):
+    ids = [f"north-{i}" for i in range(120)] + ["south-1", "a", "Z_", "x-", "north-_", "north-", "north", "-1", "x-1"]
+    chunks = [share_chunks(canonical_screens(screens), (k, n)) for k in range(n)]
+    matches = screen_matcher(canonical_screens(screens))
+    for sid in ids:
+        key = zenoh.KeyExpr(f"screens/{sid}/centroid")
+        takers = [k for k in range(n) if any(zenoh.KeyExpr(f"screens/{c}/centroid").intersects(key) for c in chunks[k])]
+        assert takers == ([share_of(sid, n)] if matches(sid) else []), (sid, chunks)
+    if screens in ("*", "north-$*"):  # numbered ids spread evenly
+        per = Counter(share_of(f"north-{i}", n) for i in range(120))
+        assert max(per.values()) - min(per.values()) <= 120 // 10
 
 
 def test_a_killed_worker_is_started_again_and_serves_its_screens(tmp_path):
@@ -210,7 +225,7 @@ def test_the_views_of_a_workers_daemon_show_every_workers_screens(tmp_path):
     from .test_foxglove import _listen
 
     ids = ["v-00", "v-01", "v-02", "v-03"]  # the faulty v-00 and the others: both workers have some
-    assert {worker_of(sid, 2) for sid in ids} == {0, 1}
+    assert {share_of(sid, 2) for sid in ids} == {0, 1}
     http, fox, opc = free_port(), free_port(), free_port()
     endpoint = loopback(free_port())
     d = Proc("run", "--listen", endpoint, "--record-dir", str(tmp_path), "--summary-every", "3600", "--workers", "2",

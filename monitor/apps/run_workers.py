@@ -41,7 +41,8 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
                          summary_every_s=args.summary_every, evict_after_s=args.evict_after,
                          max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
                          failover=args.failover, record_raw=args.record_raw, ring_s=args.ring_s,
-                         ring_bytes=int(args.ring_mb * (1 << 20)), shed=None if args.no_shed else ShedSettings())
+                         ring_bytes=int(args.ring_mb * (1 << 20)), shed=None if args.no_shed else ShedSettings(),
+                         never_shed=args.never_shed)
 
 
 def add_intake_options(p: argparse.ArgumentParser) -> None:
@@ -51,6 +52,9 @@ def add_intake_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-shed", action="store_true",
                    help="under sustained overload, drop blocks of every screen alike rather than turn a stable "
                         "subset of screens away (the default: the rest are analysed whole)")
+    p.add_argument("--never-shed", default="none", type=record_raw_expr, metavar="KEYEXPR",
+                   help="screens never turned away under overload (as --screens; default none): those the plant "
+                        "cannot be without; the others are shed first")
 
 
 def add_raw_options(p: argparse.ArgumentParser) -> None:

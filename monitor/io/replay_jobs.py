@@ -3,7 +3,7 @@
 Screens are independent, so a replay splits by screen: a plan (:func:`plan`) gives each screen
 to one of N jobs, balancing the blocks each job analyses (from the files' MCAP summaries; a
 screen they do not count, as in a file cut short, goes by
-:func:`~monitor.constants.worker_of`). Each job is a forked process that reads every file, skips
+:func:`worker_of`). Each job is a forked process that reads every file, skips
 the other jobs' messages before decoding them and replays its own screens
 (:func:`~monitor.io.replay.replay_share`); the results come back and are merged: the pipelines'
 screens and refusal counts, the files' block counts, and the outputs in the recording's order,
@@ -15,6 +15,7 @@ process, which refuses the same ones.
 
 from __future__ import annotations
 
+import hashlib
 import multiprocessing as mp
 import queue
 from collections.abc import Sequence
@@ -24,14 +25,21 @@ from typing import Any
 
 from mcap.reader import make_reader
 
-from ..constants import worker_of
 from ..errors import RecordingError
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import MAX_SCREENS
 from ..pipeline.stage import BaselineStore
 from .replay import BLOCK_SCHEMAS, Progress, ReplayResult, collect, replay, replay_share
 
-__all__ = ["replay_jobs", "plan", "Share"]
+__all__ = ["replay_jobs", "plan", "Share", "worker_of"]
+
+
+def worker_of(screen_id: str, workers: int) -> int:
+    """Which of ``workers`` jobs (0-based) replays ``screen_id``, a screen the plan does not know: a BLAKE2
+    hash of the id, modulo, the same on every machine and run, and well mixed."""
+    if workers <= 1:
+        return 0
+    return int.from_bytes(hashlib.blake2b(screen_id.encode(), digest_size=8).digest(), "little") % workers
 
 
 def _counts(path: Path) -> dict[str, int]:

@@ -18,6 +18,7 @@ import zenoh
 from ..io.contract import key, screen_of_key
 from ..pipeline.text import format_summary, unknown_reason
 from .overload import shed_status
+from .subset import share_of
 from .supervise import counters_reply, data_age
 
 if TYPE_CHECKING:
@@ -49,7 +50,7 @@ def answer_commission(mon: Monitor, query: zenoh.Query) -> None:
     """``<prefix>/<id>/commission``: restart that screen's commissioning (an operator's act)."""
     try:
         sid = screen_of_key(mon.opts.prefix, str(query.key_expr), "commission")
-        if sid is not None and not mon.owns(str(query.key_expr)):
+        if sid is not None and share_of(sid, mon.opts.worker[1]) != mon.opts.worker[0]:
             return  # another worker process's screen: it answers
         if sid is None:
             if mon.active and mon.opts.worker[0] == 0:  # one error reply, whatever the workers
@@ -76,8 +77,9 @@ def status_replies(mon: Monitor, screen_ids: Sequence[str] | None) -> list[dict[
         shed = mon.overload.arrived
         asked = [*mon.pipeline.screen_ids, *(i for i in list(shed) if i not in mon.pipeline)] \
             if screen_ids is None else screen_ids
+        k, n = mon.opts.worker
         daemon = {**counters_reply(mon.counters, mon.pipeline.rejected, mon.recorder), "screens": mon.screens,
-                  "role": "active" if mon.active else "standby", "worker": str(mon.owns),
+                  "role": "active" if mon.active else "standby", "worker": f"{k + 1}/{n}",
                   "shedding": mon.overload.reply()}
         return [{**(mon.pipeline.status(i) if i in mon.pipeline else shed_status(i)),
                  **data_age(shed if i in shed else mon._last_arrival, i),

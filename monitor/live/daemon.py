@@ -38,7 +38,7 @@ from .failover import Failover
 from .options import Counters, DaemonOptions
 from .outlets import Outlets
 from .sinks import Sink, call_sinks
-from .subset import WorkerShare, canonical_screens, worker_tag
+from .subset import canonical_screens, share_chunks, share_note, worker_tag
 from .supervise import MONITOR_ID, RecorderWatch, discard_backlog, log_stopped, watchdog, worker_error
 from .alert_budget import AlertBudget
 from .ingest import ByteQueue, Ingested, Item, check_limits, ingest, item_of
@@ -60,7 +60,6 @@ class Monitor:
                  sinks: Sequence[Sink] = ()):
         self.session, self.opts = session, check_limits(options or DaemonOptions())
         self.screens = canonical_screens(self.opts.screens)  # Zenoh routes only these screens' keys to us
-        self.owns = WorkerShare(self.opts.worker)  # owns(key): always, but one of --workers N (live/subset.py)
         self.store = BaselineFiles(self.opts.state_dir) if self.opts.state_dir else None
         self.pipeline = Pipeline(config, baselines=self.store)
         self.cfg, self.counters = self.pipeline.cfg, Counters()
@@ -77,18 +76,20 @@ class Monitor:
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
-        self.overload = Overload(self.opts.shed, self.opts.evict_after_s, self.cfg.alerts.stale_after_s)
+        self.overload = Overload(self.opts.shed, self.opts.evict_after_s, self.cfg.alerts.stale_after_s, self.opts.never_shed)
         p = self.opts.prefix
-        self._subs = [session.declare_subscriber(f"{p}/{self.screens}/{leaf}", self._on_sample) for leaf in LEAVES]
-        self._queryable = session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q))
-        self._commission = session.declare_queryable(f"{p}/{self.screens}/commission", lambda q: answer_commission(self, q))
+        chunks = share_chunks(self.screens, self.opts.worker)  # with --workers N, its part only
+        self._declared: list[Any] = [session.declare_subscriber(f"{p}/{c}/{leaf}", self._on_sample) for c in chunks for leaf in LEAVES]
+        self._declared += [session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q)),
+                           session.declare_queryable(f"{p}/{self.screens}/commission", lambda q: answer_commission(self, q))]
         self.failover = Failover(session, p, self.screens, worker_tag(self.opts.worker)) if self.opts.failover else None
         self._recorder_watch = RecorderWatch(self.recorder) if self.recorder else None
         self._stop_by = float("inf")  # monotonic deadline of the stop's drain
         self._start_worker(restart=False)
         threading.Thread(target=watchdog, args=(self._stop, lambda: self._worker.is_alive(), self._start_worker),
                          name="monitor-watchdog", daemon=True).start()
-        log.info("monitoring %s/%s/centroid and accel%s", p, self.screens, f", recording to {self.opts.record_dir}" if self.recorder else "")
+        log.info("monitoring %s/%s/centroid and accel%s%s", p, self.screens, share_note(self.opts.worker),
+                 f", recording to {self.opts.record_dir}" if self.recorder else "")
 
     @property
     def active(self) -> bool:
@@ -99,7 +100,7 @@ class Monitor:
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
             k = str(sample.key_expr)
-            if self.owns(k) and self.overload.admits(k):  # else another worker's screen (--workers N), or shed
+            if self.overload.admits(k):  # else shed
                 self.overload.queued(k, (item := item_of(sample, k))[2])  # first: the worker may take it at once
                 self._queue.put_nowait(item)
         except queue.Full:
@@ -232,10 +233,8 @@ class Monitor:
         """Undeclare, drain what was received (for at most ``drain_s``), then finish the recording."""
         if self._stop.is_set():
             return
-        for sub in self._subs:
-            sub.undeclare()
-        self._queryable.undeclare()
-        self._commission.undeclare()
+        for handle in self._declared:  # subscribers and queryables
+            handle.undeclare()
         self._stop_by = time.monotonic() + drain_s
         self._stop.set()
         self._worker.join(timeout=drain_s + 1.0)

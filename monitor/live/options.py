@@ -26,7 +26,7 @@ from ..errors import ConfigError
 from ..io.contract import DEFAULT_PREFIX
 from ..io.raw_policy import RawRing
 from .shedding import ShedSettings
-from .subset import ALL_SCREENS, continuous_screens
+from .subset import ALL_SCREENS, NO_SCREENS, continuous_screens
 
 __all__ = ["DaemonOptions", "Counters"]
 
@@ -47,12 +47,13 @@ class DaemonOptions:
     alerts_per_minute: int = 10  # published and logged per screen and kind; the rest counted
     screens: str = ALL_SCREENS  # the share of the fleet served: a key expression for the screen id (live/subset.py)
     failover: bool = False  # one of an active/standby group on the same screens (live/failover.py)
-    worker: tuple[int, int] = (0, 1)  # (k, N): this process serves the screens worker_of(id, N) == k (live/subset.py)
+    worker: tuple[int, int] = (0, 1)  # (k, N): this process serves the screens share_of(id, N) == k (live/subset.py)
     record_raw: str = ALL_SCREENS  # the screens whose raw blocks are all recorded (a key expression, or none)
     ring_s: float = 60.0  # the others': the sample time held in memory, and recorded after each alert
     ring_screen_bytes: int = 32 << 20  # the ring's bound per screen
     ring_bytes: int = 1 << 30  # and over all screens
     shed: ShedSettings | None = field(default_factory=ShedSettings)  # None: never shed screens (live/shedding.py)
+    never_shed: str = NO_SCREENS  # the screens kept whatever the load (a key expression, or none)
 
     def raw_ring(self) -> RawRing | None:
         """The ring of the screens outside ``record_raw`` (None for every screen); raises :class:`ConfigError`."""

@@ -22,7 +22,7 @@ from ..constants import AlertKind, Level, valid_screen_id
 from ..pipeline.core import MAX_SCREENS
 from ..records import Alert, Output
 from .shedding import Load, Shedder, ShedSettings
-from .subset import key_screen
+from .subset import NO_SCREENS, continuous_screens, key_screen
 from .supervise import MONITOR_ID
 
 __all__ = ["Overload", "shed_status"]
@@ -31,10 +31,13 @@ _KEYS_KEPT = 4 * MAX_SCREENS  # keys with a loss pending, and excused items, kep
 
 
 class Overload:
-    """What the daemon sheds, and why (``settings`` None: nothing is ever shed)."""
+    """What the daemon sheds, and why (``settings`` None: nothing is ever shed; ``never``: the screens never
+    shed, a key expression for the screen id or ``none``; raises :class:`~monitor.errors.ConfigError`)."""
 
-    def __init__(self, settings: ShedSettings | None, evict_after_s: float, stale_after_s: float):
-        self.shedder = Shedder(settings) if settings is not None else None
+    def __init__(self, settings: ShedSettings | None, evict_after_s: float, stale_after_s: float,
+                 never: str = NO_SCREENS):
+        self.never, never_shed = continuous_screens(never, "--never-shed")
+        self.shedder = Shedder(settings, never_shed) if settings is not None else None
         self.evict_after_s, self.stale_after_s = evict_after_s, stale_after_s
         self.arrived: dict[str, float] = {}  # screens shed: their last block's arrival (monotonic s)
         self.blocks_shed = 0
@@ -152,7 +155,8 @@ class Overload:
         """The status reply's ``monitor.shedding`` (null when shedding is off)."""
         if self.shedder is None:
             return None
-        return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed}
+        return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed,
+                "never_shed": self.never}
 
 
 def _remember(d: dict[Any, Any], k: Any, v: Any) -> None:

@@ -6,8 +6,9 @@ every screen alike; with one block in ten lost, no screen gets a whole window an
 at all. A :class:`Shedder` instead keeps a fraction ``keep`` of the screens and turns the others'
 blocks away at the door, before they are queued or decoded (counted as shed). A screen is kept while
 its :func:`rank` (a hash of its id, in [0, 1)) is under ``keep``, so the subset is stable: the same
-screens go first and come back last, on every run and machine. Screens in ``protected`` (the daemon puts
-there those with an active spring fault) are always kept.
+screens go first and come back last, on every run and machine. Screens ``never`` names (``monitor run
+--never-shed``: those a plant cannot be without) and those in ``protected`` (the daemon puts there those
+with an active spring fault) are always kept.
 
 Once a second :meth:`Shedder.update` looks at the worker's figures (:class:`Load`). A second is
 overloaded when blocks were dropped on a full queue, or the oldest queued block is older than
@@ -39,6 +40,7 @@ does not flap.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass
 
 __all__ = ["rank", "ShedSettings", "Load", "Shedder"]
@@ -47,7 +49,7 @@ _RANKS_KEPT = 8192  # screen ids whose rank is remembered (the callback asks for
 
 
 def rank(screen_id: str) -> float:
-    """The screen's place in the shedding order, in [0, 1): a hash of its id, unrelated to ``worker_of``'s.
+    """The screen's place in the shedding order, in [0, 1): a hash of its id, unrelated to the workers' split.
 
     >>> rank("north-1") == rank("north-1"), 0 <= rank("x") < 1
     (True, True)
@@ -87,10 +89,18 @@ send by their blocks' length, whatever got through (Zenoh holds back sensors a s
 
 
 class Shedder:
-    """The keep fraction and its controller; ``update`` once a tick, ``keeps(id)`` for every block."""
+    """The keep fraction and its controller; ``update`` once a tick, ``keeps(id)`` for every block;
+    ``never(id)``: a screen never shed.
 
-    def __init__(self, settings: ShedSettings | None = None):
+    >>> s = Shedder(never=lambda sid: sid.startswith("crusher-"))
+    >>> s.keep = 0.01
+    >>> s.keeps("crusher-feed"), sum(s.keeps(f"s{i}") for i in range(1000)) < 30
+    (True, True)
+    """
+
+    def __init__(self, settings: ShedSettings | None = None, never: Callable[[str], bool] = lambda sid: False):
         self.settings = settings or ShedSettings()
+        self.never = never
         self.keep = 1.0  # the fraction of screens analysed (by rank)
         self.protected: set[str] = set()  # kept whatever their rank
         self.capacity = self.offered = 0.0  # blocks/s the worker handled per busy second, and were offered, at the last change
@@ -109,7 +119,7 @@ class Shedder:
         if r is None:
             if len(self._ranks) >= _RANKS_KEPT:
                 self._ranks.clear()
-            r = self._ranks[screen_id] = rank(screen_id)
+            r = self._ranks[screen_id] = -1.0 if self.never(screen_id) else rank(screen_id)
         return r < self.keep or screen_id in self.protected
 
     def update(self, load: Load) -> bool:

@@ -14,11 +14,18 @@ monitor.errors.ConfigError: --screens 'a b': a screen id is 1-64 of A-Z a-z 0-9 
 >>> group_of("north-$*") == group_of("north-$*") != group_of("south-$*")
 True
 
-Within one ``monitor run --workers N``, worker processes split their share by a hash of the screen
-id, the same on every machine and run (:func:`worker_of`):
+Within one ``monitor run --workers N``, worker processes split their share by the screen id's last
+character, dealt out in turn (:func:`share_of`: the same on every machine and run; ids numbered in
+sequence spread evenly). Each worker subscribes only to its own characters' keys (:func:`share_chunks`),
+so Zenoh routes each block to the one worker that analyses it, and no worker receives, wakes for or
+turns away another's:
 
->>> [worker_of(f"s{i}", 2) for i in range(6)], worker_of("s1", 1), worker_tag((1, 2)), worker_tag((0, 1))
-([1, 1, 0, 0, 0, 0], 0, '-w2of2', '')
+>>> [share_of(f"s{i}", 2) for i in range(6)], share_of("s1", 1), worker_tag((1, 2)), worker_tag((0, 1))
+([0, 1, 0, 1, 0, 1], 0, '-w2of2', '')
+>>> share_chunks("north-$*", (1, 32)), share_chunks("north-$*", (31, 32))
+(['north-$*1', 'north-$*x'], ['north-$*v', 'north-$*-', 'north-'])
+>>> share_chunks("*", (0, 1)), share_chunks("north-7", (1, 2)), share_chunks("north-7", (0, 2))
+(['*'], ['north-7'], [])
 
 Whether one screen is in an expression (``monitor run --record-raw``), asked of Zenoh:
 
@@ -35,15 +42,16 @@ from collections.abc import Callable
 
 import zenoh
 
-from ..constants import worker_of
 from ..errors import ConfigError
 
-__all__ = ["canonical_screens", "continuous_screens", "group_of", "screen_matcher", "worker_of", "worker_tag",
-           "WorkerShare", "key_screen", "ALL_SCREENS", "NO_SCREENS"]
+__all__ = ["canonical_screens", "continuous_screens", "group_of", "screen_matcher", "share_of", "share_chunks", "share_note",
+           "worker_tag", "key_screen", "ALL_SCREENS", "NO_SCREENS"]
 
 ALL_SCREENS = "*"  # every screen: the daemon's default share
 NO_SCREENS = "none"  # --record-raw none: no screen's raw blocks continuously, only around alerts
 _ID_CHARS = re.compile(r"[A-Za-z0-9_-]*")
+# the 64 characters a screen id may end in, dealt out to the workers in turn (digits first: numbered ids)
+_LAST_CHARS = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_-"
 
 
 def canonical_screens(expr: str, flag: str = "--screens") -> str:
@@ -87,29 +95,35 @@ def continuous_screens(label: str, flag: str = "--record-raw") -> tuple[str, Cal
     return screens, screen_matcher(screens)
 
 
-class WorkerShare:
-    """Whether worker ``(k, N)`` serves a key ``<prefix>/<id>/<leaf>``, remembered per key (at most
-    ``CACHE`` keys: a flood of made-up keys costs recomputation, not memory)."""
+def share_of(screen_id: str, workers: int) -> int:
+    """Which of ``workers`` processes (0-based) of one ``monitor run --workers N`` serves ``screen_id``
+    (a valid id): the place of its last character in the dealing order, modulo ``workers``."""
+    return _LAST_CHARS.index(screen_id[-1]) % workers if workers > 1 else 0
 
-    CACHE = 100_000
 
-    def __init__(self, worker: tuple[int, int]):
-        self.k, self.n = worker
-        self._owned: dict[str, bool] = {}
+def share_note(worker: tuple[int, int]) -> str:
+    """What a worker's log says of its share: empty for a lone process.
 
-    def __call__(self, key: str) -> bool:
-        if self.n == 1:
-            return True  # a lone daemon: every key, nothing to remember
-        mine = self._owned.get(key)
-        if mine is None:
-            mine = worker_of(key_screen(key) or "", self.n) == self.k
-            if len(self._owned) >= self.CACHE:
-                self._owned.clear()
-            self._owned[key] = mine
-        return mine
+    >>> share_note((1, 16))
+    ' (worker 2 of 16: the ids ending in 1 h x N)'
+    """
+    k, n = worker
+    return f" (worker {k + 1} of {n}: the ids ending in {' '.join(_LAST_CHARS[k::n])})" if n > 1 else ""
 
-    def __str__(self) -> str:
-        return f"{self.k + 1}/{self.n}"
+
+def share_chunks(screens: str, worker: tuple[int, int]) -> list[str]:
+    """The key chunks worker ``(k, N)`` subscribes to for its part of ``screens`` (canonical): ``screens``
+    narrowed to the ids ending in each of its characters (none, if every id of ``screens`` ends in
+    another worker's character)."""
+    k, n = worker
+    if n == 1:
+        return [screens]
+    if screens in ("*", "**"):
+        return [f"$*{c}" for c in _LAST_CHARS[k::n]]
+    if not screens.endswith("$*"):  # a literal last character: every id of the expression ends in it
+        return [screens] if share_of(screens, n) == k else []
+    stem = screens[:-2]  # ``stem$*`` is ``stem`` followed by one more character or by none
+    return [f"{stem}$*{c}" for c in _LAST_CHARS[k::n]] + share_chunks(stem, worker)
 
 
 def key_screen(key: str) -> str | None:

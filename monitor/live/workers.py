@@ -5,8 +5,9 @@ The parent (:func:`serve_workers`) opens a Zenoh session in router mode on the c
 and adds a Unix socket in a private folder (mode 0700); it starts N worker processes
 (``multiprocessing``, spawn), each a whole daemon (:class:`~monitor.live.daemon.Monitor`: its own queue,
 worker thread, recording files ``…-wKofN.mcap``, failover group), a Zenoh client on that socket,
-serving the screens :func:`~monitor.live.subset.worker_of` gives it. Zenoh routes each block to all of
-them; each keeps only its own (a dictionary lookup in the subscriber callback). A status query reaches
+serving the screens :func:`~monitor.live.subset.share_of` gives it (by the id's last character) and
+subscribed to those alone (:func:`~monitor.live.subset.share_chunks`), so Zenoh routes each block to
+one worker only. A status query reaches
 every worker and each answers for its screens, so ``<prefix>/*/status`` still gets one reply a screen.
 
 A worker that dies is started again (logged; its screens restart their filters from the next block).
