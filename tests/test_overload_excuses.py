@@ -93,3 +93,27 @@ def test_the_excuses_of_blocks_the_full_queue_refused_never_push_out_those_of_qu
         ov.queued(busy, arrival := time.monotonic())
         ov.lost(busy, arrival)  # queue.Full
     assert ov.excused([(waiting, b"", t, "json")]) == {0}
+
+
+def test_a_cut_sheds_the_queued_blocks_of_the_screens_it_turns_away_and_their_gap_is_excused():
+    """Blocks queued before a cut: those of the screens it sheds are not analysed (their backlog would be
+    worked off first and look like an overload that lasts), they count as shed, and the first block the
+    screen gets queued once it is taken back is excused."""
+    ov = Overload(ShedSettings(), evict_after_s=600.0, stale_after_s=5.0)
+    low, high = sorted(["a", "b", "c", "d", "e"], key=rank)[0], sorted(["a", "b", "c", "d", "e"], key=rank)[-1]
+    items = []
+    for i in range(4):
+        for sid in (low, high):
+            k = f"screens/{sid}/centroid"
+            assert ov.admits(k)
+            ov.queued(k, t := time.monotonic() + i * 1e-3)
+            items.append((k, b"", t, "json"))
+    assert ov.still_kept(items) is items  # nothing shed: the batch as it is
+    ov.shedder.keep = (rank(low) + rank(high)) / 2  # the cut
+    assert [k for k, *_ in ov.still_kept(items)] == [f"screens/{low}/centroid"] * 4
+    assert ov.blocks_shed == 4 and ov.is_shed(high) and high in ov.arrived
+    ov.shedder.keep = 1.0  # taken back
+    k = f"screens/{high}/centroid"
+    assert ov.admits(k)
+    ov.queued(k, t := time.monotonic())
+    assert ov.excused([(k, b"", t, "json")]) == {0}

@@ -146,9 +146,10 @@ class Monitor:
                 self._queue.done(items)
 
     def _handle(self, items: Sequence[Item]) -> None:
+        start, items = time.perf_counter(), self.overload.still_kept(items)
         self.counters.received += len(items)
         self.counters.largest_batch = max(self.counters.largest_batch, len(items))
-        start, excused = time.perf_counter(), self.overload.excused(items)
+        excused = self.overload.excused(items)
         with self._lock:
             gots = ingest(self.pipeline, self.opts.prefix, [(k, p, e) for k, p, _, e in items], self.opts.max_ahead_s,
                           excused)

@@ -22,6 +22,7 @@ from ..constants import AlertKind, Level, valid_screen_id
 from ..pipeline.core import MAX_SCREENS
 from ..records import Alert, Output
 from .shedding import Load, Shedder, ShedSettings
+from .ingest import Item
 from .subset import NO_SCREENS, continuous_screens, key_screen
 from .supervise import MONITOR_ID
 
@@ -50,20 +51,41 @@ class Overload:
 
     def admits(self, key: str) -> bool:
         """Whether a block on ``key`` (``<prefix>/<id>/<leaf>``) goes to the queue; the subscriber callback's."""
-        sh = self.shedder
-        sid = key_screen(key) if sh is not None and sh.keep < 1.0 else None
-        if sid is None or sh is None or sh.keeps(sid):
+        if self._keeps(key):
             self._offered += 1
             return True
-        self.blocks_shed += 1
-        self.lost(key)
-        if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid) and sid != MONITOR_ID:
-            self.arrived[sid] = time.monotonic()
+        self._turn_away(key)
         return False
 
+    def still_kept(self, items: Sequence[Item]) -> Sequence[Item]:
+        """The queued ``items`` (key, payload, arrival, encoding) whose screens are still kept: a cut sheds
+        what is queued too, so the backlog of the screens it turns away is not worked off before the
+        rest (that backlog would look like an overload that lasts); the worker's, before analysing."""
+        if self.shedder is None or self.shedder.keep >= 1.0:
+            return items
+        kept = [it for it in items if self._keeps(it[0])]
+        if len(kept) < len(items):
+            for k, _, arrival, _ in items:
+                if not self._keeps(k):
+                    self._turn_away(k, arrival)
+        return kept
+
+    def _keeps(self, key: str) -> bool:
+        sh = self.shedder
+        sid = key_screen(key) if sh is not None and sh.keep < 1.0 else None
+        return sid is None or sh is None or sh.keeps(sid)
+
+    def _turn_away(self, key: str, arrival: float | None = None) -> None:
+        """A block on ``key`` is shed (``arrival``: a queued one's, which :meth:`queued` was told of)."""
+        self.blocks_shed += 1
+        self.lost(key, arrival)
+        sid = key_screen(key) or ""
+        if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid) and sid != MONITOR_ID:
+            self.arrived[sid] = time.monotonic()
+
     def lost(self, key: str, arrival: float | None = None) -> None:
-        """A block on ``key`` was dropped (the queue was full: ``arrival``, the one :meth:`queued` was told
-        of) or shed."""
+        """A block on ``key`` was dropped (the queue was full) or shed (``arrival``: that of a block
+        :meth:`queued` was told of)."""
         if arrival is not None:
             self._excused.pop((key, arrival), None)  # it never reached the queue: its excuse goes to the next
         self._pending.pop(key, None)  # to the end: the order is the last loss's
