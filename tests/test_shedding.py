@@ -21,19 +21,21 @@ from .zenoh_helpers import Collector, live_monitor, wait_until
 
 
 def _run(shedder: Shedder, screens: int, per_screen: float, capacity: float, ticks: int,
-         max_queue: float = 20000.0) -> list[tuple[float, int]]:
+         max_queue: float = 20000.0, gapped: float = 1.0) -> list[tuple[float, int]]:
     """A fluid model of the daemon: ``screens`` offering ``per_screen`` blocks/s each, a worker handling
-    ``capacity`` blocks per busy second from a queue of ``max_queue``; per tick (keep, blocks dropped)."""
+    ``capacity`` blocks per busy second from a queue of ``max_queue`` (``gapped`` × that in a second after
+    one that dropped blocks: screens with gaps have no windows to fit); per tick (keep, blocks dropped)."""
     ids = [f"s{i}" for i in range(screens)]
-    queue, out = 0.0, []
+    queue, out, dropped = 0.0, [], 0.0
     for _ in range(ticks):
+        rate = capacity * (gapped if dropped else 1.0)
         offered = sum(per_screen for sid in ids if shedder.keeps(sid))
         queue += offered
         dropped = max(0.0, queue - max_queue)
         queue -= dropped
-        handled = min(queue, capacity)
+        handled = min(queue, rate)
         queue -= handled
-        shedder.update(Load(1.0, int(offered), int(handled), handled / capacity, int(dropped), queue / capacity))
+        shedder.update(Load(1.0, int(offered), int(handled), handled / rate, int(dropped), queue / rate))
         out.append((shedder.keep, int(dropped)))
     return out
 
@@ -52,6 +54,22 @@ def test_the_shedder_settles_on_what_the_worker_can_take_and_holds_it():
     assert got[0][0] == 1.0 and min(k for k, _ in got) >= s.settings.min_keep
     _run(s, 1000, 0.0, 4000.0, 21)  # at most two calm_s: the first may still see the load
     assert s.keep == 1.0
+
+
+def test_one_cut_suffices_though_the_worker_seems_faster_while_it_drops():
+    """While blocks are dropped every screen has gaps, so the worker seems 1.5x as fast as it is with whole
+    screens: the cut aims low enough that the overload ends at once (no second overload, nothing dropped
+    after), and the raise after the calm, measured on whole screens, lands between 60 % and 100 % of the
+    real capacity and holds."""
+    s = Shedder()
+    got = _run(s, 1000, 10.0, 4000.0, 150, gapped=1.5)
+    cut = next(i for i, (keep, _) in enumerate(got) if keep < 1.0)
+    assert all(dropped == 0 for _, dropped in got[cut + 3:]), "overloaded again after the cut"
+    settled = got[60:]
+    assert {keep for keep, _ in settled} == {settled[0][0]}, "the kept fraction moved after settling"
+    kept = sum(1 for i in range(1000) if s.keeps(f"s{i}"))
+    assert 0.6 * 4000 <= kept * 10 <= 4000, kept
+    assert len({keep for keep, _ in got}) <= 3  # every screen, the cut, the raise
 
 
 def test_a_burst_the_worker_works_off_sheds_nothing():

@@ -15,22 +15,26 @@ overloaded when blocks were dropped on a full queue, or the oldest queued block 
 ``high_s`` and not getting younger (the worker is not catching up); calm when the queue is younger
 than ``low_s`` and nothing was dropped. After ``sustain`` overloaded seconds without a calm one (nor
 ``sustain`` seconds in a row that are not overloaded),
-``keep`` is cut to what the worker was measured to manage: ``margin`` × the blocks
+``keep`` is cut to what the worker was measured to manage: ``cut_margin`` × the blocks
 it handles per busy second ÷ the blocks offered per second (or the kept screens' own pace, if more
 came than got through), and at least by ``1 - min_cut``. A burst
 the worker works off (a restart under a running fleet) is never an overload. After ``calm_s`` with the
 queue younger than ``low_s`` and nothing dropped, ``keep`` is raised to what the same measurement
-allows (all screens when nothing comes) if that is ``min_raise`` more, never by guessing, so the subset
-does not flap.
+with ``margin`` allows (all screens when nothing comes) if that is ``min_raise`` more, never by
+guessing, so the subset does not flap. A cut aims lower than a raise: its measurement, made while
+blocks are dropped, sees screens whose gaps leave no windows to fit, and so a worker faster than it is
+with whole screens (at 1,000 screens a cut to 0.8 of it was followed by a second, 46 s later, that
+measured a third less); the raise after the calm measures whole screens and takes back what the cut
+took too many.
 
 >>> s = Shedder(ShedSettings(sustain=2))
 >>> busy = Load(dt=1.0, offered=2000, handled=1000, busy_s=1.0, dropped=50, backlog_s=3.0)
 >>> s.update(busy), s.keep            # one overloaded second: not yet
 (False, 1.0)
->>> s.update(busy), round(s.keep, 2)  # sustained: cut to 0.8 x 1000 / 2000
-(True, 0.4)
+>>> s.update(busy), round(s.keep, 2)  # sustained: cut to 0.6 x 1000 / 2000
+(True, 0.3)
 >>> kept = [f"s{i}" for i in range(1000) if s.keeps(f"s{i}")]
->>> 350 < len(kept) < 450, all(rank(i) < s.keep for i in kept)
+>>> 250 < len(kept) < 350, all(rank(i) < s.keep for i in kept)
 (True, True)
 >>> calm = Load(dt=1.0, offered=0, handled=0, busy_s=0.0, dropped=0, backlog_s=0.0)
 >>> [s.update(calm) for _ in range(10)][-1], s.keep  # nothing comes for calm_s: every screen again
@@ -67,6 +71,8 @@ class ShedSettings:
     sustain: int = 10  # overloaded seconds in a row before a cut (a burst of every hop at once is shorter)
     calm_s: float = 10.0  # calm this long before a raise
     margin: float = 0.8  # the share of the worker's measured capacity the kept screens may offer
+    cut_margin: float = 0.6  # a cut's: measured under drops, when every screen has gaps and so no windows to
+    # fit, the worker seems faster than it is with whole screens; a raise after calm measures whole ones
     min_cut: float = 0.1  # a cut takes at least this share of the kept screens away
     min_raise: float = 0.05  # a raise adds at least this share of them (else none)
     min_keep: float = 0.01  # never below: some screens stay monitored whatever the load
@@ -136,7 +142,7 @@ class Shedder:
         if over:
             self._overloaded, self._calm_s, self._quiet = self._overloaded + 1, 0.0, 0
             if self._overloaded >= s.sustain:
-                self.keep = max(s.min_keep, min(self.keep * (1 - s.min_cut), self._affordable(w)))
+                self.keep = max(s.min_keep, min(self.keep * (1 - s.min_cut), self._affordable(w, s.cut_margin)))
         elif calm:  # calm: only this ends an overload (drops every other second are one)
             self._overloaded, self._calm_s = 0, self._calm_s + load.dt
         else:
@@ -145,7 +151,7 @@ class Shedder:
                 self._overloaded = 0
         if not self._overloaded:
             if self._calm_s >= s.calm_s and self.keep < 1.0:
-                target = self._affordable(w)
+                target = self._affordable(w, s.margin)
                 if target >= self.keep * (1 + s.min_raise):  # not for a screen or two: no creeping
                     self.keep = min(1.0, target)
                 self._calm_s = 0.0
@@ -153,10 +159,10 @@ class Shedder:
             self._seen, self._overloaded = Load(0.0, 0, 0, 0.0, 0, 0.0), 0
         return self.keep != before
 
-    def _affordable(self, w: Load) -> float:
-        """The keep fraction whose blocks the worker handles with ``margin`` to spare, by ``w``'s figures."""
+    def _affordable(self, w: Load, margin: float) -> float:
+        """The keep fraction whose blocks take ``margin`` of what the worker handles, by ``w``'s figures."""
         if w.offered <= 0 or w.dt <= 0:  # nothing came: every screen
             return 1.0
         self.capacity = w.handled / w.busy_s if w.busy_s > 0 else float("inf")  # blocks per busy second
         self.offered = max(w.offered / w.dt, w.nominal)
-        return self.keep * self.settings.margin * self.capacity / self.offered
+        return self.keep * margin * self.capacity / self.offered
