@@ -22,7 +22,7 @@ import zenoh
 from monitor.io.reader import RecordingReader
 from monitor.io.replay import replay
 from monitor.live.publisher import stream
-from monitor.live.subset import canonical_screens, screen_matcher, share_chunks, share_of
+from monitor.live.subset import canonical_screens, firsts, screen_matcher, share_chunks, share_of
 from monitor.live.transport import SOCKET_FOLDER_PREFIX, free_port, loopback, zenoh_config
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
@@ -101,15 +101,20 @@ def test_two_workers_split_the_fleet_answer_once_each_and_record_what_replay_rep
     assert sorted((f.screen_id, f.time, f.health) for f in again.features) == live
 
 
-@pytest.mark.parametrize("screens", ["*", "**", "north-$*", "$*-1$*", "north-7"])
+@pytest.mark.parametrize("screens", ["*", "**", "north-$*", "$*-1$*", "north-7", "a$*b$*", "$*-$*", "$*a$*", "$*a",
+                                     "a$*b", "$*1$*-$*"])
 @pytest.mark.parametrize("n", [2, 3, 7])
 def test_each_screen_is_in_exactly_one_workers_subscriptions_by_zenohs_own_matching(screens, n):
-    ids = [f"north-{i}" for i in range(120)] + ["south-1", "a", "Z_", "x-", "north-_", "north-", "north", "-1", "x-1"]
+    """Every id is delivered once (a subscription Zenoh matches, whose callback takes it: :func:`firsts`) by one
+    worker's subscriptions, the worker share_of names, and none outside the expression."""
+    ids = [f"north-{i}" for i in range(120)] + ["south-1", "a", "Z_", "x-", "north-_", "north-", "north", "-1", "x-1",
+                                                "abb", "ab", "a--", "aa", "a-1-1", "1-1-", "aba", "a-a", "b", "-"]
     chunks = [share_chunks(canonical_screens(screens), (k, n)) for k in range(n)]
     matches = screen_matcher(canonical_screens(screens))
     for sid in ids:
         key = zenoh.KeyExpr(f"screens/{sid}/centroid")
-        takers = [k for k in range(n) if any(zenoh.KeyExpr(f"screens/{c}/centroid").intersects(key) for c in chunks[k])]
+        takers = [k for k in range(n) for c, keeps in zip(chunks[k], firsts(chunks[k]))
+                  if zenoh.KeyExpr(f"screens/{c}/centroid").intersects(key) and (keeps is None or keeps(sid))]
         assert takers == ([share_of(sid, n)] if matches(sid) else []), (sid, chunks)
     if screens in ("*", "north-$*"):  # numbered ids spread evenly
         per = Counter(share_of(f"north-{i}", n) for i in range(120))
@@ -326,3 +331,18 @@ def test_ctrl_c_while_the_workers_start_stops_them_without_a_traceback(tmp_path)
     assert d.proc.wait(60) in (0, 130)
     time.sleep(0.5)  # the pump has read the last lines
     assert not any("Traceback" in line or "KeyboardInterrupt" in line for line in d.lines), "".join(d.lines)
+
+
+@pytest.mark.parametrize("screens, sid, also", [("a$*b$*", "abb", "ab"), ("$*-$*", "a--", "b-"), ("$*-1$*", "a-1-1", "x-1")])
+def test_a_block_matching_two_of_its_workers_chunks_is_received_once(screens, sid, also):
+    """An expression whose stem has a wildcard (``a$*b$*``): the worker of the stem's last character subscribes
+    to both ``a$*b$*b`` and ``a$*b``, which ``abb`` both matches; over real Zenoh it must still get it once."""
+    from .zenoh_helpers import live_monitor
+
+    k = share_of(sid, 2)
+    assert share_of(also, 2) == k
+    with live_monitor(None, screens=screens, worker=(k, 2), shed=None) as (mon, s):
+        s.put(f"screens/{sid}/centroid", b"{}")  # rejected: bad_screen_id (no fields)
+        s.put(f"screens/{also}/centroid", b"x")  # rejected: bad_json, after every copy of the first
+        assert wait_until(lambda: mon.pipeline.rejected["bad_json"] >= 1) and mon.wait_idle()
+        assert mon.counters.received == 2 and mon.pipeline.rejected["bad_screen_id"] == 1

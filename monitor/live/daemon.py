@@ -38,7 +38,7 @@ from .failover import Failover
 from .options import Counters, DaemonOptions
 from .outlets import Outlets
 from .sinks import Sink, call_sinks
-from .subset import canonical_screens, share_chunks, share_note, worker_tag
+from .subset import canonical_screens, once_each, share_chunks, share_note, worker_tag
 from .supervise import MONITOR_ID, RecorderWatch, discard_backlog, log_stopped, watchdog, worker_error
 from .alert_budget import AlertBudget
 from .ingest import ByteQueue, Ingested, Item, check_limits, ingest, item_of
@@ -78,8 +78,8 @@ class Monitor:
         self._budget = AlertBudget(self.opts.alerts_per_minute)
         self.overload = Overload(self.opts.shed, self.opts.evict_after_s, self.cfg.alerts.stale_after_s, self.opts.never_shed)
         p = self.opts.prefix
-        chunks = share_chunks(self.screens, self.opts.worker)  # with --workers N, its part only
-        self._declared: list[Any] = [session.declare_subscriber(f"{p}/{c}/{leaf}", self._on_sample) for c in chunks for leaf in LEAVES]
+        chunks = once_each(share_chunks(self.screens, self.opts.worker), self._on_sample)  # --workers N: its part
+        self._declared: list[Any] = [session.declare_subscriber(f"{p}/{c}/{leaf}", cb) for c, cb in chunks for leaf in LEAVES]
         self._declared += [session.declare_queryable(f"{p}/{self.screens}/status", lambda q: answer_status(self, q)),
                            session.declare_queryable(f"{p}/{self.screens}/commission", lambda q: answer_commission(self, q))]
         self.failover = Failover(session, p, self.screens, worker_tag(self.opts.worker)) if self.opts.failover else None

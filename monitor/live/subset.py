@@ -38,17 +38,19 @@ from __future__ import annotations
 
 import hashlib
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import zenoh
 
 from ..errors import ConfigError
 
 __all__ = ["canonical_screens", "continuous_screens", "group_of", "screen_matcher", "share_of", "share_chunks", "share_note",
+           "once_each", "firsts",
            "worker_tag", "key_screen", "ALL_SCREENS", "NO_SCREENS"]
 
 ALL_SCREENS = "*"  # every screen: the daemon's default share
 NO_SCREENS = "none"  # --record-raw none: no screen's raw blocks continuously, only around alerts
+OnSample = Callable[[zenoh.Sample], None]
 _ID_CHARS = re.compile(r"[A-Za-z0-9_-]*")
 # the 64 characters a screen id may end in, dealt out to the workers in turn (digits first: numbered ids)
 _LAST_CHARS = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_-"
@@ -124,6 +126,34 @@ def share_chunks(screens: str, worker: tuple[int, int]) -> list[str]:
         return [screens] if share_of(screens, n) == k else []
     stem = screens[:-2]  # ``stem$*`` is ``stem`` followed by one more character or by none
     return [f"{stem}$*{c}" for c in _LAST_CHARS[k::n]] + share_chunks(stem, worker)
+
+
+def once_each(chunks: Sequence[str], on_sample: OnSample) -> list[tuple[str, OnSample]]:
+    """Each of a worker's ``chunks`` with its subscriber's callback: ``on_sample``, but for a chunk that
+    overlaps an earlier one, only for the blocks of the screens :func:`firsts` gives it (Zenoh gives a
+    block to every subscriber whose key expression matches, so each block reaches the worker once)."""
+    def only(keeps: Callable[[str], bool]) -> OnSample:
+        return lambda s: on_sample(s) if keeps(key_screen(str(s.key_expr)) or "") else None
+    return [(c, on_sample if keeps is None else only(keeps)) for c, keeps in zip(chunks, firsts(chunks))]
+
+
+def firsts(chunks: Sequence[str]) -> list[Callable[[str], bool] | None]:
+    """For each of ``chunks``, None if it overlaps no earlier one, else whether a screen id is in none of the
+    earlier ones it overlaps. ``a$*b$*``'s worker of ``b`` subscribes to ``a$*b$*b`` and to ``a$*b``, which
+    ``abb`` both matches:
+
+    >>> first, second = firsts(["a$*b$*b", "a$*b"])
+    >>> first, second("abb"), second("ab"), firsts(share_chunks("north-$*", (31, 32)))
+    (None, False, True, [None, None, None])
+    """
+    def none_of(earlier: list[Callable[[str], bool]]) -> Callable[[str], bool]:
+        return lambda sid: not any(m(sid) for m in earlier)
+    overlaps = [[screen_matcher(d) for d in chunks[:i] if _chunk(d).intersects(_chunk(c))] for i, c in enumerate(chunks)]
+    return [none_of(e) if e else None for e in overlaps]
+
+
+def _chunk(screens: str) -> zenoh.KeyExpr:
+    return zenoh.KeyExpr(f"s/{screens}/centroid")
 
 
 def key_screen(key: str) -> str | None:
