@@ -117,3 +117,25 @@ def test_a_cut_sheds_the_queued_blocks_of_the_screens_it_turns_away_and_their_ga
     assert ov.admits(k)
     ov.queued(k, t := time.monotonic())
     assert ov.excused([(k, b"", t, "json")]) == {0}
+
+
+def test_a_screen_taken_back_while_its_blocks_are_still_queued_gets_its_gap_excused():
+    """A cut sheds the first batch of a screen's queued blocks; the screen is taken back before the worker
+    takes the rest (queued before the cut, so no excuse was written for them): the first of those is the
+    first after the loss and is excused; one that came a whole stale_after_s after the shed ones is not."""
+    ov = Overload(ShedSettings(), evict_after_s=600.0, stale_after_s=5.0)
+    sid, k = "x1", "screens/x1/centroid"
+    t = time.monotonic()
+    items = [(k, b"", t + i * 1e-3, "json") for i in range(4)] + [(k, b"", t + 6.0, "json")]
+    for it in items:
+        assert ov.admits(k)
+        ov.queued(k, it[2])
+    ov.shedder.keep = rank(sid) / 2  # the cut
+    assert ov.still_kept(items[:2]) == [] and ov.blocks_shed == 2
+    ov.shedder.keep = 1.0  # taken back before the worker takes the rest
+    assert ov.still_kept(items[2:4]) == items[2:4]
+    assert ov.excused(items[2:4]) == {0} and ov.excused(items[2:4]) == set()  # once
+    ov.shedder.keep = rank(sid) / 2
+    ov.still_kept(items[:2])
+    ov.shedder.keep = 1.0
+    assert ov.excused(items[4:]) == set()  # 6 s after the shed ones: the sensor's own silence

@@ -45,6 +45,7 @@ class Overload:
         self.alerted: set[str] = set()  # screens whose not_monitored alert is raised
         self._pending: dict[str, float] = {}  # keys that lost a block since their last queued one: when (oldest first)
         self._excused: dict[tuple[str, float], None] = {}  # (key, arrival) of the first queued after a loss
+        self._shed_queued: dict[str, float] = {}  # keys the worker shed queued blocks of: the last one's arrival
         self._offered = self._handled = self._dropped = 0
         self._busy_s, self._last, self._keep_shown = 0.0, time.monotonic(), 1.0
         self._pace: dict[str, float] = {}  # screen: blocks per second at its own pace
@@ -79,6 +80,9 @@ class Overload:
         """A block on ``key`` is shed (``arrival``: a queued one's, which :meth:`queued` was told of)."""
         self.blocks_shed += 1
         self.lost(key, arrival)
+        if arrival is not None:  # the worker's: the key's next blocks may be queued already, without an excuse
+            self._shed_queued.pop(key, None)
+            _remember(self._shed_queued, key, arrival)
         sid = key_screen(key) or ""
         if sid in self.arrived or len(self.arrived) < MAX_SCREENS and valid_screen_id(sid) and sid != MONITOR_ID:
             self.arrived[sid] = time.monotonic()
@@ -100,12 +104,20 @@ class Overload:
 
     def excused(self, items: Sequence[tuple[str, bytes, float, str]]) -> set[int]:
         """Indexes of the queued ``items`` (key, payload, arrival, encoding) that are the first after a
-        loss on their key: the gap before them is no sensor's silence."""
-        if not self._excused:
+        loss on their key: the gap before them is no sensor's silence (the worker's, as :meth:`still_kept`)."""
+        if not self._excused and not self._shed_queued:
             return set()
-        out = {i for i, (k, _, arrival, _) in enumerate(items) if (k, arrival) in self._excused}
-        for i in out:
-            self._excused.pop((items[i][0], items[i][2]), None)
+        out = set()
+        for i, (k, _, arrival, _) in enumerate(items):
+            shed = self._shed_queued.get(k)
+            if shed is not None and arrival > shed:  # the first after the key's blocks the worker shed
+                del self._shed_queued[k]
+            else:
+                shed = None
+            told = (k, arrival) in self._excused  # by queued(), the first queued after a loss
+            if told or shed is not None and arrival - shed < self.stale_after_s:
+                out.add(i)
+                self._excused.pop((k, arrival), None)
         return out
 
     def noted(self, outputs: Sequence[Output]) -> None:
