@@ -190,8 +190,8 @@ def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="one of an active/standby group: daemons with the same --screens elect one active "
                         "(Zenoh liveliness); a standby analyses silently and takes over when it goes")
     p.add_argument("--workers", type=integer(1, 64), default=1, metavar="N",
-                   help="analyse in N processes behind this one's Zenoh router, screens split by a hash of "
-                        "the id (default 1; 2 on a 2-core machine uses both cores)")
+                   help="analyse in N processes behind this one's Zenoh router, screens split by the id's "
+                        "last character (default 1; 2 on a 2-core machine uses both cores)")
     p.add_argument("--log-level", default="INFO", type=str.upper, choices=LOG_LEVELS)
     add_http_option(p)
     add_view_options(p)
