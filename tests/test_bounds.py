@@ -13,7 +13,7 @@ from monitor.io.contract import encode_block
 from monitor.io.recorder import Recorder
 from monitor.io.replay import replay
 from monitor.live.alert_budget import AlertBudget
-from monitor.live.ingest import ByteQueue
+from monitor.live.ingest import EARLY_FILL, ByteQueue
 from monitor.live.transport import free_port, loopback
 from monitor.pipeline import Pipeline
 from monitor.pipeline.sequencer import Sequencer
@@ -58,6 +58,26 @@ def test_the_queue_is_bounded_in_bytes_and_per_key():
     assert q.get_nowait()[0] == "a" and q.bytes == 750 and fits("e", 100)
     assert fits("f", 1) and fits("f", 1) and not fits("f", 1)  # and a quarter of the items
 
+
+
+def test_a_nearly_full_queue_refuses_the_screens_shedding_would_turn_away_first():
+    """Up to EARLY_FILL (half) full, a block of any rank is queued; beyond, only those ranked under
+    (1 - fill) / (1 - EARLY_FILL), so the screens shed first lose their blocks first and the others stay
+    whole."""
+    assert EARLY_FILL == 0.5
+    q = ByteQueue(100, max_bytes=1e9)
+
+    def fits(i, rank):
+        try:
+            q.put_ranked((f"k{i % 8}", b"x", 0.0, "json"), rank)
+            return True
+        except queue.Full:
+            return False
+
+    assert all(fits(i, 0.99) for i in range(50))  # half full: still any rank
+    assert fits(50, 0.95) and not fits(51, 0.99)  # 51 %: under 0.98 only
+    assert all(fits(i, 0.3) for i in range(51, 75)) and not fits(75, 0.55)  # 75 %: under 0.5 only
+    assert fits(75, -1.0) and q.qsize() == 76  # never shed: queued while there is room at all
 
 
 def test_a_lot_the_worker_took_counts_against_the_byte_bound_until_it_is_done():

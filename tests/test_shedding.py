@@ -198,6 +198,30 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
 
 
 
+def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(tmp_path):
+    """Over real Zenoh: 60 screens at 20x real time, and a controller that never cuts. The full queue drops
+    blocks by the screens' shedding rank, so the ten ranked lowest get their features on every hop of the
+    run's last part, and the ten ranked highest lose most of theirs (dropped alike, every screen lost
+    some blocks in each window, so none got its features: 4 of 55 hops at 1,000 screens, README)."""
+    seconds, speed, n = 300.0, 20.0, 60
+    ids = sorted((f"load{i:05d}" for i in range(n)), key=rank)
+    with live_monitor(tmp_path / "rec", shed=ShedSettings(sustain=10**9)) as (mon, s):
+        c = Collector(s)
+        pub = subprocess.run([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
+                              str(seconds), "json", str(speed)], capture_output=True, text=True, timeout=300)
+        assert pub.returncode == 0, pub.stderr
+        assert mon.wait_idle(60)
+        dropped, shed = mon.counters.dropped_queue_full, mon.overload.shedder.keep
+    assert dropped > 0 and shed == 1.0 and not [a for a in c.alerts if a["kind"] == "not_monitored"]
+    times = [f["time"] for f in c.features]
+    late = min(times) + 0.6 * (max(times) - min(times))
+    due = int((max(times) - late) // 2)
+    per = {sid: sum(1 for f in c.features if f["screen_id"] == sid and f["time"] > late) for sid in ids}
+    assert all(per[sid] >= due - 1 for sid in ids[:10]), (due, [per[i] for i in ids])
+    high = [sid for sid in ids[-10:] if sid != "load00000"]  # the faulty one: kept once its fault is raised
+    assert all(per[sid] < due / 2 for sid in high), f"{due}: {[per[i] for i in ids]}"
+
+
 def test_the_overload_alarm_clears_though_no_screen_was_shed():
     """A cut that sheds none of the known screens (all rank under the new keep) still raises overload on
     _monitor; when every screen is taken back, that alarm is cleared."""

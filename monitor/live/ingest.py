@@ -165,6 +165,7 @@ def item_of(sample: zenoh.Sample, k: str) -> Item:
 
 
 Item = tuple[str, bytes, float, str]  # key, payload, arrival (monotonic s), block encoding (json, protobuf)
+EARLY_FILL = 0.5  # a queue fuller than this (of either bound) refuses blocks by their screen's shedding rank
 
 
 class ByteQueue(queue.Queue[Item]):
@@ -205,6 +206,17 @@ class ByteQueue(queue.Queue[Item]):
                 return False
             time.sleep(0.02)
         return True
+
+    def put_ranked(self, item: Item, rank: float) -> None:
+        """:meth:`put_nowait`, but beyond ``EARLY_FILL`` of either bound a block whose screen's ``rank`` (its
+        place in the shedding order, :meth:`~monitor.live.shedding.Shedder.priority`) is at or above
+        (1 - fill) / (1 - EARLY_FILL) is refused too (``queue.Full``): a nearly full queue drops the blocks
+        of the screens shedding would turn away first, so the others stay whole before the first cut."""
+        with self.mutex:
+            fill = max(self.bytes / self.max_bytes, self._qsize() / self.maxsize if self.maxsize > 0 else 0.0)
+        if fill > EARLY_FILL and rank >= (1.0 - fill) / (1.0 - EARLY_FILL):
+            raise queue.Full
+        self.put_nowait(item)
 
     def backlog_s(self) -> float:
         """How long the oldest item has waited (0 when empty), s."""

@@ -58,6 +58,12 @@ class Overload:
         self._turn_away(key)
         return False
 
+    def priority(self, key: str) -> float:
+        """The shedding order of the block's screen (the queue refuses the highest first when nearly full:
+        :meth:`~monitor.live.ingest.ByteQueue.put_ranked`); 0 when shedding is off (every screen alike)."""
+        sid = key_screen(key) if self.shedder is not None else None
+        return 0.0 if sid is None or self.shedder is None else self.shedder.priority(sid)
+
     def still_kept(self, items: Sequence[Item]) -> Sequence[Item]:
         """The queued ``items`` (key, payload, arrival, encoding) whose screens are still kept: a cut sheds
         what is queued too, so the backlog of the screens it turns away is not worked off before the

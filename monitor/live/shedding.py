@@ -119,14 +119,18 @@ class Shedder:
 
     def keeps(self, screen_id: str) -> bool:
         """Whether this screen's blocks are analysed now."""
-        if self.keep >= 1.0:
-            return True
+        return self.keep >= 1.0 or self.priority(screen_id) < self.keep
+
+    def priority(self, screen_id: str) -> float:
+        """The screen's place in the shedding order: its :func:`rank`, or -1 for a screen never shed."""
+        if screen_id in self.protected:
+            return -1.0
         r = self._ranks.get(screen_id)
         if r is None:
             if len(self._ranks) >= _RANKS_KEPT:
                 self._ranks.clear()
             r = self._ranks[screen_id] = -1.0 if self.never(screen_id) else rank(screen_id)
-        return r < self.keep or screen_id in self.protected
+        return r
 
     def update(self, load: Load) -> bool:
         """Take one tick's figures; True when ``keep`` changed."""
