@@ -166,6 +166,8 @@ def item_of(sample: zenoh.Sample, k: str) -> Item:
 
 Item = tuple[str, bytes, float, str]  # key, payload, arrival (monotonic s), block encoding (json, protobuf)
 EARLY_FILL = 0.5  # a queue fuller than this (of either bound) refuses blocks by their screen's shedding rank
+# (half: the worker's lot in hand, up to 1,000 payloads, counts against the bytes, so a narrower band swung
+# with each lot between refusing nothing and refusing every screen)
 
 
 class ByteQueue(queue.Queue[Item]):
