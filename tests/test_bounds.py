@@ -69,7 +69,7 @@ def test_a_nearly_full_queue_refuses_the_screens_shedding_would_turn_away_first(
 
     def fits(i, rank):
         try:
-            q.put_ranked((f"k{i % 8}", b"x", 0.0, "json"), rank)
+            q.put_ranked((f"k{i % 8}", b"x", 0.0, "json"), lambda: rank)
             return True
         except queue.Full:
             return False

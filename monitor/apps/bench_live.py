@@ -157,13 +157,12 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
     lat = np.array([arr - t for _, t, arr in got]) if got else np.array([np.nan])
     daemons: dict[Any, dict[str, Any]] = {m.get("worker"): m for st in status if (m := st.get("monitor"))}
     dropped = sum(int(m.get("dropped_queue_full", 0)) for m in daemons.values()) if len(daemons) == workers else -1
-    shed_keys = {f"screens/{st['screen_id']}/features" for st in status if st.get("shed")}
-    kept = [counts.get(f"screens/load{i:05d}/features", 0) for i in range(screens)
-            if f"screens/load{i:05d}/features" not in shed_keys]
+    shed_ids = {st["screen_id"] for st in status if st.get("shed")}
+    kept = [counts.get(f"screens/{sid}/features", 0) for sid in (f"load{i:05d}" for i in range(screens)) if sid not in shed_ids]
     return LiveRun(screens, views, workers, seconds, int(pub.stdout.strip() or 0), dropped, cores, rss,
                    min(kept, default=0),
                    int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
-                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding, len(shed_keys), shed)
+                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding, len(shed_ids), shed)
 
 
 def _settle(got: list[Any], quiet_s: float = 3.0, limit_s: float = 120.0) -> None:

@@ -102,7 +102,7 @@ class Monitor:
             k = str(sample.key_expr)
             if self.overload.admits(k):  # else shed
                 self.overload.queued(k, (item := item_of(sample, k))[2])  # first: the worker may take it at once
-                self._queue.put_ranked(item, self.overload.priority(k))
+                self._queue.put_ranked(item, lambda: self.overload.priority(k))
         except queue.Full:
             self.counters.dropped_queue_full += 1
             self.overload.lost(k, item[2])

@@ -28,7 +28,7 @@ from __future__ import annotations
 import logging
 import queue
 import time
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 from typing import TypeVar
 
@@ -209,14 +209,14 @@ class ByteQueue(queue.Queue[Item]):
             time.sleep(0.02)
         return True
 
-    def put_ranked(self, item: Item, rank: float) -> None:
-        """:meth:`put_nowait`, but beyond ``EARLY_FILL`` of either bound a block whose screen's ``rank`` (its
-        place in the shedding order, :meth:`~monitor.live.shedding.Shedder.priority`) is at or above
-        (1 - fill) / (1 - EARLY_FILL) is refused too (``queue.Full``): a nearly full queue drops the blocks
-        of the screens shedding would turn away first, so the others stay whole before the first cut."""
+    def put_ranked(self, item: Item, rank: Callable[[], float]) -> None:
+        """:meth:`put_nowait`, but beyond ``EARLY_FILL`` of either bound a block whose screen's ``rank()`` (its
+        place in the shedding order, :meth:`~monitor.live.shedding.Shedder.priority`; asked only then) is at
+        or above (1 - fill) / (1 - EARLY_FILL) is refused too (``queue.Full``): a nearly full queue drops the
+        blocks of the screens shedding would turn away first, so the others stay whole before the first cut."""
         with self.mutex:
             fill = max(self.bytes / self.max_bytes, self._qsize() / self.maxsize if self.maxsize > 0 else 0.0)
-        if fill > EARLY_FILL and rank >= (1.0 - fill) / (1.0 - EARLY_FILL):
+        if fill > EARLY_FILL and rank() >= (1.0 - fill) / (1.0 - EARLY_FILL):
             raise queue.Full
         self.put_nowait(item)
 

@@ -70,11 +70,12 @@ class Overload:
         rest (that backlog would look like an overload that lasts); the worker's, before analysing."""
         if self.shedder is None or self.shedder.keep >= 1.0:
             return items
-        kept = [it for it in items if self._keeps(it[0])]
-        if len(kept) < len(items):
-            for k, _, arrival, _ in items:
-                if not self._keeps(k):
-                    self._turn_away(k, arrival)
+        kept = []
+        for item in items:
+            if self._keeps(item[0]):
+                kept.append(item)
+            else:
+                self._turn_away(item[0], item[2])
         return kept
 
     def _keeps(self, key: str) -> bool:
