@@ -1,5 +1,5 @@
-"""Load shedding: under sustained overload the daemon keeps a stable subset of its screens whole and says
-which screens it sheds; the blocks it loses itself are never a sensor's silence."""
+"""Load shedding: under sustained overload the daemon keeps a subset of its screens whole, in turns (or a
+stable subset), and says which screens it sheds; the blocks it loses itself are never a sensor's silence."""
 
 from __future__ import annotations
 
@@ -107,6 +107,49 @@ def test_a_drop_now_and_then_under_a_steady_backlog_is_no_sustained_overload():
     assert s.keep == 1.0
 
 
+def test_shed_screens_take_turns_of_turn_s_and_the_kept_share_holds_at_every_moment():
+    """keep 0.3, turns of 60 s: over one round (200 s) each of 1,000 screens is kept for one stretch of
+    60 s (give or take a tick) and shed the rest; at every tick 300 ± 50 are kept (the ranks are a hash); a fixed subset
+    (turn_s 0) keeps the same screens at every tick."""
+    ids = [f"s{i}" for i in range(1000)]
+    for turn_s in (60.0, 0.0):
+        s = Shedder(ShedSettings(turn_s=turn_s))
+        s.keep = 0.3
+        kept_at = []
+        for _ in range(400):  # two rounds, one tick a second
+            kept_at.append({sid for sid in ids if s.keeps(sid)})
+            s.turn(1.0)
+        assert all(250 < len(k) < 350 for k in kept_at), (min(map(len, kept_at)), max(map(len, kept_at)))
+        if not turn_s:
+            assert all(k == kept_at[0] for k in kept_at)
+            continue
+        for sid in ids:
+            seen = "".join("k" if sid in k else "." for k in kept_at[100:300])  # one whole round
+            stretches = [len(run) for run in seen.strip(".").split(".") if run] if seen[0] != "k" or seen[-1] != "k" \
+                else [len(run) for run in (seen[seen.index("."):] + seen[:seen.index(".")]).split(".") if run]
+            assert len(stretches) == 1 and 59 <= stretches[0] <= 61, (sid, stretches)
+
+
+def test_in_turns_a_shed_screen_raises_not_monitored_once_and_it_clears_when_the_overload_ends():
+    """An Overload whose screens take turns raises not_monitored for each screen once in the overload,
+    however many turns it is shed for, and clears them all when every screen is analysed again."""
+    from monitor.live.overload import Overload
+
+    ov = Overload(ShedSettings(turn_s=5.0, calm_s=1e9), evict_after_s=600.0, stale_after_s=5.0)  # no raise
+    ids = [f"s{i}" for i in range(50)]
+    ov.shedder.keep = 0.4
+    now, alerts = time.monotonic(), []
+    for i in range(60):  # 60 s: 4.8 rounds of 12.5 s
+        alerts += ov.tick(now + i, 0.0, 0, ids, {})
+    assert ov.shedder.keep == 0.4
+    raised = [a.screen_id for a in alerts if a.kind == "not_monitored" and a.active]
+    assert sorted(raised) == sorted(set(raised)) and len(raised) == 50, len(raised)
+    assert not [a for a in alerts if a.kind == "not_monitored" and not a.active]
+    ov.shedder.keep = 1.0
+    cleared = [a.screen_id for a in ov.tick(now + 61, 0.0, 0, ids, {}) if a.kind == "not_monitored" and not a.active]
+    assert sorted(cleared) == sorted(ids)
+
+
 def test_a_screen_with_an_active_spring_fault_is_never_shed():
     s = Shedder()
     s.keep = 0.05
@@ -150,13 +193,13 @@ def test_blocks_the_daemon_drops_on_a_full_queue_are_a_gap_but_never_sensor_stal
 
 
 def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_whole(tmp_path):
-    """Over real Zenoh: 60 screens at 20x real time, several times what the worker can analyse. The daemon
-    sheds screens (their status says so, each raises not_monitored, the monitor raises overload), never
-    those of --never-shed; the kept screens get their features on every hop of the run's last part, the
-    shed ones none; no sensor_stale while the blocks come; when the load ends every screen is taken back
-    and the alerts clear."""
+    """Over real Zenoh: 60 screens at 20x real time, several times what the worker can analyse; a fixed
+    subset (``--shed-turn-s 0``). The daemon sheds screens (their status says so, each raises not_monitored,
+    the monitor raises overload), never those of --never-shed; the kept screens get their features on every
+    hop of the run's last part, the shed ones none; no sensor_stale while the blocks come; when the load
+    ends every screen is taken back and the alerts clear."""
     seconds, speed, n = 300.0, 20.0, 60
-    settings = ShedSettings(sustain=2, calm_s=600.0)  # no screen taken back while the load lasts
+    settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=0.0)  # no screen taken back while the load lasts
     never = {f"load0005{i}" for i in range(10)}
     with live_monitor(tmp_path / "rec", shed=settings, never_shed="load0005$*") as (mon, s):
         c = Collector(s)
@@ -196,6 +239,37 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         cleared = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and not a["active"]}
         assert cleared == raised
 
+
+
+def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ranks_to_be_shed(tmp_path):
+    """Over real Zenoh: 60 screens at 20x real time, several times what the worker can analyse, the shed
+    screens taking turns of 2 s (40 s of sample time). Every screen gets features after the cut, the shed
+    set moves, the faulty screen (ranked among the first shed) is alerted at its group B in a turn and kept
+    from then on; each not_monitored is raised once, and no sensor_stale while the blocks come."""
+    seconds, speed, n = 600.0, 20.0, 60
+    assert rank("load00000") > 0.9
+    settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=2.0)
+    with live_monitor(tmp_path / "rec", shed=settings) as (mon, s):
+        c = Collector(s)
+        pub = subprocess.Popen([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
+                                str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
+        shed_sets: list[frozenset[str]] = []
+        while pub.poll() is None:
+            time.sleep(0.5)
+            shed_sets.append(frozenset(st["screen_id"] for st in mon.status() if st["shed"]))
+        assert pub.returncode == 0 and mon.wait_idle(60)
+        keep = mon.overload.shedder.keep
+    assert keep < 0.5 and len({k for k in shed_sets if k}) > 3, [len(k) for k in shed_sets]
+    assert any(a["kind"] == "overload" and a["active"] for a in c.alerts)
+    times = [f["time"] for f in c.features]
+    late = min(times) + 0.4 * (max(times) - min(times))  # well after the cuts, longer than a round
+    after = {f["screen_id"] for f in c.features if f["time"] > late}
+    assert after == {f"load{i:05d}" for i in range(n)}, sorted(set(f"load{i:05d}" for i in range(n)) - after)
+    faults = [a for a in c.alerts if a["kind"] == "spring_fault" and a["active"]]
+    assert {(a["screen_id"], a["location"]) for a in faults} == {("load00000", "B")}
+    raised = [a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and a["active"]]
+    assert raised and len(raised) == len(set(raised))
+    assert not [a for a in c.alerts if a["kind"] == "sensor_stale" and a["time"] < max(times)]
 
 
 def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(tmp_path):
@@ -276,3 +350,13 @@ def test_a_screen_taken_back_while_its_blocks_come_raises_no_sensor_stale(tmp_pa
         assert mon.overload.shedder.keep == 1.0 and not mon.overload.is_shed(sid)
         assert c.wait(lambda c: any(a["kind"] == "not_monitored" and not a["active"] for a in c.alerts), 5)
         assert not [a for a in c.alerts if a["kind"] == "sensor_stale"], c.alerts
+
+
+def test_monitor_run_takes_the_turns_length_and_0_for_a_fixed_subset():
+    from monitor.apps.cli import build_parser
+    from monitor.apps.run_workers import daemon_options
+
+    turns = [daemon_options(build_parser().parse_args(["run", *argv])).shed.turn_s
+             for argv in ([], ["--shed-turn-s", "0"], ["--shed-turn-s", "120"])]
+    assert turns == [ShedSettings().turn_s, 0.0, 120.0] and turns[0] > 0
+    assert daemon_options(build_parser().parse_args(["run", "--no-shed", "--shed-turn-s", "5"])).shed is None

@@ -5,7 +5,8 @@ A ``monitor run`` subprocess (recording with its defaults) takes N screens at
 (:mod:`monitor.apps.load_publisher`: pre-encoded payloads, one faulty screen).
 Measured in the same run: the daemon's cores (its CPU time ÷ wall time, from
 /proc), its peak memory, blocks dropped (its own counters), the screens it sheds
-at the end (overload), each kept screen's features against the hops due, the latency from a window's last sample to its
+at the end (overload), the screens that got features at all (``seen``: the shed ones take turns), the
+features of each screen never shed in the run against the hops due, the latency from a window's last sample to its
 features arriving at a subscriber, and the alerts. ``views``: the same with the
 dashboard (a fleet page open), the Foxglove server and the OPC UA server on.
 """
@@ -42,7 +43,7 @@ class LiveRun:
     dropped: int
     cores: float
     rss_mb: float
-    hops_min: int  # features of the kept screen that got fewest
+    hops_min: int  # features of the screen never shed in the run that got fewest (0: every screen was)
     hops_due: int
     p50_s: float
     p99_s: float
@@ -51,6 +52,7 @@ class LiveRun:
     encoding: str = "json"  # the blocks' (json or protobuf)
     shed: int = 0  # screens the daemon sheds at the end (overload: their blocks turned away, not analysed)
     shedding: bool = True  # the daemon may shed (False: run with --no-shed)
+    analysed: int = 0  # screens with features (shed ones take turns: README, Overload)
 
 
 def _tree(pid: int) -> list[int]:
@@ -122,6 +124,7 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
     port = free_port()
     got: list[tuple[str, float, float]] = []  # (screen, feature time, arrival)
     alerts: list[tuple[str, str | None] | None] = []
+    turned_away: set[str] = set()  # screens whose not_monitored was raised
     with tempfile.TemporaryDirectory() as tmp:
         proc, http = _start_daemon(port, tmp, views, workers, shed)
         pids = _tree(proc.pid)
@@ -131,9 +134,8 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
                 time.sleep(1.0)
                 s.declare_subscriber("screens/*/features", lambda m: got.append(
                     (str(m.key_expr), json.loads(m.payload.to_bytes())["time"], time.time())))
-                s.declare_subscriber("screens/*/alerts", lambda m: alerts.append(
-                    (lambda a: (a["screen_id"], a["location"]) if a["active"] and a["kind"] == "spring_fault"
-                     else None)(json.loads(m.payload.to_bytes()))))
+                s.declare_subscriber("screens/*/alerts", lambda m: _alert(json.loads(m.payload.to_bytes()), alerts,
+                                                                           turned_away))
                 if http:
                     threading.Thread(target=_watch_fleet_page, args=(http, stop), daemon=True).start()
                 cpu0, t0 = _cpu_s(pids), time.monotonic()
@@ -158,11 +160,21 @@ def bench_live(screens: int, seconds: float = 40.0, views: bool = False, workers
     daemons: dict[Any, dict[str, Any]] = {m.get("worker"): m for st in status if (m := st.get("monitor"))}
     dropped = sum(int(m.get("dropped_queue_full", 0)) for m in daemons.values()) if len(daemons) == workers else -1
     shed_ids = {st["screen_id"] for st in status if st.get("shed")}
-    kept = [counts.get(f"screens/{sid}/features", 0) for sid in (f"load{i:05d}" for i in range(screens)) if sid not in shed_ids]
+    ids = [f"load{i:05d}" for i in range(screens)]
+    kept = [counts.get(f"screens/{sid}/features", 0) for sid in ids if sid not in shed_ids | turned_away]
     return LiveRun(screens, views, workers, seconds, int(pub.stdout.strip() or 0), dropped, cores, rss,
                    min(kept, default=0),
                    int((seconds - 10.3) // 2) + 1, float(np.percentile(lat, 50)), float(np.percentile(lat, 99)),
-                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding, len(shed_ids), shed)
+                   sorted(a for a in alerts if a is not None), len(set(end) - set(pids)), encoding, len(shed_ids), shed,
+                   sum(counts.get(f"screens/{sid}/features", 0) > 0 for sid in ids))
+
+
+def _alert(a: dict[str, Any], spring: list[tuple[str, str | None] | None], turned_away: set[str]) -> None:
+    """Note a spring_fault raised (screen, group) and a screen turned away (not_monitored raised)."""
+    if a.get("active") and a.get("kind") == "spring_fault":
+        spring.append((a["screen_id"], a["location"]))
+    elif a.get("active") and a.get("kind") == "not_monitored":
+        turned_away.add(a["screen_id"])
 
 
 def _settle(got: list[Any], quiet_s: float = 3.0, limit_s: float = 120.0) -> None:
@@ -178,18 +190,18 @@ def format_live(runs: list[LiveRun]) -> list[str]:
 
     >>> from dataclasses import replace
     >>> r = LiveRun(1000, False, 2, 120.0, 1200000, 30619, 1.79, 1044.0, 42, 55, 30.98, 58.68,
-    ...             [("load00000", "B")], shed=592)
+    ...             [("load00000", "B")], shed=592, analysed=1000)
     >>> print("\\n".join(format_live([r, replace(r, shedding=False, shed=0, dropped=204146, hops_min=5)])[2:]))
-         1000      json       2   off 1200000   30619   592  1.79   1044    42/55      30.98/ 58.68 s  load00000 B
-         1000      json       2   off 1200000  204146   off  1.79   1044     5/55      30.98/ 58.68 s  load00000 B
+         1000      json       2   off 1200000   30619   592  1000  1.79   1044    42/55      30.98/ 58.68 s  load00000 B
+         1000      json       2   off 1200000  204146   off  1000  1.79   1044     5/55      30.98/ 58.68 s  load00000 B
     """
     lines = ["\nlive: N screens at 1 kHz in real time (100-sample blocks) into a recording daemon"]
     lines.append(f"  {'screens':>7} {'blocks in':>9} {'workers':>7} {'views':>5} {'blocks':>7} {'dropped':>7} {'shed':>5} "
-                 f"{'cores':>5} {'RSS MB':>6} {'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
+                 f"{'seen':>5} {'cores':>5} {'RSS MB':>6} {'hops min/due':>12} {'latency p50/p99':>16}  spring alerts")
     for r in runs:
         alerts = ", ".join(f"{sid} {loc}" for sid, loc in r.alerts) or "none"
         lines.append(f"  {r.screens:7d} {r.encoding:>9} {r.workers:7d} {'on' if r.views else 'off':>5} {r.published:7d} {r.dropped:7d} "
-                     f"{r.shed if r.shedding else 'off':>5} {r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
+                     f"{r.shed if r.shedding else 'off':>5} {r.analysed:5d} {r.cores:5.2f} {r.rss_mb:6.0f} {r.hops_min:5d}/{r.hops_due:<6d} "
                      f"{r.p50_s:6.2f}/{r.p99_s:6.2f} s  {alerts}"
                      + (f"  ({r.restarts} worker restarts)" if r.restarts else ""))
     pairs = [(a, b) for a in runs for b in runs if a.screens == b.screens and a.workers == b.workers

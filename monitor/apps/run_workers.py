@@ -41,7 +41,7 @@ def daemon_options(args: argparse.Namespace) -> DaemonOptions:
                          summary_every_s=args.summary_every, evict_after_s=args.evict_after,
                          max_queue_bytes=args.max_queue_mb * (1 << 20), screens=args.screens,
                          failover=args.failover, record_raw=args.record_raw, ring_s=args.ring_s,
-                         ring_bytes=int(args.ring_mb * (1 << 20)), shed=None if args.no_shed else ShedSettings(),
+                         ring_bytes=int(args.ring_mb * (1 << 20)), shed=None if args.no_shed else ShedSettings(turn_s=args.shed_turn_s),
                          never_shed=args.never_shed)
 
 
@@ -52,6 +52,9 @@ def add_intake_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-shed", action="store_true",
                    help="under sustained overload, drop blocks of every screen alike rather than turn a stable "
                         "subset of screens away (the default: the rest are analysed whole)")
+    p.add_argument("--shed-turn-s", type=number(lo=0, hi=86400), default=60.0, metavar="SECONDS",
+                   help="under overload the shed screens take turns: each is analysed SECONDS at a time, once in every SECONDS / kept share "
+                        "(default 60; 0: a fixed subset, the same screens shed all the overload long)")
     p.add_argument("--never-shed", default="none", type=record_raw_expr, metavar="KEYEXPR",
                    help="screens never turned away under overload (as --screens; default none): those the plant "
                         "cannot be without; the others are shed first")

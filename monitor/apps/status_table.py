@@ -31,6 +31,9 @@ screen  state    group     health %  alert  last data  blocks  rejected
 s3      SHED     -                -  -      2.0 s ago       0         0
 s2      healthy  -      100.0 ± 0.4  -      2.0 s ago     600         0
 2 screens, 0 with an active alert; monitor: 1200 blocks received, 1199 accepted, 0 dropped (queue full), recording; OVERLOADED: 1 screen shed (900 blocks turned away)
+>>> turns = {**shed, "monitor": {**shed["monitor"], "shedding": {**shed["monitor"]["shedding"], "turn_s": 60.0}}}
+>>> print(format_table([ok, turns]).splitlines()[-1].split("; ")[-1])
+OVERLOADED: 1 screen analysed in turns (900 blocks turned away)
 """
 
 from __future__ import annotations
@@ -134,7 +137,8 @@ def _footer(statuses: Sequence[Status]) -> str:
             text += f", worker restarted {total['worker_restarts']} time(s)"
         shedding = [m["shedding"] for m in ms if m.get("shedding")]
         if (shed := sum(x.get("screens_shed", 0) for x in shedding)):
-            text += (f"; OVERLOADED: {shed} screen{'s' if shed != 1 else ''} shed "
+            how = "analysed in turns" if any(x.get("turn_s") for x in shedding) else "shed"
+            text += (f"; OVERLOADED: {shed} screen{'s' if shed != 1 else ''} {how} "
                      f"({sum(x.get('blocks_shed', 0) for x in shedding)} blocks turned away)")
     return text
 

@@ -2,7 +2,8 @@
 worker's figures, and the alerts and status replies that say which screens are not monitored.
 
 A shed screen raises ``not_monitored`` (level warning, on ``<prefix>/<id>/alerts``), cleared when its
-blocks are analysed again; while any screen is shed the monitor raises ``overload`` (alarm, on
+blocks are analysed again; in turns (``ShedSettings.turn_s``), once in an overload, cleared when it ends or
+the screen is never shed again (a spring fault found in a turn); while any screen is shed the monitor raises ``overload`` (alarm, on
 ``<prefix>/_monitor/alerts``), raised again with the new counts whenever the kept fraction changes.
 A screen with an active spring fault is never shed. A shed screen's status reply says ``"shed": true``
 (one is given even for a screen none of whose blocks was ever analysed); it is never ``sensor_stale``
@@ -174,11 +175,16 @@ class Overload:
         return self._alerts(self.shedder, known)
 
     def _alerts(self, sh: Shedder, known: Collection[str]) -> list[Alert]:
-        shed = {sid for sid in known if self.is_shed(sid)} | set(self.arrived)
-        wall, keep = time.time(), sh.keep
-        out = [Alert(sid, wall, AlertKind.NOT_MONITORED, Level.WARNING, True, None, None, None,
-                     f"not analysed: the monitor is overloaded and analyses {keep:.0%} of its screens; this "
-                     "screen's blocks are turned away until it can take them again") for sid in sorted(shed - self.alerted)]
+        shed = now = {sid for sid in known if self.is_shed(sid)} | set(self.arrived)
+        wall, keep, turn_s = time.time(), sh.keep, sh.settings.turn_s
+        if keep < 1.0 and turn_s > 0.0:  # in turns: raised once in an overload, not at every turn
+            shed = now | {sid for sid in self.alerted if sh.priority(sid) >= 0.0}
+        why = (f"analysed in turns, {turn_s:.0f} s in every {turn_s / keep:.0f} s: the monitor is overloaded and "
+               f"analyses {keep:.0%} of its screens at a time" if turn_s > 0.0 else
+               f"not analysed: the monitor is overloaded and analyses {keep:.0%} of its screens; this screen's blocks "
+               "are turned away until it can take them again")
+        out = [Alert(sid, wall, AlertKind.NOT_MONITORED, Level.WARNING, True, None, None, None, why)
+               for sid in sorted(shed - self.alerted)]
         out += [Alert(sid, wall, AlertKind.NOT_MONITORED, Level.WARNING, False, None, None, None,
                       "analysed again: the overload has eased") for sid in sorted(self.alerted - shed)]
         self.alerted = shed
@@ -186,7 +192,8 @@ class Overload:
             self._keep_shown = keep
             n = len(set(known) | shed)
             out.append(Alert(MONITOR_ID, wall, AlertKind.OVERLOAD, Level.ALARM, keep < 1.0, None, None, None,
-                             f"overloaded: {len(shed)} of {n} screens not analysed (keeping {keep:.0%}: the "
+                             f"overloaded: {len(now)} of {n} screens not analysed now{' (they take turns)' if turn_s else ''} "
+                             f"(keeping {keep:.0%}: the "
                              f"worker handled {sh.capacity:.0f} blocks per busy s, {sh.offered:.0f}/s "
                              f"came); {self.blocks_shed} blocks shed so far" if keep < 1.0 else
                              f"no longer overloaded: every screen analysed again ({self.blocks_shed} blocks shed)"))
@@ -197,7 +204,7 @@ class Overload:
         if self.shedder is None:
             return None
         return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed,
-                "never_shed": self.never}
+                "never_shed": self.never, "turn_s": self.shedder.settings.turn_s}
 
 
 def _remember(d: dict[Any, Any], k: Any, v: Any) -> None:

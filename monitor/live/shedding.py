@@ -1,14 +1,21 @@
-"""Load shedding: under sustained overload a daemon analyses a stable subset of its screens whole, rather
-than every screen in pieces.
+"""Load shedding: under sustained overload a daemon analyses a subset of its screens whole, in turns,
+rather than every screen in pieces.
 
 When blocks come faster than the worker can analyse them, the queue fills and blocks are dropped on
 every screen alike; with one block in ten lost, no screen gets a whole window and no features come out
 at all. A :class:`Shedder` instead keeps a fraction ``keep`` of the screens and turns the others'
-blocks away at the door, before they are queued or decoded (counted as shed). A screen is kept while
-its :func:`rank` (a hash of its id, in [0, 1)) is under ``keep``, so the subset is stable: the same
-screens go first and come back last, on every run and machine. Screens ``never`` names (``monitor run
---never-shed``: those a plant cannot be without) and those in ``protected`` (the daemon puts there those
-with an active spring fault) are always kept.
+blocks away at the door, before they are queued or decoded (counted as shed). Screens ``never`` names
+(``monitor run --never-shed``: those a plant cannot be without) and those in ``protected`` (the daemon
+puts there those with an active spring fault) are always kept.
+
+The others take turns (``turn_s``, ``monitor run --shed-turn-s``), as a multiplexed condition-monitoring
+system scans its channels: each screen's :func:`rank` (a hash of its id, in [0, 1)) plus a phase that
+goes round once every ``turn_s / keep`` seconds, modulo 1, is its :meth:`Shedder.priority`; a screen is
+kept while that is under ``keep``. So the kept screens stay ``keep`` of the fleet at every moment, and
+each is analysed ``turn_s`` whole seconds in every ``turn_s / keep`` (a spring fault is alerted within
+about 16 s of a screen's turn starting): no screen goes unwatched for the whole of an overload, and a
+fault found in a turn protects its screen from then on. ``turn_s`` 0: a fixed subset, the same screens
+shed on every run and machine.
 
 Once a second :meth:`Shedder.update` looks at the worker's figures (:class:`Load`). A second is
 overloaded when blocks were dropped on a full queue, or the oldest queued block is older than
@@ -76,6 +83,7 @@ class ShedSettings:
     min_cut: float = 0.1  # a cut takes at least this share of the kept screens away
     min_raise: float = 0.05  # a raise adds at least this share of them (else none)
     min_keep: float = 0.01  # never below: some screens stay monitored whatever the load
+    turn_s: float = 60.0  # each shed screen is analysed this long in every turn_s / keep s (0: a fixed subset)
 
 
 @dataclass(frozen=True)
@@ -107,7 +115,8 @@ class Shedder:
     def __init__(self, settings: ShedSettings | None = None, never: Callable[[str], bool] = lambda sid: False):
         self.settings = settings or ShedSettings()
         self.never = never
-        self.keep = 1.0  # the fraction of screens analysed (by rank)
+        self.keep = 1.0  # the fraction of screens analysed (by priority)
+        self.phase = 0.0  # the turns' phase, added to each rank (modulo 1)
         self.protected: set[str] = set()  # kept whatever their rank
         self.capacity = self.offered = 0.0  # blocks/s the worker handled per busy second, and were offered, at the last change
         self._ranks: dict[str, float] = {}
@@ -122,7 +131,8 @@ class Shedder:
         return self.keep >= 1.0 or self.priority(screen_id) < self.keep
 
     def priority(self, screen_id: str) -> float:
-        """The screen's place in the shedding order: its :func:`rank`, or -1 for a screen never shed."""
+        """The screen's place in the shedding order now, in [0, 1): its :func:`rank` plus the turns' phase,
+        modulo 1 (the highest leave first); -1 for a screen never shed."""
         if screen_id in self.protected:
             return -1.0
         r = self._ranks.get(screen_id)
@@ -130,10 +140,16 @@ class Shedder:
             if len(self._ranks) >= _RANKS_KEPT:
                 self._ranks.clear()
             r = self._ranks[screen_id] = -1.0 if self.never(screen_id) else rank(screen_id)
-        return r
+        return r if r < 0.0 or not self.phase else (r + self.phase) % 1.0
+
+    def turn(self, dt: float) -> None:
+        """Move the turns on by ``dt`` s (while screens are shed): the phase goes round in ``turn_s / keep`` s."""
+        if self.keep < 1.0 and self.settings.turn_s > 0.0:
+            self.phase = (self.phase + dt * self.keep / self.settings.turn_s) % 1.0
 
     def update(self, load: Load) -> bool:
-        """Take one tick's figures; True when ``keep`` changed."""
+        """Take one tick's figures and move the turns on; True when ``keep`` changed."""
+        self.turn(load.dt)
         s, before = self.settings, self.keep
         stuck = load.backlog_s > s.high_s and load.backlog_s >= self._backlog_s
         over, calm = bool(load.dropped or stuck), not load.dropped and not stuck and load.backlog_s < s.low_s
