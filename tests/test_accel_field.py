@@ -1,0 +1,254 @@
+"""Field test of the accelerometer path (issue 13) on AccelBlocks written independently of the simulator.
+
+The blocks come from :mod:`tests.accel_field_gen` (the contract and the model's phasor only), in
+layouts, rates, block lengths, names and orders of its own, written to MCAP with ``mcap``'s writer
+and read back by replay; one case goes over real Zenoh to a ``monitor run`` subprocess on loopback,
+with hostile blocks among the good ones. What the issue asks: a faulty sensor named in a
+``sensor_fault`` alert within 30 s of the onset and no other sensor named; no ``spring_fault`` on a
+healthy screen; B at 65 % found at B; too few good sensors: ``unknown`` with that reason.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+
+import pytest
+import zenoh
+
+from monitor.io.replay import replay
+
+from .accel_field_gen import Case, Fault, Sensor, accel_blocks, write_mcap
+from .zenoh_helpers import Collector, client, daemon, wait_until
+
+T0 = 1797300000.0  # 2026-12-15, the day these cases were written
+ONSET = 20.0
+B65 = {"B": 0.65}
+
+FOUR = [Sensor("DE-left", (-1.9, 0.35, 1.25)), Sensor("DE-right", (-1.9, 0.35, -1.25)),
+        Sensor("FE-left", (2.4, 0.1, 1.25)), Sensor("FE-right", (2.4, 0.1, -1.25))]
+FIVE = [Sensor("L1", (2.0, 0.3, 1.3)), Sensor("L2", (0.0, 0.3, 1.3)), Sensor("L3", (-2.0, 0.3, 1.3)),
+        Sensor("R1", (1.5, 0.6, -1.3)), Sensor("R2", (-1.5, -0.2, -1.3))]  # L1-L3 on one line
+SIX = [Sensor("s_1", (2.1, 0.8, 1.4)), Sensor("s_2", (2.1, -0.4, -1.4)), Sensor("s_3", (0.1, 0.9, 1.4)),
+       Sensor("s_4", (0.0, -0.5, -1.4)), Sensor("s_5", (-2.3, 0.7, 1.4)), Sensor("s_6", (-2.3, -0.3, -1.4))]
+EIGHT = [Sensor(f"ch{i:02d}", p) for i, p in enumerate([(2.5, 0.2, 1.5), (2.5, 0.2, -1.5), (-2.5, 0.2, 1.5),
+         (-2.5, 0.2, -1.5), (0.8, 1.0, 1.5), (-0.8, 1.0, -1.5), (1.2, -0.6, -1.5), (-1.2, -0.6, 1.5)])]
+
+RATES = [(1000.0, 100), (2560.0, 256), (500.0, 37), (2000.0, 1000)]
+
+
+def _case(sid: str, sensors: list[Sensor], k: int, health: dict | None = None, faults: tuple = (),
+          duration_s: float = 50.0) -> Case:
+    fs, n = RATES[k % len(RATES)]
+    return Case(sid, sensors, fs=fs, n=n, duration_s=duration_s, health=dict(health or {}), t0=T0,
+                faults=[Fault(s, kind, ONSET) for s, kind in faults], seed=100 + k, seq0=7 ** 20 + 31 * k)
+
+
+SINGLE = {  # screen id -> (layout, faulty sensor, fault)
+    "dead-const": (FOUR, "FE-left", "dead_const"), "dead-const6": (SIX, "s_3", "dead_const"),
+    "dead-zero4": (FOUR, "DE-right", "dead_zero"), "flip-x": (FIVE, "R1", "flip:x"),
+    "flip-y": (FOUR, "FE-right", "flip:y"), "flip-y8": (EIGHT, "ch05", "flip:y"),
+    "swap-xy": (FOUR, "DE-left", "swap:xy"), "swap-xy6": (SIX, "s_6", "swap:xy"),
+    "removed": (EIGHT, "ch02", "removed"), "drift": (FOUR, "DE-right", "drift:0.3"),
+}
+DRIFT_REASON = ("DE-right of four corners drifting 0.3/min (B at 65 %, fs 500 Hz, 37-sample blocks): from T0+28.3 s "
+                "(4 % off) every hop reads healthy 1.0, the B alarm is cleared at T0+38.3 s, DE-right is named only at "
+                "T0+41.4 s (10 % off) and the 50 s run ends summary healthy 1.0")
+FLIP_Y_REASON = ("FE-right of four corners flip:y at 20 s (B at 65 %, fs 2560 Hz, 256-sample blocks): the hop at "
+                 "T0+20.3 s, before the sensor check's verdict at 21.0 s, reads healthy 1.0")
+
+
+def _known(sids, failing: dict[str, str]) -> list:
+    """``sids`` as parameters, those in ``failing`` marked as the known failures they are."""
+    return [pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=failing[s])) if s in failing else s
+            for s in sids]
+
+
+TOO_FEW = {  # screen id -> (layout, the two sensors that die)
+    "line3": (FIVE, ("R1", "R2")), "left2": (FOUR, ("FE-left", "DE-right")),
+}
+
+
+def _cases() -> list[Case]:
+    cases = [_case("healthy4", FOUR, 0), _case("healthy8", EIGHT, 3), _case("b4", FOUR, 1, B65),
+             _case("b6", SIX, 2, B65), _case("b8", EIGHT, 3, B65)]
+    for k, (sid, (layout, name, kind)) in enumerate(SINGLE.items()):
+        cases.append(_case(f"h-{sid}", layout, k, None, ((name, kind),)))
+        cases.append(_case(f"b-{sid}", layout, k + 1, B65, ((name, kind),)))
+    for k, (sid, (layout, names)) in enumerate(TOO_FEW.items()):
+        faults = ((names[0], "removed" if k else "dead_const"), (names[1], "dead_zero"))
+        cases.append(_case(f"h-{sid}", layout, k, None, faults))
+        cases.append(_case(f"b-{sid}", layout, k + 1, B65, faults))
+    cases.append(_case("b5-drift", FIVE, 0, B65, (("L2", "drift:0.3"),), duration_s=70.0))
+    return cases
+
+
+@pytest.fixture(scope="module")
+def field(tmp_path_factory):
+    path = write_mcap(tmp_path_factory.mktemp("field") / "field.mcap", _cases())
+    return replay([path])
+
+
+def _alerts(result, sid: str, kind: str) -> list:
+    return [a for a in result.alerts if a.screen_id == sid and a.kind == kind and a.active]
+
+
+def _hops(result, sid: str, after: float = 0.0) -> list:
+    return [f for f in result.features if f.screen_id == sid and f.time > T0 + after]
+
+
+def _summary(result, sid: str) -> dict:
+    return next(s for s in result.summaries() if s["screen_id"] == sid)
+
+
+@pytest.mark.parametrize("sid", ["healthy4", "healthy8"])
+def test_a_healthy_screen_raises_nothing_and_ends_healthy(field, sid):
+    assert [a.kind for a in field.alerts if a.screen_id == sid] == []
+    assert _summary(field, sid)["state"] == "healthy"
+
+
+@pytest.mark.parametrize("sid", ["b4", "b6", "b8"])
+def test_b_at_65_percent_is_found_at_b(field, sid):
+    s = _summary(field, sid)
+    assert (s["state"], s["location"]) == ("faulty", "B")
+    assert s["health"] == pytest.approx(0.65, abs=0.02)
+    assert {a.location for a in _alerts(field, sid, "spring_fault")} == {"B"}
+
+
+@pytest.mark.parametrize("sid", list(SINGLE))
+@pytest.mark.parametrize("screen", ["h", "b"])
+def test_a_faulty_sensor_is_named_within_30_s_and_no_other(field, sid, screen):
+    _, name, _ = SINGLE[sid]
+    named = _alerts(field, f"{screen}-{sid}", "sensor_fault")
+    assert {a.location for a in named} == {name}
+    assert 0 <= min(a.time for a in named) - (T0 + ONSET) <= 30.0
+
+
+@pytest.mark.parametrize("sid", list(SINGLE))
+def test_a_faulty_sensor_raises_no_spring_fault_on_a_healthy_screen(field, sid):
+    assert _alerts(field, f"h-{sid}", "spring_fault") == []
+    assert _summary(field, f"h-{sid}")["state"] == "healthy"
+
+
+@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON}))
+def test_a_faulty_sensor_leaves_b_found_at_b(field, sid):
+    s = _summary(field, f"b-{sid}")
+    assert (s["state"], s["location"]) == ("faulty", "B")
+    assert s["health"] == pytest.approx(0.65, abs=0.02)
+
+
+@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "flip-y": FLIP_Y_REASON}))
+def test_a_b_screen_is_never_judged_healthy_while_one_sensor_goes_wrong(field, sid):
+    hops = _hops(field, f"b-{sid}")
+    assert hops and all(str(f.state) != "healthy" for f in hops)
+
+
+@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON}))
+def test_the_b_alarm_stays_raised_while_one_sensor_goes_wrong(field, sid):
+    assert [a.location for a in field.alerts if a.screen_id == f"b-{sid}" and a.kind == "spring_fault"] == ["B"]
+
+
+@pytest.mark.xfail(strict=True, reason="a gain drifting 0.3/min on L2 of five sensors (B at 65 %): from about 5 % off "
+                   "the fused motion reads healthy 1.0 for 4 hops, T0+34..40 s, before L2 is named at 10 % off")
+def test_a_b_screen_is_never_judged_healthy_while_a_gain_drifts_on_five_sensors(field):
+    hops = _hops(field, "b5-drift")
+    assert hops and all(str(f.state) != "healthy" for f in hops)
+
+
+@pytest.mark.parametrize("sid", list(TOO_FEW))
+@pytest.mark.parametrize("screen", ["h", "b"])
+def test_too_few_good_sensors_name_both_and_go_unknown_never_a_spring_fault(field, sid, screen):
+    _, names = TOO_FEW[sid]
+    named = _alerts(field, f"{screen}-{sid}", "sensor_fault")
+    assert {a.location for a in named} == set(names)
+    assert max(min(a.time for a in named if a.location == n) for n in names) - (T0 + ONSET) <= 30.0
+    late = _hops(field, f"{screen}-{sid}", ONSET + 5.0)
+    assert late and all(str(f.state) == "unknown" and "six motions" in f.reason for f in late)
+    assert [a for a in _alerts(field, f"{screen}-{sid}", "spring_fault") if a.time > T0 + ONSET] == []
+
+
+@pytest.mark.xfail(strict=True, reason="FE-left removed and DE-right dead at 20 s on a four-sensor B-65 % screen: "
+                   "the hop 0.3 s after the onset is judged healthy 1.0, and the replay summary ends healthy 1.0")
+def test_b_at_65_percent_losing_two_of_four_sensors_is_never_called_healthy(field):
+    assert all(str(f.state) != "healthy" for f in _hops(field, "b-left2"))
+    assert _summary(field, "b-left2")["state"] != "healthy"
+
+
+@pytest.mark.xfail(strict=True, reason="a sensor whose position changes between blocks is accepted (no refusal "
+                   "counted); it is named as a sensor fault and then taken back at the new position")
+def test_a_position_that_changes_is_refused_and_counted(tmp_path):
+    def moved():
+        for k, b in enumerate(accel_blocks(_case("moved", FOUR, 0, duration_s=30.0))):
+            if k >= 200:
+                next(s for s in b["sensors"] if s["name"] == "FE-left")["position"] = [2.4, 0.1, 0.25]
+            yield b
+
+    result = replay([_write_blocks(tmp_path / "moved.mcap", "moved", moved())])
+    assert sum(result.pipeline.rejected.values()) == 100
+
+
+def _write_blocks(path, sid, blocks):
+    from mcap.writer import Writer
+
+    with open(path, "wb") as fh:
+        w = Writer(fh)
+        w.start()
+        schema = w.register_schema("vibscreen.AccelBlock", "jsonschema", b'{"type": "object"}')
+        chan = w.register_channel(f"screens/{sid}/accel", "json", schema)
+        for b in blocks:
+            ns = int(round(b["t0"] * 1e9))
+            w.add_message(chan, log_time=ns, publish_time=ns, data=json.dumps(b).encode())
+        w.finish()
+    return path
+
+
+def _hostile(good: dict) -> dict[str, tuple[str, str]]:
+    """name -> (payload, the refusal expected); each from one good block."""
+    def edit(fn):
+        b = copy.deepcopy(good)
+        fn(b)
+        return json.dumps(b)
+
+    s = good["sensors"]
+    return {
+        "nan": (edit(lambda b: b["sensors"][0]["ay"].__setitem__(5, float("nan"))), "bad_json"),
+        "null": (edit(lambda b: b["sensors"][0]["ay"].__setitem__(5, None)), "non_finite"),
+        "unequal": (edit(lambda b: b["sensors"][1].__setitem__("az", s[1]["az"][:-1])), "bad_length"),
+        "duplicate": (edit(lambda b: b["sensors"][1].__setitem__("name", s[0]["name"])), "bad_sensors"),
+        "seventeen": (edit(lambda b: b.__setitem__("sensors", [dict(s[0], name=f"x{i}", position=[0.1 * i, 0, 1])
+                                                              for i in range(17)])), "bad_sensors"),
+        "name65": (edit(lambda b: b["sensors"][3].__setitem__("name", "n" * 65)), "bad_sensors"),
+        "huge": (edit(lambda b: b["sensors"][0]["ax"].__setitem__(0, 1e12)), "bad_value"),
+    }
+
+
+def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_zenoh(tmp_path):
+    start = float(int(time.time()))
+    case = Case("live-swap", FOUR, fs=1000.0, n=100, duration_s=25.0, t0=start, seq0=99,
+                faults=[Fault("DE-left", "swap:xy", 10.0)])
+    with daemon(tmp_path / "rec") as (port, proc, _):
+        with client(port) as s:
+            alerts = Collector(s)
+            pub = s.declare_publisher("screens/live-swap/accel", encoding=zenoh.Encoding.APPLICATION_JSON)
+            for k, block in enumerate(accel_blocks(case)):
+                wait_until(lambda: time.time() >= start + (k + 1) * case.n / case.fs, 5.0)
+                pub.put(json.dumps(block))
+                if k == 50:
+                    hostile = _hostile(block)
+                    for payload, _ in hostile.values():
+                        pub.put(payload)
+            assert alerts.wait(lambda c: any(a["kind"] == "sensor_fault" for a in c.alerts), 15.0)
+            status = next(json.loads(r.ok.payload.to_bytes()) for r in s.get("screens/live-swap/status") if r.ok)
+        assert proc.poll() is None
+    named = [a for a in alerts.alerts if a["kind"] == "sensor_fault" and a["active"]]
+    assert {a["location"] for a in named} == {"DE-left"}
+    assert min(a["time"] for a in named) - (start + 10.0) <= 30.0
+    assert [a for a in alerts.alerts if a["kind"] == "spring_fault"] == []
+    expected: dict[str, int] = {}
+    for _, reason in hostile.values():
+        expected[reason] = expected.get(reason, 0) + 1
+    assert status["rejected"] == expected
+    assert status["blocks"] == 250
+    recorded = replay(sorted((tmp_path / "rec").glob("*.mcap")))
+    assert {a.location for a in recorded.alerts if a.kind == "sensor_fault" and a.active} == {"DE-left"}
