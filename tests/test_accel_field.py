@@ -223,6 +223,10 @@ def _hostile(good: dict) -> dict[str, tuple[str, str]]:
     }
 
 
+def _status(session: zenoh.Session, sid: str) -> dict:
+    return next(json.loads(r.ok.payload.to_bytes()) for r in session.get(f"screens/{sid}/status") if r.ok)
+
+
 def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_zenoh(tmp_path):
     start = float(int(time.time()))
     case = Case("live-swap", FOUR, fs=1000.0, n=100, duration_s=25.0, t0=start, seq0=99,
@@ -239,7 +243,8 @@ def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_ze
                     for payload, _ in hostile.values():
                         pub.put(payload)
             assert alerts.wait(lambda c: any(a["kind"] == "sensor_fault" for a in c.alerts), 15.0)
-            status = next(json.loads(r.ok.payload.to_bytes()) for r in s.get("screens/live-swap/status") if r.ok)
+            assert wait_until(lambda: _status(s, "live-swap")["blocks"] == 250, 15.0)  # all taken off the queue
+            status = _status(s, "live-swap")
         assert proc.poll() is None
     named = [a for a in alerts.alerts if a["kind"] == "sensor_fault" and a["active"]]
     assert {a["location"] for a in named} == {"DE-left"}
@@ -249,6 +254,5 @@ def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_ze
     for _, reason in hostile.values():
         expected[reason] = expected.get(reason, 0) + 1
     assert status["rejected"] == expected
-    assert status["blocks"] == 250
     recorded = replay(sorted((tmp_path / "rec").glob("*.mcap")))
     assert {a.location for a in recorded.alerts if a.kind == "sensor_fault" and a.active} == {"DE-left"}
