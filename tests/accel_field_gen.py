@@ -40,7 +40,7 @@ class Sensor:
 
 @dataclass(frozen=True)
 class Fault:
-    """``kind``: dead_const | dead_zero | flip:<x|y|z> | swap:xy | removed | drift:<per minute>."""
+    """``kind``: dead_const | dead_zero | flip:<x|y|z> | swap:xy | removed | gain:<g> | drift:<per minute>."""
 
     sensor: str
     kind: str
@@ -93,6 +93,8 @@ def _faulted(a: np.ndarray, fault: Fault, t: np.ndarray, still: np.ndarray) -> n
         b[k, on] = -a[k, on]
     elif fault.kind == "swap:xy":
         b[0, on], b[1, on] = a[1, on], a[0, on]
+    elif fault.kind.startswith("gain:"):
+        b[:, on] = a[:, on] * float(fault.kind.split(":")[1])
     elif fault.kind.startswith("drift:"):
         rate = float(fault.kind.split(":")[1])
         b[:, on] = a[:, on] * (1.0 + rate * (t[on] - fault.onset_s) / 60.0)
