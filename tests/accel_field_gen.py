@@ -10,7 +10,7 @@ own writer on ``screens/<id>/accel`` (json, schema ``vibscreen.AccelBlock``).
 >>> layout = [Sensor("a", (1.0, 0.0, 1.0)), Sensor("b", (-1.0, 0.0, 1.0)), Sensor("c", (0.0, 0.5, -1.0))]
 >>> blocks = list(accel_blocks(Case("s1", layout, fs=500.0, n=37, duration_s=0.2)))
 >>> len(blocks), len(blocks[0]["sensors"]), len(blocks[0]["sensors"][0]["ay"])
-(6, 3, 37)
+(3, 3, 37)
 """
 
 from __future__ import annotations
