@@ -40,7 +40,8 @@ class Sensor:
 
 @dataclass(frozen=True)
 class Fault:
-    """``kind``: dead_const | dead_zero | flip:<x|y|z> | swap:xy | removed | gain:<g> | drift:<per minute>."""
+    """``kind``: dead_const | dead_zero | flip:<x|y|z> | swap:xy | removed | renamed | clip:<m/s²> | gain:<g> |
+    drift:<per minute>."""
 
     sensor: str
     kind: str
@@ -61,6 +62,7 @@ class Case:
     offset_max: float = 0.5
     speed: float = 1.0  # running speed as a fraction of the model's design speed
     shuffle: bool = True  # sensor order changes from block to block
+    dc: bool = True  # DC-coupled: gravity and offsets in the readings
     t0: float | None = None  # default: today's clock
     seq0: int = 4_000_000_123
 
@@ -93,6 +95,9 @@ def _faulted(a: np.ndarray, fault: Fault, t: np.ndarray, still: np.ndarray) -> n
         b[k, on] = -a[k, on]
     elif fault.kind == "swap:xy":
         b[0, on], b[1, on] = a[1, on], a[0, on]
+    elif fault.kind.startswith("clip:"):
+        lim = float(fault.kind.split(":")[1])
+        b[:, on] = np.clip(a[:, on], -lim, lim)
     elif fault.kind.startswith("gain:"):
         b[:, on] = a[:, on] * float(fault.kind.split(":")[1])
     elif fault.kind.startswith("drift:"):
@@ -120,11 +125,12 @@ def accel_blocks(case: Case) -> Iterator[dict[str, Any]]:
             f = faults.get(s.name)
             if f is not None and f.kind == "removed" and t[0] >= f.onset_s:
                 continue
-            still = GRAVITY + offsets[s.name]
+            still = GRAVITY + offsets[s.name] if case.dc else np.zeros(3)
             a = _rigid(acc6, np.asarray(s.position)) + still[:, None] + rng.normal(0, case.noise, (3, case.n))
             if f is not None:
                 a = _faulted(a, f, t, still)
-            sensors.append({"name": s.name, "position": list(s.position),
+            renamed = f is not None and f.kind == "renamed" and t[0] >= f.onset_s
+            sensors.append({"name": s.name + "-new" if renamed else s.name, "position": list(s.position),
                             "ax": a[0].tolist(), "ay": a[1].tolist(), "az": a[2].tolist()})
         if case.shuffle:
             sensors = [sensors[i] for i in rng.permutation(len(sensors))]

@@ -52,6 +52,7 @@ SINGLE = {  # screen id -> (layout, faulty sensor, fault)
     "swap-xy": (FOUR, "DE-left", "swap:xy"), "swap-xy6": (SIX, "s_6", "swap:xy"),
     "removed": (EIGHT, "ch02", "removed"), "drift": (FOUR, "DE-right", "drift:0.3"),
     "gain-5": (EIGHT, "ch01", "gain:0.95"),
+    "clip": (FOUR, "DE-left", "clip:25"),  # a sensor of too small a range: ±2.5 g, against 3 g peaks on Y
 }
 DRIFT_REASON = ("DE-right of four corners drifting 0.3/min (B at 65 %, fs 500 Hz, 37-sample blocks): from T0+28.3 s "
                 "(4 % off) every hop reads healthy 1.0, the B alarm is cleared at T0+38.3 s, DE-right is named only at "
@@ -59,9 +60,13 @@ DRIFT_REASON = ("DE-right of four corners drifting 0.3/min (B at 65 %, fs 500 Hz
 FLIP_Y_REASON = ("FE-right of four corners flip:y at 20 s (B at 65 %, fs 2560 Hz, 256-sample blocks): the hop at "
                  "T0+20.3 s, before the sensor check's verdict at 21.0 s, reads healthy 1.0")
 
-GAIN_REASON = ("ch01 of eight loses 5 % of its gain at 20 s (healthy: 500 Hz, 37-sample blocks; B: 2000 Hz, 1000): never named (the check "
-               "names 10 % off, not 5 %); on the B-65 % screen every hop from T0+28.3 s reads healthy 1.0 and the B "
-               "alarm is cleared at T0+38.3 s")
+GAIN_REASON = ("ch01 of eight loses 5 % of its gain at 20 s (healthy: 500 Hz, 37-sample blocks; B: 2000 Hz, 1000): "
+               "never named (the check names 10 % off, not 5 %); on the B-65 % screen every hop from T0+28.3 s reads "
+               "healthy 1.0 and the B alarm is cleared at T0+38.3 s")
+
+CLIP_REASON = ("DE-left of four corners clips at ±25 m/s² from 20 s (its Y peaks reach −29.7; healthy: 2000 Hz, "
+               "1000-sample blocks; B: 1000 Hz, 100): never named; on the B-65 % screen every hop from T0+26.3 s "
+               "reads healthy 1.0 and the B alarm is cleared at T0+36.3 s")
 
 
 def _known(sids, failing: dict[str, str]) -> list:
@@ -121,7 +126,7 @@ def test_b_at_65_percent_is_found_at_b(field, sid):
     assert {a.location for a in _alerts(field, sid, "spring_fault")} == {"B"}
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"gain-5": GAIN_REASON}))
+@pytest.mark.parametrize("sid", _known(SINGLE, {"gain-5": GAIN_REASON, "clip": CLIP_REASON}))
 @pytest.mark.parametrize("screen", ["h", "b"])
 def test_a_faulty_sensor_is_named_within_30_s_and_no_other(field, sid, screen):
     _, name, _ = SINGLE[sid]
@@ -136,20 +141,21 @@ def test_a_faulty_sensor_raises_no_spring_fault_on_a_healthy_screen(field, sid):
     assert _summary(field, f"h-{sid}")["state"] == "healthy"
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "gain-5": GAIN_REASON}))
+@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "gain-5": GAIN_REASON, "clip": CLIP_REASON}))
 def test_a_faulty_sensor_leaves_b_found_at_b(field, sid):
     s = _summary(field, f"b-{sid}")
     assert (s["state"], s["location"]) == ("faulty", "B")
     assert s["health"] == pytest.approx(0.65, abs=0.02)
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "flip-y": FLIP_Y_REASON, "gain-5": GAIN_REASON}))
+@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "flip-y": FLIP_Y_REASON, "gain-5": GAIN_REASON,
+                                        "clip": CLIP_REASON}))
 def test_a_b_screen_is_never_judged_healthy_while_one_sensor_goes_wrong(field, sid):
     hops = _hops(field, f"b-{sid}")
     assert hops and all(str(f.state) != "healthy" for f in hops)
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "gain-5": GAIN_REASON}))
+@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "gain-5": GAIN_REASON, "clip": CLIP_REASON}))
 def test_the_b_alarm_stays_raised_while_one_sensor_goes_wrong(field, sid):
     assert [a.location for a in field.alerts if a.screen_id == f"b-{sid}" and a.kind == "spring_fault"] == ["B"]
 
