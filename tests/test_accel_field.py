@@ -53,7 +53,11 @@ SINGLE = {  # screen id -> (layout, faulty sensor, fault)
     "removed": (EIGHT, "ch02", "removed"), "drift": (FOUR, "DE-right", "drift:0.3"),
     "gain-5": (EIGHT, "ch01", "gain:0.95"),
     "clip": (FOUR, "DE-left", "clip:25"),  # a sensor of too small a range: ±2.5 g, against 3 g peaks on Y
+    "renamed": (FOUR, "FE-right", "renamed"),  # FE-right's channel renamed FE-right-new: FE-right sends no data
+    "ac-dead": (FOUR, "FE-left", "dead_zero"), "ac-flip-x": (SIX, "s_2", "flip:x"),
+    "ac-swap-xy": (EIGHT, "ch03", "swap:xy"),
 }
+AC_COUPLED = {"ac-dead", "ac-flip-x", "ac-swap-xy"}  # no gravity, no offsets in the readings
 DRIFT_REASON = ("DE-right of four corners drifting 0.3/min (B at 65 %, fs 500 Hz, 37-sample blocks): from T0+28.3 s "
                 "(4 % off) every hop reads healthy 1.0, the B alarm is cleared at T0+38.3 s, DE-right is named only at "
                 "T0+41.4 s (10 % off) and the 50 s run ends summary healthy 1.0")
@@ -84,8 +88,10 @@ def _cases() -> list[Case]:
     cases = [_case("healthy4", FOUR, 0), _case("healthy8", EIGHT, 3), _case("b4", FOUR, 1, B65),
              _case("b6", SIX, 2, B65), _case("b8", EIGHT, 3, B65)]
     for k, (sid, (layout, name, kind)) in enumerate(SINGLE.items()):
-        cases.append(_case(f"h-{sid}", layout, k, None, ((name, kind),)))
-        cases.append(_case(f"b-{sid}", layout, k + 1, B65, ((name, kind),)))
+        for case in (_case(f"h-{sid}", layout, k, None, ((name, kind),)),
+                     _case(f"b-{sid}", layout, k + 1, B65, ((name, kind),))):
+            case.dc = sid not in AC_COUPLED
+            cases.append(case)
     for k, (sid, (layout, names)) in enumerate(TOO_FEW.items()):
         faults = ((names[0], "removed" if k else "dead_const"), (names[1], "dead_zero"))
         cases.append(_case(f"h-{sid}", layout, k, None, faults))
