@@ -30,6 +30,7 @@ from monitor.physics.model import ScreenModel
 __all__ = ["Sensor", "Fault", "Case", "accel_blocks", "write_mcap"]
 
 GRAVITY = np.array([0.0, -9.81, 0.0])
+WANDER_S = 30.0  # the period of the running speed's wander
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,7 @@ class Case:
     speed: float = 1.0  # running speed as a fraction of the model's design speed
     shuffle: bool = True  # sensor order changes from block to block
     dc: bool = True  # DC-coupled: gravity and offsets in the readings
+    wander: float = 0.0  # the speed swings by ± this fraction, over a 30 s period
     t0: float | None = None  # default: today's clock
     seq0: int = 4_000_000_123
 
@@ -117,7 +119,7 @@ def accel_blocks(case: Case) -> Iterator[dict[str, Any]]:
     faults = {f.sensor: f for f in case.faults}
     for k in range(int(round(case.duration_s * case.fs / case.n))):
         t = (k * case.n + np.arange(case.n)) / case.fs
-        e = np.exp(1j * w * t)
+        e = np.exp(1j * w * (t + case.wander * WANDER_S / (2 * np.pi) * (1 - np.cos(2 * np.pi * t / WANDER_S))))
         acc6 = np.real(amp[:, None] * e[None, :])
         acc6[:3] += np.real(h2[:, None] * e[None, :] ** 2 + h3[:, None] * e[None, :] ** 3)
         sensors = []
