@@ -62,7 +62,6 @@ class Case:
     noise: float = 0.02
     offset_max: float = 0.5
     speed: float = 1.0  # running speed as a fraction of the model's design speed
-    shuffle: bool = True  # sensor order changes from block to block
     dc: bool = True  # DC-coupled: gravity and offsets in the readings
     wander: float = 0.0  # the speed swings by ± this fraction, over a 30 s period
     t0: float | None = None  # default: today's clock
@@ -134,8 +133,7 @@ def accel_blocks(case: Case) -> Iterator[dict[str, Any]]:
             renamed = f is not None and f.kind == "renamed" and t[0] >= f.onset_s
             sensors.append({"name": s.name + "-new" if renamed else s.name, "position": list(s.position),
                             "ax": a[0].tolist(), "ay": a[1].tolist(), "az": a[2].tolist()})
-        if case.shuffle:
-            sensors = [sensors[i] for i in rng.permutation(len(sensors))]
+        sensors = [sensors[i] for i in rng.permutation(len(sensors))]  # the order changes from block to block
         yield {"screen_id": case.screen_id, "seq": case.seq0 + k, "t0": t_start + k * case.n / case.fs,
                "fs": case.fs, "sensors": sensors}
 

@@ -59,7 +59,7 @@ SINGLE = {  # screen id -> (layout, faulty sensor, fault)
     "swap-xy-wander": (FOUR, "DE-left", "swap:xy"),
 }
 AC_COUPLED = {"ac-dead", "ac-flip-x", "ac-swap-xy"}  # no gravity, no offsets in the readings
-WANDERING = {"swap-xy-wander"}  # the running speed swings by ±0.5 % over 30 s
+WANDERING = {"swap-xy-wander"}  # running 1 % below the design speed, swinging by ±0.5 % over 30 s
 DRIFT_REASON = ("DE-right of four corners drifting 0.3/min (B at 65 %, fs 500 Hz, 37-sample blocks): from T0+28.3 s "
                 "(4 % off) every hop reads healthy 1.0, the B alarm is cleared at T0+38.3 s, DE-right is named only at "
                 "T0+41.4 s (10 % off) and the 50 s run ends summary healthy 1.0")
@@ -93,7 +93,7 @@ def _cases() -> list[Case]:
         for case in (_case(f"h-{sid}", layout, k, None, ((name, kind),)),
                      _case(f"b-{sid}", layout, k + 1, B65, ((name, kind),))):
             case.dc = sid not in AC_COUPLED
-            case.wander = 0.005 if sid in WANDERING else 0.0
+            case.wander, case.speed = (0.005, 0.99) if sid in WANDERING else (0.0, 1.0)
             cases.append(case)
     for k, (sid, (layout, names)) in enumerate(TOO_FEW.items()):
         faults = ((names[0], "removed" if k else "dead_const"), (names[1], "dead_zero"))
