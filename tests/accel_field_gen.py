@@ -5,7 +5,8 @@ the screen model's steady six-DOF phasor (``ScreenModel.harmonic``). Each sensor
 ``a_c + α × r`` (a = −ω²·displacement), plus gravity (−9.81 m/s² on Y), a constant offset per
 axis, white noise and a small rigid second and third harmonic of the exciter; faults are applied to
 one sensor's readings from an onset. Blocks are contract dicts, written to MCAP with ``mcap``'s
-own writer on ``screens/<id>/accel`` (json, schema ``vibscreen.AccelBlock``).
+own writer on ``screens/<id>/accel`` (json, schema ``vibscreen.AccelBlock``); ``hostile_blocks`` makes
+blocks the contract forbids out of a good one, each with the refusal the README names for it.
 
 >>> layout = [Sensor("a", (1.0, 0.0, 1.0)), Sensor("b", (-1.0, 0.0, 1.0)), Sensor("c", (0.0, 0.5, -1.0))]
 >>> blocks = list(accel_blocks(Case("s1", layout, fs=500.0, n=37, duration_s=0.2)))
@@ -15,9 +16,10 @@ own writer on ``screens/<id>/accel`` (json, schema ``vibscreen.AccelBlock``).
 
 from __future__ import annotations
 
+import copy
 import json
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,7 +29,7 @@ from mcap.writer import Writer
 
 from monitor.physics.model import ScreenModel
 
-__all__ = ["Sensor", "Fault", "Case", "accel_blocks", "write_mcap"]
+__all__ = ["Sensor", "Fault", "Case", "accel_blocks", "write_mcap", "write_blocks", "hostile_blocks"]
 
 GRAVITY = np.array([0.0, -9.81, 0.0])
 WANDER_S = 30.0  # the period of the running speed's wander
@@ -156,3 +158,37 @@ def write_mcap(path: Path, cases: list[Case]) -> Path:
             pending[i] = (sid, next(it, None), it)
         w.finish()
     return path
+
+
+def write_blocks(path: Path, sid: str, blocks: Iterable[dict[str, Any]]) -> Path:
+    """One screen's ``blocks`` (contract dicts, maybe edited) as an MCAP on ``screens/<sid>/accel``."""
+    with open(path, "wb") as fh:
+        w = Writer(fh)
+        w.start()
+        schema = w.register_schema("vibscreen.AccelBlock", "jsonschema", b'{"type": "object"}')
+        chan = w.register_channel(f"screens/{sid}/accel", "json", schema)
+        for b in blocks:
+            ns = int(round(b["t0"] * 1e9))
+            w.add_message(chan, log_time=ns, publish_time=ns, data=json.dumps(b).encode())
+        w.finish()
+    return path
+
+
+def hostile_blocks(good: dict[str, Any]) -> dict[str, tuple[str, str]]:
+    """name -> (payload, the refusal expected); each from one good block."""
+    def edit(fn: Callable[[dict[str, Any]], Any]) -> str:
+        b = copy.deepcopy(good)
+        fn(b)
+        return json.dumps(b)
+
+    s = good["sensors"]
+    return {
+        "nan": (edit(lambda b: b["sensors"][0]["ay"].__setitem__(5, float("nan"))), "bad_json"),
+        "null": (edit(lambda b: b["sensors"][0]["ay"].__setitem__(5, None)), "non_finite"),
+        "unequal": (edit(lambda b: b["sensors"][1].__setitem__("az", s[1]["az"][:-1])), "bad_length"),
+        "duplicate": (edit(lambda b: b["sensors"][1].__setitem__("name", s[0]["name"])), "bad_sensors"),
+        "seventeen": (edit(lambda b: b.__setitem__("sensors", [dict(s[0], name=f"x{i}", position=[0.1 * i, 0, 1])
+                                                              for i in range(17)])), "bad_sensors"),
+        "name65": (edit(lambda b: b["sensors"][3].__setitem__("name", "n" * 65)), "bad_sensors"),
+        "huge": (edit(lambda b: b["sensors"][0]["ax"].__setitem__(0, 1e12)), "bad_value"),
+    }

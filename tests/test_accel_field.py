@@ -10,7 +10,6 @@ healthy screen; B at 65 % found at B; too few good sensors: ``unknown`` with tha
 
 from __future__ import annotations
 
-import copy
 import json
 import time
 
@@ -19,7 +18,7 @@ import zenoh
 
 from monitor.io.replay import replay
 
-from .accel_field_gen import Case, Fault, Sensor, accel_blocks, write_mcap
+from .accel_field_gen import Case, Fault, Sensor, accel_blocks, hostile_blocks, write_blocks, write_mcap
 from .zenoh_helpers import Collector, client, daemon, wait_until
 
 T0 = 1797300000.0  # 2026-12-15, the day these cases were written
@@ -204,43 +203,8 @@ def test_a_position_that_changes_is_refused_and_counted(tmp_path):
                 next(s for s in b["sensors"] if s["name"] == "FE-left")["position"] = [2.4, 0.1, 0.25]
             yield b
 
-    result = replay([_write_blocks(tmp_path / "moved.mcap", "moved", moved())])
+    result = replay([write_blocks(tmp_path / "moved.mcap", "moved", moved())])
     assert sum(result.pipeline.rejected.values()) == 100
-
-
-def _write_blocks(path, sid, blocks):
-    from mcap.writer import Writer
-
-    with open(path, "wb") as fh:
-        w = Writer(fh)
-        w.start()
-        schema = w.register_schema("vibscreen.AccelBlock", "jsonschema", b'{"type": "object"}')
-        chan = w.register_channel(f"screens/{sid}/accel", "json", schema)
-        for b in blocks:
-            ns = int(round(b["t0"] * 1e9))
-            w.add_message(chan, log_time=ns, publish_time=ns, data=json.dumps(b).encode())
-        w.finish()
-    return path
-
-
-def _hostile(good: dict) -> dict[str, tuple[str, str]]:
-    """name -> (payload, the refusal expected); each from one good block."""
-    def edit(fn):
-        b = copy.deepcopy(good)
-        fn(b)
-        return json.dumps(b)
-
-    s = good["sensors"]
-    return {
-        "nan": (edit(lambda b: b["sensors"][0]["ay"].__setitem__(5, float("nan"))), "bad_json"),
-        "null": (edit(lambda b: b["sensors"][0]["ay"].__setitem__(5, None)), "non_finite"),
-        "unequal": (edit(lambda b: b["sensors"][1].__setitem__("az", s[1]["az"][:-1])), "bad_length"),
-        "duplicate": (edit(lambda b: b["sensors"][1].__setitem__("name", s[0]["name"])), "bad_sensors"),
-        "seventeen": (edit(lambda b: b.__setitem__("sensors", [dict(s[0], name=f"x{i}", position=[0.1 * i, 0, 1])
-                                                              for i in range(17)])), "bad_sensors"),
-        "name65": (edit(lambda b: b["sensors"][3].__setitem__("name", "n" * 65)), "bad_sensors"),
-        "huge": (edit(lambda b: b["sensors"][0]["ax"].__setitem__(0, 1e12)), "bad_value"),
-    }
 
 
 def _status(session: zenoh.Session, sid: str) -> dict:
@@ -259,7 +223,7 @@ def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_ze
                 wait_until(lambda: time.time() >= start + (k + 1) * case.n / case.fs, 5.0)
                 pub.put(json.dumps(block))
                 if k == 50:
-                    hostile = _hostile(block)
+                    hostile = hostile_blocks(block)
                     for payload, _ in hostile.values():
                         pub.put(payload)
             assert alerts.wait(lambda c: any(a["kind"] == "sensor_fault" for a in c.alerts), 15.0)
