@@ -1,14 +1,11 @@
 """Field test of the scale-out (README, Scale-out), as a user runs it: ``monitor router``, daemons
-behind it, ``monitor simulate`` into them, all real processes on loopback.
+behind it, ``monitor simulate`` and a client into them, all real processes on loopback.
 
 Both cases are failures found that way, marked ``xfail(strict=True)`` until they are fixed.
 """
 
 from __future__ import annotations
 
-import re
-import subprocess
-import sys
 import time
 
 import pytest
@@ -22,30 +19,24 @@ from monitor.physics.scenario import Scenario
 from .scaleout_helpers import Proc, kill_leftovers, monitor_daemon, router, statuses
 from .zenoh_helpers import wait_until
 
+
 @pytest.fixture(autouse=True)
 def _no_leftovers():
     yield
     kill_leftovers()
 
 
-@pytest.mark.xfail(strict=True, reason="behind a router, simulate reads each new key's matching status at "
-                   "once, before the router has told it of the daemon's subscriber: it counts blocks the daemon "
-                   "got as put while no subscriber was listening")
-def test_simulate_behind_a_router_counts_no_block_as_unheard_when_the_daemon_got_every_one(tmp_path):
-    ids = [f"m-{i}" for i in range(1, 21)]
+@pytest.mark.xfail(strict=True, reason="the failover group is a hash of the canonical --screens expression: '*' and '**', both "
+                   "'every screen' in the README, are two groups, so both daemons of the pair are active and both alert")
+def test_a_failover_pair_on_every_screen_spelled_star_and_double_star_elects_one_active(tmp_path):
     with router() as endpoint:
-        d = monitor_daemon(endpoint, tmp_path / "d", "--no-record")
-        args = [a for sid in ids for a in ("--screen", sid)]
-        sim = subprocess.run([sys.executable, "-m", "monitor", "simulate", "--connect", endpoint, *args,
-                              "--duration", "3"], capture_output=True, text=True, timeout=120)
-        with zenoh.open(zenoh_config(connect=[endpoint])) as s:
-            assert wait_until(lambda: sum(r["blocks"] for r in statuses(s)) >= 600, 30)
-            got = {r["screen_id"]: r["blocks"] for r in statuses(s)}
-        assert d.stop() == 0
-    assert sim.returncode == 0, sim.stderr
-    line = next(x for x in (sim.stdout + sim.stderr).splitlines() if x.startswith("published"))
-    assert got == {sid: 30 for sid in ids}  # the daemon received every block of every screen,
-    assert re.fullmatch(r"published 600 blocks", line), line  # so none was put while nobody listened
+        a = monitor_daemon(endpoint, tmp_path / "a", "--failover", "--no-record")  # --screens '*', the default
+        a.wait_for("ACTIVE")
+        b = monitor_daemon(endpoint, tmp_path / "b", "--failover", "--screens", "**", "--no-record")
+        assert wait_until(lambda: any("ACTIVE" in x or "standby (" in x for x in b.lines), 15), "".join(b.lines)
+        time.sleep(1.0)  # the tokens have met
+        assert a.stop() == 0 and b.stop() == 0
+    assert sum(any("ACTIVE" in x for x in p.lines) for p in (a, b)) == 1, "".join(a.lines + b.lines)
 
 
 @pytest.mark.xfail(strict=True, reason="a daemon in --mode peer --connect ROUTER started before the router "
