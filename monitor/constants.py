@@ -17,7 +17,7 @@ import re
 from enum import StrEnum
 from typing import TypeGuard
 
-__all__ = ["CHANNELS", "GROUPS", "SIDE", "LEVELS", "SCREEN_ID", "State", "Level", "AlertKind", "Side",
+__all__ = ["MONITOR_ID", "CHANNELS", "GROUPS", "SIDE", "LEVELS", "SCREEN_ID", "State", "Level", "AlertKind", "Side",
            "BaselineSource", "valid_screen_id", "MAX_POSITION_M", "SENSITIVITY_RANGE"]
 
 CHANNELS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")  # q: m, m, m, rad, rad, rad
@@ -71,6 +71,9 @@ class BaselineSource(_Name):
 
 
 SIDE: dict[str, Side] = {"A": Side.FEED, "B": Side.FEED, "C": Side.DISCHARGE, "D": Side.DISCHARGE}
+
+
+MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
 
 
 def valid_screen_id(value: object) -> TypeGuard[str]:

@@ -1,11 +1,15 @@
 """Field test of the scale-out (README, Scale-out), as a user runs it: ``monitor router``, daemons
 behind it, ``monitor simulate`` and a client into them, all real processes on loopback.
 
-Both cases are failures found that way, marked ``xfail(strict=True)`` until they are fixed.
+Both cases are failures found that way (a failover pair on ``*`` and ``**`` was two groups, both active;
+a peer-mode daemon behind a router seemed never to connect: it did, but Zenoh does not route between two
+peers through a router, so the peer sensor's blocks never reached it).
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 
 import pytest
@@ -26,8 +30,6 @@ def _no_leftovers():
     kill_leftovers()
 
 
-@pytest.mark.xfail(strict=True, reason="the failover group is a hash of the canonical --screens expression: '*' and '**', both "
-                   "'every screen' in the README, are two groups, so both daemons of the pair are active and both alert")
 def test_a_failover_pair_on_every_screen_spelled_star_and_double_star_elects_one_active(tmp_path):
     with router() as endpoint:
         a = monitor_daemon(endpoint, tmp_path / "a", "--failover", "--no-record")  # --screens '*', the default
@@ -39,16 +41,17 @@ def test_a_failover_pair_on_every_screen_spelled_star_and_double_star_elects_one
     assert sum(any("ACTIVE" in x for x in p.lines) for p in (a, b)) == 1, "".join(a.lines + b.lines)
 
 
-@pytest.mark.xfail(strict=True, reason="a daemon in --mode peer --connect ROUTER started before the router "
-                   "never connects once the router is up: it logs 'monitoring' and serves nothing")
-def test_a_peer_daemon_started_before_its_router_serves_once_the_router_is_up(tmp_path):
+def test_a_peer_daemon_started_before_its_router_serves_the_routers_clients_once_it_is_up(tmp_path):
+    """A peer-mode daemon that listens nowhere, started before its router, connects once the router is up
+    and serves the router's clients (Zenoh does not route between two peers through a router: README,
+    Scale-out; a peer-mode sensor there would reach it only over a link of its own)."""
     endpoint = loopback(free_port())
     d = Proc("run", "--mode", "peer", "--connect", endpoint, "--no-record", "--summary-every", "3600")
     d.wait_for("monitoring")
     r = Proc("router", "--listen", endpoint)
     r.wait_for("listening on")
     sc = Scenario(screen_id="early-1", duration_s=3, seed=1, t0=round(time.time(), 3))
-    with zenoh.open(zenoh_config(connect=[endpoint])) as s:
+    with zenoh.open(zenoh_config(connect=[endpoint], mode="client")) as s:
         served = False
         end = time.monotonic() + 30  # Zenoh's connect retry backs off to 4 s at most (its defaults)
         while not served and time.monotonic() < end:
@@ -56,3 +59,18 @@ def test_a_peer_daemon_started_before_its_router_serves_once_the_router_is_up(tm
             served = any(x["screen_id"] == "early-1" for x in statuses(s, "screens/early-1/status"))
     assert d.stop() == 0 and r.stop() == 0
     assert served, "".join(d.lines)
+
+
+def test_simulate_behind_a_router_counts_no_block_unheard_when_a_daemon_took_them_all(tmp_path):
+    """A new key's publisher learns of the daemon's subscription through the router a moment late; its
+    first blocks were still delivered, so simulate must not call them unheard (it did: 1 to 6 of 1,830)."""
+    with router() as endpoint:
+        d = monitor_daemon(endpoint, tmp_path / "rec")
+        screens = [arg for i in range(20) for arg in ("--screen", f"r{i}")]
+        sim = subprocess.run([sys.executable, "-m", "monitor", "simulate", "--mode", "client", "--connect", endpoint,
+                              "--duration", "3", "--speed", "0", *screens], capture_output=True, text=True, timeout=120)
+        with zenoh.open(zenoh_config(connect=[endpoint], mode="client")) as s:
+            assert wait_until(lambda: sum(x["blocks"] for x in statuses(s)) == 600, 20)
+        assert d.stop() == 0
+    assert sim.returncode == 0, sim.stderr
+    assert "published 600 blocks" in sim.stderr and "no subscriber" not in sim.stderr, sim.stderr

@@ -17,13 +17,16 @@ from ..physics.simulator import simulate_fleet
 __all__ = ["PacedPublisher", "Delivery", "stream", "LINGER_S"]
 
 LINGER_S = 0.5  # closing a session drops what is still queued: give the queue time to drain
+MATCH_GRACE_S = 0.25  # a new publisher learns of the subscribers behind a router a few ms late: held this long
 
 
 class Delivery(int):
     """Blocks put (the number itself) and ``unmatched``: how many of them no subscriber was there to take.
 
     Zenoh's matching status says whether any subscriber matches the key at the moment of the put;
-    a block put while none did was delivered to no one.
+    a block put while none did was delivered to no one. A new key's publisher learns of the subscribers
+    behind a router a moment later: the blocks it puts in its first ``MATCH_GRACE_S`` before it matches
+    count as unheard only if it still matches no subscriber after them.
     """
 
     unmatched: int
@@ -62,6 +65,7 @@ class PacedPublisher:
         self._start: tuple[float, float] | None = None  # (wall, data time) of the first put
         self.sent = 0
         self.unmatched = 0  # put while no subscriber matched the key
+        self._young: dict[str, tuple[float, int]] = {}  # key: (its publisher's declaring time, blocks put unmatched)
 
     def put(self, k: str, due: float, payload: bytes, encoding: str = "json") -> None:
         """Publish ``payload`` on ``k`` once data time ``due`` (s) has come, with the Zenoh encoding
@@ -76,11 +80,22 @@ class PacedPublisher:
         if pub is None:
             pub = self._pubs[k] = self.session.declare_publisher(
                 k, encoding=zenoh.Encoding.APPLICATION_JSON, congestion_control=zenoh.CongestionControl.BLOCK)
-        status = pub.matching_status  # a MatchingStatus (the stubs say bool)
-        if not getattr(status, "matching", status):
-            self.unmatched += 1
+            self._young[k] = (time.monotonic(), 0)
+        self._count(k, _matching(pub))
         pub.put(payload, encoding=None if encoding == "json" else zenoh_encoding(encoding))
         self.sent += 1
+
+    def _count(self, k: str, matching: bool) -> None:
+        """Count a put on ``k`` unmatched, or hold it while the key's publisher is young (see :class:`Delivery`)."""
+        young = self._young.get(k)
+        if young is not None and (matching or time.monotonic() - young[0] >= MATCH_GRACE_S):
+            del self._young[k]
+            self.unmatched += 0 if matching else young[1]  # matched now: those were heard
+        elif young is not None:
+            self._young[k] = (young[0], young[1] + 1)
+            return
+        if not matching:
+            self.unmatched += 1
 
     @property
     def delivery(self) -> Delivery:
@@ -88,6 +103,9 @@ class PacedPublisher:
 
     def close(self) -> None:
         time.sleep(LINGER_S)
+        for k, (_, held) in self._young.items():
+            self.unmatched += 0 if _matching(self._pubs[k]) else held
+        self._young.clear()
         for p in self._pubs.values():
             p.undeclare()
         self._pubs.clear()
@@ -97,6 +115,11 @@ class PacedPublisher:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _matching(pub: zenoh.Publisher) -> bool:
+    status = pub.matching_status  # a MatchingStatus (the stubs say bool)
+    return bool(getattr(status, "matching", status))
 
 
 def stream(session: zenoh.Session, model: ScreenModel, scenarios: Sequence[Scenario], prefix: str = DEFAULT_PREFIX,

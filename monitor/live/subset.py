@@ -11,6 +11,10 @@ to it only its own screens' keys; several daemons with disjoint expressions shar
 Traceback (most recent call last):
 ...
 monitor.errors.ConfigError: --screens 'a b': a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards *, $* or **
+>>> canonical_screens("_monitor")
+Traceback (most recent call last):
+...
+monitor.errors.ConfigError: --screens '_monitor': matches no screen (an id is at most 64 characters, and _monitor is the monitor's own)
 >>> group_of("north-$*") == group_of("north-$*") != group_of("south-$*")
 True
 
@@ -42,6 +46,7 @@ from collections.abc import Callable, Sequence
 
 import zenoh
 
+from ..constants import MONITOR_ID
 from ..errors import ConfigError
 
 __all__ = ["canonical_screens", "continuous_screens", "group_of", "screen_matcher", "share_of", "share_chunks", "share_note",
@@ -63,6 +68,9 @@ def canonical_screens(expr: str, flag: str = "--screens") -> str:
     if not expr or "/" in expr or not _ID_CHARS.fullmatch(bare):
         raise ConfigError(f"{flag} {expr!r}: a screen id is 1-64 of A-Z a-z 0-9 _ -, with Zenoh's wildcards "
                           "*, $* or **")
+    if len(bare) > 64 or expr == MONITOR_ID:
+        raise ConfigError(f"{flag} {expr!r}: matches no screen (an id is at most 64 characters, and "
+                          f"{MONITOR_ID} is the monitor's own)")
     try:
         canon = str(zenoh.KeyExpr.autocanonize(f"s/{expr}/centroid"))
     except zenoh.ZError as exc:
@@ -72,8 +80,14 @@ def canonical_screens(expr: str, flag: str = "--screens") -> str:
 
 
 def group_of(screens: str) -> str:
-    """The failover group of the daemons serving ``screens``: a key chunk (hex) that names it."""
-    return hashlib.sha256(canonical_screens(screens).encode()).hexdigest()[:12]
+    """The failover group of the daemons serving ``screens``: a key chunk (hex) that names it. ``*`` and
+    ``**`` serve the same screens (an id is one chunk), so they are one group.
+
+    >>> group_of("**") == group_of("*") == group_of("$*")
+    True
+    """
+    canon = canonical_screens(screens)
+    return hashlib.sha256((ALL_SCREENS if canon == "**" else canon).encode()).hexdigest()[:12]
 
 
 def worker_tag(worker: tuple[int, int]) -> str:

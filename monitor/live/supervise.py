@@ -9,7 +9,7 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from ..constants import AlertKind, Level
+from ..constants import MONITOR_ID, AlertKind, Level
 from ..io.rotating import RotatingRecorder
 from ..records import Alert
 from .options import Counters
@@ -18,7 +18,6 @@ __all__ = ["MONITOR_ID", "RecorderWatch", "watchdog", "discard_backlog", "counte
            "worker_error"]
 
 log = logging.getLogger("monitor.daemon")
-MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
 
 
 class RecorderWatch:
