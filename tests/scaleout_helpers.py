@@ -87,4 +87,8 @@ def monitor_daemon(endpoint: str, record_dir, *extra: str) -> Proc:
 
 
 def statuses(session: zenoh.Session, key_expr: str = "screens/*/status") -> list[dict]:
-    return [json.loads(r.ok.payload.to_bytes()) for r in session.get(key_expr, timeout=5) if r.ok is not None]
+    """Every reply (no consolidation: Zenoh's default keeps one per key, which would hide a screen two daemons
+    answer for)."""
+    return [json.loads(r.ok.payload.to_bytes()) for r in session.get(key_expr, timeout=5,
+                                                                     consolidation=zenoh.ConsolidationMode.NONE)
+            if r.ok is not None]

@@ -74,3 +74,37 @@ def test_simulate_behind_a_router_counts_no_block_unheard_when_a_daemon_took_the
         assert d.stop() == 0
     assert sim.returncode == 0, sim.stderr
     assert "published 600 blocks" in sim.stderr and "no subscriber" not in sim.stderr, sim.stderr
+
+
+def test_monitor_status_names_a_screen_two_daemons_with_overlapping_shares_serve(tmp_path):
+    """Overlapping --screens ('north-$*' and '*') analyse north-1 twice; Zenoh's default consolidation
+    would keep one reply per key and hide it: monitor status shows one row and names the screen."""
+    with router() as endpoint:
+        a = monitor_daemon(endpoint, tmp_path / "a", "--screens", "north-$*", "--no-record")
+        b = monitor_daemon(endpoint, tmp_path / "b", "--no-record")
+        sim = subprocess.run([sys.executable, "-m", "monitor", "simulate", "--mode", "client", "--connect", endpoint,
+                              "--duration", "2", "--speed", "0", "--screen", "north-1", "--screen", "south-1"],
+                             capture_output=True, text=True, timeout=120)
+        with zenoh.open(zenoh_config(connect=[endpoint], mode="client")) as s:
+            assert wait_until(lambda: sorted(x["blocks"] for x in statuses(s)) == [20, 20, 20], 20), statuses(s)
+        st = subprocess.run([sys.executable, "-m", "monitor", "status", "--mode", "client", "--connect", endpoint],
+                            capture_output=True, text=True, timeout=60)
+        assert a.stop() == 0 and b.stop() == 0
+    assert sim.returncode == 0 and st.returncode == 0, st.stderr
+    lines = st.stdout.splitlines()
+    assert sum(line.startswith("north-1 ") for line in lines) == 1, st.stdout
+    assert lines[-1].startswith("WARNING: 1 screen served by more than one monitor") and "north-1" in lines[-1], st.stdout
+    assert "2 screens" in lines[-2], st.stdout
+
+
+def test_workers_in_client_mode_with_no_router_is_one_line_as_a_lone_daemon():
+    """--workers N makes the parent a router (which retries); with --mode client it must still find its
+    router at start, as one process does, or say so in one line (exit 2)."""
+    dead = loopback(free_port())
+    runs = [subprocess.run([sys.executable, "-m", "monitor", "run", "--mode", "client", "--connect", dead, "--no-record",
+                            "--duration", "5", *extra], capture_output=True, text=True, timeout=60)
+            for extra in ([], ["--workers", "2"])]
+    for r in runs:
+        assert r.returncode == 2, r.stderr
+        (line,) = [x for x in r.stderr.splitlines() if x.strip()]
+        assert line.startswith(f"error: --connect {dead}: no Zenoh router answered"), r.stderr

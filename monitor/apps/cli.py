@@ -76,7 +76,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     import threading
 
     from ..live.serve import serve
-    from ..live.transport import FAILOVER_LEASE_S, set_lease
+    from ..live.transport import FAILOVER_LEASE_S, probe_router, set_lease
     from ..pipeline.config import MonitorConfig
     from .run_workers import check_workers, daemon_options, worker_main
 
@@ -101,6 +101,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     with open_views(args, cfg, opts.evict_after_s) as views:
         if args.workers > 1:
             from ..live.workers import serve_workers
+            if args.mode == "client":  # the parent is a router (it retries): a client needs one now
+                probe_router(conf)
 
             serve_workers(conf, args.workers, worker_main, (args,), stop, args.duration, args.prefix, views)
             return 0

@@ -28,8 +28,9 @@ def cmd_router(args: argparse.Namespace) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     with open_session(conf) as session:
-        print(f"Zenoh router {session.info.zid()} listening on {endpoints(conf, 'listen/endpoints')}, connected to "
-              f"{endpoints(conf, 'connect/endpoints')} (Ctrl-C or SIGTERM ends)", file=sys.stderr, flush=True)
+        print(f"Zenoh router {session.info.zid()} listening on {endpoints(conf, 'listen/endpoints')}, connecting to "
+              f"{endpoints(conf, 'connect/endpoints')} (retried until they answer; Ctrl-C or SIGTERM ends)",
+              file=sys.stderr, flush=True)
         stop.wait(args.duration)
     print("router stopped", file=sys.stderr)
     return 0

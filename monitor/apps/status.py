@@ -35,9 +35,12 @@ def _key(args: argparse.Namespace) -> str:
 
 
 def ask_status(session: zenoh.Session, key_expr: str, timeout: float) -> tuple[list[str], list[str]]:
-    """The status replies (JSON text, as sent) and the error replies of one query."""
+    """The status replies (JSON text, as sent) and the error replies of one query: every reply, not one per
+    key (Zenoh's default), so that a screen two daemons serve shows twice (the table says so)."""
+    import zenoh
+
     ok, errors = [], []
-    for r in session.get(key_expr, timeout=timeout):
+    for r in session.get(key_expr, timeout=timeout, consolidation=zenoh.ConsolidationMode.NONE):
         if r.ok is not None:
             ok.append(r.ok.payload.to_string())
         elif r.err is not None:

@@ -31,6 +31,9 @@ screen  state    group     health %  alert  last data  blocks  rejected
 s3      SHED     -                -  -      2.0 s ago       0         0
 s2      healthy  -      100.0 ± 0.4  -      2.0 s ago     600         0
 2 screens, 0 with an active alert; monitor: 1200 blocks received, 1199 accepted, 0 dropped (queue full), recording; OVERLOADED: 1 screen shed (900 blocks turned away)
+>>> both = format_table([ok, {**ok, "monitor": {**ok["monitor"], "screens": "s$*"}}]).splitlines()
+>>> len(both), both[-1]
+(4, 'WARNING: 1 screen served by more than one monitor (overlapping --screens): s2; each is analysed, and alerts, in every one of them')
 >>> turns = {**shed, "monitor": {**shed["monitor"], "shedding": {**shed["monitor"]["shedding"], "turn_s": 60.0}}}
 >>> print(format_table([ok, turns]).splitlines()[-1].split("; ")[-1])
 OVERLOADED: 1 screen analysed in turns (900 blocks turned away)
@@ -118,9 +121,9 @@ def _daemon(screens: object, worker: object) -> str:
     return str(screens) + ("" if worker == "1/1" else f" worker {worker}")
 
 
-def _footer(statuses: Sequence[Status]) -> str:
-    n = len(statuses)
-    alerted = sum(1 for s in statuses if s.get("active_alerts"))
+def _footer(statuses: Sequence[Status], once: Sequence[Status]) -> str:
+    n = len(once)
+    alerted = sum(1 for s in once if s.get("active_alerts"))
     text = f"{n} screen{'s' if n != 1 else ''}, {alerted} with an active alert"
     daemons = {(m.get("screens"), m.get("worker", "1/1")): m for s in statuses if (m := s.get("monitor"))}
     if daemons:
@@ -145,9 +148,24 @@ def _footer(statuses: Sequence[Status]) -> str:
 
 def format_table(statuses: Sequence[Status]) -> str:
     """The table (header, one row per screen worst first, a footer line of the monitors' counters,
-    summed over the daemons that answered: one per ``--screens`` share and worker process)."""
-    rows = [list(COLUMNS)] + [_row(s) for s in worst_first(statuses)]
+    summed over the daemons that answered: one per ``--screens`` share and worker process). A screen that
+    more than one daemon answered for (overlapping ``--screens``) has one row, and the last line names it."""
+    once = list({s.get("screen_id"): s for s in reversed(statuses)}.values())[::-1]  # each screen's first reply
+    rows = [list(COLUMNS)] + [_row(s) for s in worst_first(once)]
     widths = [max(len(r[i]) for r in rows) for i in range(len(COLUMNS))]
     lines = ["  ".join(cell.rjust(w) if col in RIGHT else cell.ljust(w)
                        for cell, w, col in zip(r, widths, COLUMNS)).rstrip() for r in rows]
-    return "\n".join([*lines, _footer(statuses)])
+    return "\n".join([*lines, _footer(statuses, once)] + _served_twice(statuses))
+
+
+def _served_twice(statuses: Sequence[Status]) -> list[str]:
+    """A warning line naming the screens more than one daemon answered for (none: no line)."""
+    seen: dict[object, int] = {}
+    for s in statuses:
+        seen[s.get("screen_id")] = seen.get(s.get("screen_id"), 0) + 1
+    twice = sorted(str(sid) for sid, n in seen.items() if n > 1)
+    if not twice:
+        return []
+    names = ", ".join(twice[:10]) + (f", ... ({len(twice) - 10} more)" if len(twice) > 10 else "")
+    return [f"WARNING: {len(twice)} screen{'s' if len(twice) != 1 else ''} served by more than one monitor "
+            f"(overlapping --screens): {names}; each is analysed, and alerts, in every one of them"]

@@ -19,7 +19,7 @@ import zenoh
 from ..user_files import read_user_text
 from .security import Security, SessionError, apply_security
 
-__all__ = ["zenoh_config", "set_lease", "endpoints", "endpoint_list", "FAILOVER_LEASE_S", "open_session", "file_sets",
+__all__ = ["probe_router", "zenoh_config", "set_lease", "endpoints", "endpoint_list", "FAILOVER_LEASE_S", "open_session", "file_sets",
            "free_port", "loopback", "DEFAULT_ENDPOINT", "SOCKET_FOLDER_PREFIX", "Security", "SessionError"]
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -147,6 +147,12 @@ def open_session(conf: zenoh.Config) -> zenoh.Session:
         if "TLS" in msg:
             raise SessionError(f"TLS (--tls-cert, --tls-key, --tls-ca): {msg}") from None
         raise SessionError(f"cannot open the Zenoh session (--listen {listen}, --connect {connect}): {msg}") from None
+
+
+def probe_router(conf: zenoh.Config) -> None:
+    """Open and close a session of ``conf`` (``--mode client``): a :class:`SessionError`, one line, when no
+    router answers at its ``--connect``."""
+    open_session(conf).close()
 
 
 def free_port() -> int:

@@ -147,7 +147,8 @@ def serve_workers(conf: zenoh.Config, n: int, target: WorkerTarget, args: tuple[
             pool = _Pool(n, endpoint, target, args)
             try:
                 if pool.wait_ready(stop):
-                    log.info("%d workers monitoring, behind this router on %s", n, public)
+                    log.info("%d workers monitoring, behind this router listening on %s, connecting to %s", n, public,
+                             endpoints(conf, "connect/endpoints"))
                 elif not stop.is_set():
                     log.error("not every worker started monitoring within %.0f s", READY_TIMEOUT_S)
                 deadline = time.monotonic() + duration_s if duration_s else None
