@@ -59,27 +59,6 @@ SINGLE = {  # screen id -> (layout, faulty sensor, fault)
 }
 AC_COUPLED = {"ac-dead", "ac-flip-x", "ac-swap-xy"}  # no gravity, no offsets in the readings
 WANDERING = {"swap-xy-wander"}  # running 1 % below the design speed, swinging by ±0.5 % over 30 s
-DRIFT_REASON = ("DE-right of four corners drifting 0.3/min (B at 65 %, fs 500 Hz, 37-sample blocks): from T0+28.3 s "
-                "(4 % off) every hop reads healthy 1.0, the B alarm is cleared at T0+38.3 s, DE-right is named only at "
-                "T0+41.4 s (10 % off) and the 50 s run ends summary healthy 1.0")
-FLIP_Y_REASON = ("FE-right of four corners flip:y at 20 s (B at 65 %, fs 2560 Hz, 256-sample blocks): the hop at "
-                 "T0+20.3 s, before the sensor check's verdict at 21.0 s, reads healthy 1.0")
-
-GAIN_REASON = ("ch01 of eight loses 5 % of its gain at 20 s (healthy: 500 Hz, 37-sample blocks; B: 2000 Hz, 1000): "
-               "never named (the check names 10 % off, not 5 %); on the B-65 % screen every hop from T0+28.3 s reads "
-               "healthy 1.0 and the B alarm is cleared at T0+38.3 s")
-
-CLIP_REASON = ("DE-left of four corners clips at ±25 m/s² from 20 s (its Y peaks reach −29.7; healthy: 2000 Hz, "
-               "1000-sample blocks; B: 1000 Hz, 100): never named; on the B-65 % screen every hop from T0+26.3 s "
-               "reads healthy 1.0 and the B alarm is cleared at T0+36.3 s")
-
-
-def _known(sids, failing: dict[str, str]) -> list:
-    """``sids`` as parameters, those in ``failing`` marked as the known failures they are."""
-    return [pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=failing[s])) if s in failing else s
-            for s in sids]
-
-
 TOO_FEW = {  # screen id -> (layout, the two sensors that die)
     "line3": (FIVE, ("R1", "R2")), "left2": (FOUR, ("FE-left", "DE-right")),
 }
@@ -134,7 +113,7 @@ def test_b_at_65_percent_is_found_at_b(field, sid):
     assert {a.location for a in _alerts(field, sid, "spring_fault")} == {"B"}
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"gain-5": GAIN_REASON, "clip": CLIP_REASON}))
+@pytest.mark.parametrize("sid", list(SINGLE))
 @pytest.mark.parametrize("screen", ["h", "b"])
 def test_a_faulty_sensor_is_named_within_30_s_and_no_other(field, sid, screen):
     _, name, _ = SINGLE[sid]
@@ -149,27 +128,24 @@ def test_a_faulty_sensor_raises_no_spring_fault_on_a_healthy_screen(field, sid):
     assert _summary(field, f"h-{sid}")["state"] == "healthy"
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "gain-5": GAIN_REASON, "clip": CLIP_REASON}))
+@pytest.mark.parametrize("sid", list(SINGLE))
 def test_a_faulty_sensor_leaves_b_found_at_b(field, sid):
     s = _summary(field, f"b-{sid}")
     assert (s["state"], s["location"]) == ("faulty", "B")
     assert s["health"] == pytest.approx(0.65, abs=0.02)
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "flip-y": FLIP_Y_REASON, "gain-5": GAIN_REASON,
-                                        "clip": CLIP_REASON}))
+@pytest.mark.parametrize("sid", list(SINGLE))
 def test_a_b_screen_is_never_judged_healthy_while_one_sensor_goes_wrong(field, sid):
     hops = _hops(field, f"b-{sid}")
     assert hops and all(str(f.state) != "healthy" for f in hops)
 
 
-@pytest.mark.parametrize("sid", _known(SINGLE, {"drift": DRIFT_REASON, "gain-5": GAIN_REASON, "clip": CLIP_REASON}))
+@pytest.mark.parametrize("sid", list(SINGLE))
 def test_the_b_alarm_stays_raised_while_one_sensor_goes_wrong(field, sid):
     assert [a.location for a in field.alerts if a.screen_id == f"b-{sid}" and a.kind == "spring_fault"] == ["B"]
 
 
-@pytest.mark.xfail(strict=True, reason="a gain drifting 0.3/min on L2 of five sensors (B at 65 %): from about 5 % off "
-                   "the fused motion reads healthy 1.0 for 4 hops, T0+34..40 s, before L2 is named at 10 % off")
 def test_a_b_screen_is_never_judged_healthy_while_a_gain_drifts_on_five_sensors(field):
     hops = _hops(field, "b5-drift")
     assert hops and all(str(f.state) != "healthy" for f in hops)
@@ -187,8 +163,6 @@ def test_too_few_good_sensors_name_both_and_go_unknown_never_a_spring_fault(fiel
     assert [a for a in _alerts(field, f"{screen}-{sid}", "spring_fault") if a.time > T0 + ONSET] == []
 
 
-@pytest.mark.xfail(strict=True, reason="FE-left removed and DE-right dead at 20 s on a four-sensor B-65 % screen: "
-                   "the hop 0.3 s after the onset is judged healthy 1.0, and the replay summary ends healthy 1.0")
 def test_b_at_65_percent_losing_two_of_four_sensors_is_never_called_healthy(field):
     assert all(str(f.state) != "healthy" for f in _hops(field, "b-left2"))
     assert _summary(field, "b-left2")["state"] != "healthy"

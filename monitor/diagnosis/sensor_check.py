@@ -6,7 +6,8 @@ without which the others fit one rigid motion best (and, where several do
 equally well, as sensors on one plane do for the axis normal to it, the one
 without which the screen rocks least: a screen's rocking is a few per cent of
 its main motion); it is left out when the others then predict it worse than
-``max_disagreement`` (relative RMS). A sensor that reads almost nothing while
+``max_disagreement`` (relative RMS), or than its own usual miss by ``step_disagreement`` in two verdicts
+in a row (:mod:`.sensor_usual`). A sensor that reads almost nothing while
 the others move is left out as dead without any of this. One per
 verdict: a bad sensor spoils every set it is in, so it is found by leaving it
 out, never by how badly it predicts the others. A left-out sensor is taken back
@@ -37,11 +38,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .sensor_evidence import Change, Evidence, SensorSettings, Sum
+from .sensor_ties import break_tie
+from .sensor_usual import Usual
 
 __all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence", "NO_DATA", "FORGOTTEN"]
 
 RATTLE, RATTLE_FLOOR = 100.0, 0.1  # a rattle: energy far above the speed × the others' median, and over m/s² RMS
-DC_APART = 0.3  # m/s²: a sensor's gravity and offset this far from the others' tells it apart
 FORGET_S = 60.0  # s: a left-out sensor absent from the blocks this long is forgotten (its alert cleared)
 FORGOTTEN = "no longer in the blocks: forgotten"
 NO_DATA = "sends no data"  # why a sensor missing from the blocks for judge_s is left out
@@ -58,6 +60,7 @@ class SensorJudge:
     ratios: dict[str, float] = field(default_factory=dict)  # each sensor's last verdict: relative RMS miss
     _agreed: dict[str, int] = field(default_factory=dict)  # a left-out sensor's verdicts in a row below agree_again
     _absent: dict[str, int] = field(default_factory=dict)  # a good sensor's samples missing in a row
+    usual: Usual = field(init=False)  # each sensor's usual miss, and the good set's usual fit
     _dc: dict[str, np.ndarray] = field(default_factory=dict)  # per sensor: its reading's DC (m/s²) × samples
     _rocking: dict[str, float] = field(default_factory=dict)  # per good sensor: the others' rocking, summed
     _level: dict[str, float] = field(default_factory=dict)  # per sensor: its reading's energy, summed
@@ -69,6 +72,7 @@ class SensorJudge:
     _settle: int = 0
 
     def __post_init__(self) -> None:
+        self.usual = Usual(self.settings.step_disagreement, self.settings.judge_s / self.settings.usual_s)
         self.reset()
 
     def reset(self) -> None:
@@ -87,7 +91,7 @@ class SensorJudge:
         gone = (self.good | set(self.bad)) - set(present)
         for name in gone:  # a dropped packet is not a dead sensor: judge_s of silence is
             self._absent[name] = self._absent.get(name, 0) + n
-        changes = [self._leave_out(name, NO_DATA) for name in sorted(self.good & gone)
+        changes = [self.leave_out(name, NO_DATA) for name in sorted(self.good & gone)
                    if self._absent[name] >= self.settings.judge_s * self.fs]
         for name in sorted(set(self.bad) & gone):  # taken off the unit (renamed, removed): forgotten
             if self._absent[name] >= FORGET_S * self.fs:
@@ -139,14 +143,18 @@ class SensorJudge:
         if agreed:
             self.ratios.update({k: v.ratio for k, v in predicted.items()})
             changes = changes or self._suspect(predicted, doubt)
+            if not changes:
+                self.usual.learn({k: v.ratio for k, v in predicted.items() if k in self.good},
+                                 full.ratio if (full := sums.get(("full", ""))) is not None else None)
             everyone = sums.get(("everyone", ""))  # judges a sensor the others alone cannot predict
             for k in [k for k in self.bad if k in predicted or everyone and k in present]:
                 fit = predicted[k] if k in predicted else everyone
-                self._agreed[k] = self._agreed.get(k, 0) + 1 if fit and fit.ratio < s.agree_again else 0
+                self._agreed[k] = self._agreed.get(k, 0) + 1 if fit and self.usual.agrees(k, fit.ratio, s.agree_again) else 0
                 if self._agreed[k] >= s.agree_intervals:
                     del self.bad[k]
                     self.good.add(k)
                     changes.append(Change(k, True, ""))
+                    self.usual.new_set()
         self.reset_sums()
         return changes
 
@@ -159,7 +167,7 @@ class SensorJudge:
         others = sorted(v for name, v in level.items() if name != k)
         if k is None or level[k] >= 0.01 * others[len(others) // 2]:
             return []
-        return [self._leave_out(k, "reads almost no motion (dead or disconnected)")]
+        return [self.leave_out(k, "reads almost no motion (dead or disconnected)")]
 
     def _rattling(self, present: tuple[str, ...]) -> list[Change]:
         """A good sensor with RATTLE× the others' median energy far above the speed: loose, whatever the layout."""
@@ -170,7 +178,7 @@ class SensorJudge:
         if k is None or len(hf) < 3 or hf[k] < RATTLE_FLOOR**2 * 3 * self._n or hf[k] < RATTLE * median:
             return []
         self._rattler = k  # twice in a row: a step (a flip, a sensor dying) rattles once
-        return [] if last != k else [self._leave_out(k, f"rattles: {math.sqrt(hf[k] / max(median, 1e-300)):.0f}× "
+        return [] if last != k else [self.leave_out(k, f"rattles: {math.sqrt(hf[k] / max(median, 1e-300)):.0f}× "
                                                         "the others' noise far above the running speed (loose?)")]
 
     def _suspect(self, predicted: dict[str, Sum], doubt: tuple[str, ...]) -> list[Change]:
@@ -184,20 +192,22 @@ class SensorJudge:
         best = min(v.ratio for v in without.values())
         if best > self.settings.agree_again and any(what == "pair" for what, _ in self._sums):
             return self._pair(doubt)  # no one sensor explains it: two at once, or wait
-        ties = self._break_tie([k for k in without if without[k].ratio <= best + 0.5 * self.settings.agree_again])
+        tie = 0.5 * min(self.settings.agree_again, self.settings.step_disagreement)
+        ties = break_tie([k for k in without if without[k].ratio <= best + tie], self._rocking, self._dc, self._n)
         if len(ties) > 2:
             return []  # no one sensor (or pair) explains it: noise or a transient, not a sensor
         worst = max((predicted[k].ratio for k in ties if k in predicted), default=0.0)
-        if worst <= self.settings.max_disagreement or (full and min(without[k].ratio for k in ties) >= full.ratio):
+        if not self.usual.blames(ties, worst, self.settings.max_disagreement) or \
+                (full and min(without[k].ratio for k in ties) >= full.ratio):
             return []
         return self._blame(ties, worst)
 
     def _blame(self, ties: list[str], worst: float) -> list[Change]:
         """Leave out the one sensor, or all those the layout cannot tell apart."""
         if len(ties) == 1:
-            return [self._leave_out(ties[0], f"disagrees with the rigid-body motion of the others by {worst:.0%}")]
+            return [self.leave_out(ties[0], f"disagrees with the rigid-body motion of the others by {worst:.0%}")]
         names = " or ".join(sorted(ties))
-        return [self._leave_out(k, f"or another of {names} disagrees with the others by {worst:.0%} "
+        return [self.leave_out(k, f"or another of {names} disagrees with the others by {worst:.0%} "
                                    "(the layout cannot tell which)") for k in sorted(ties)]
 
     def _untold(self, doubt: tuple[str, ...]) -> list[Change]:
@@ -224,27 +234,12 @@ class SensorJudge:
         a, b = best[0].split("+")
         if not self._again((a, b), doubt):
             return []
-        return [self._leave_out(a, f"disagrees with the rigid-body motion of the others, as {b} does"),
-                self._leave_out(b, f"disagrees with the rigid-body motion of the others, as {a} does")]
+        return [self.leave_out(a, f"disagrees with the rigid-body motion of the others, as {b} does"),
+                self.leave_out(b, f"disagrees with the rigid-body motion of the others, as {a} does")]
 
-    def _break_tie(self, ties: list[str]) -> list[str]:
-        """Among sensors whose absence fits equally well: those without which the screen rocks least
-        (which end), then the one whose gravity and offset stand out from the others' (which one)."""
-        if len(ties) > 1:
-            rock = self._rocking
-            least = min(rock.get(k, math.inf) for k in ties)
-            ties = [k for k in ties if rock.get(k, math.inf) <= 2.0 * least]
-        if len(ties) > 1 and len(self._dc) > 2:  # a median of the others needs two others at least
-            dev = {k: float(np.linalg.norm(self._dc[k] - np.median([v for n, v in self._dc.items() if n != k],
-                                                                   axis=0))) / max(self._n, 1)
-                   for k in ties if k in self._dc}
-            order = sorted(dev, key=dev.__getitem__, reverse=True)
-            if len(order) > 1 and dev[order[0]] > DC_APART and dev[order[0]] > 2.0 * dev[order[1]]:
-                ties = [order[0]]
-        return ties
-
-    def _leave_out(self, name: str, why: str) -> Change:
+    def leave_out(self, name: str, why: str) -> Change:
+        """Leave ``name`` out of the good set from now on (``why``: its alert's reason)."""
         self.good.discard(name)
-        self.bad[name] = why
-        self._agreed[name] = 0
+        self.bad[name], self._agreed[name] = why, 0
+        self.usual.new_set()
         return Change(name, False, why)

@@ -36,15 +36,19 @@ class SensorSettings:
     agree_intervals: int = 5  # verdicts in a row below agree_again to take a sensor back
     settle_s: float = 1.0  # after a (re)start, s before the first verdict (filters settle)
     min_motion: float = 0.5  # m/s² RMS: a screen moving less (stopped) is not judged
+    step_disagreement: float = 0.02  # relative RMS miss beyond a sensor's usual one that names it (twice in a row)
+    usual_s: float = 300.0  # s over which a sensor's usual miss is averaged (sensor_usual.py)
 
     def __post_init__(self) -> None:
-        for name in ("highpass_hz", "judge_s", "max_disagreement", "agree_again", "settle_s", "min_motion"):
+        for name in ("highpass_hz", "judge_s", "max_disagreement", "agree_again", "settle_s", "min_motion",
+                     "step_disagreement", "usual_s"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ConfigError(f"[sensors] {name} must be a finite number >= 0, got {v!r}")
-        if not (0 < self.highpass_hz <= 5.0 and self.judge_s > 0 and 0 < self.agree_again <= self.max_disagreement):
+        if not (0 < self.highpass_hz <= 5.0 and self.judge_s > 0 and 0 < self.agree_again <= self.max_disagreement
+                and 0 < self.step_disagreement and self.usual_s >= self.judge_s):
             raise ConfigError("[sensors] need 0 < highpass_hz <= 5, judge_s > 0, "
-                              "0 < agree_again <= max_disagreement")
+                              "0 < agree_again <= max_disagreement, step_disagreement > 0, usual_s >= judge_s")
         if isinstance(self.agree_intervals, bool) or not isinstance(self.agree_intervals, int) or \
                 self.agree_intervals < 1:
             raise ConfigError(f"[sensors] agree_intervals must be an integer >= 1, got {self.agree_intervals!r}")

@@ -5,10 +5,13 @@ sensor and predicts each from the others; the
 :class:`~monitor.diagnosis.sensor_check.SensorJudge` updates the good set; the
 good sensors are fused into the six centroid motions (displacements at the
 design frequency), which go on through the pipeline like a CentroidBlock. A
-sensor left out raises ``sensor_fault`` (``location``: its name; level
+sensor left out (or clipping: :mod:`~monitor.diagnosis.sensor_clipping`) raises ``sensor_fault`` (``location``: its name; level
 ``warning``), taken back it clears; when the good sensors no longer observe all
 six motions every active sensor fault goes to ``alarm`` and the screen is
-``unknown`` with that reason.
+``unknown`` with that reason. So is a block whose good sensors fit one rigid
+motion worse than they usually do (:meth:`~monitor.diagnosis.sensor_usual.Usual.doubt`):
+it is not analysed, so that a sensor going wrong spoils no verdict before the
+check has told which it is.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import numpy as np
 
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
+from ..diagnosis.sensor_clipping import ClipWatch
 from ..dsp.fusion import Cleaned, Disagreement, Fusion
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
@@ -30,13 +34,15 @@ MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and a
 
 
 class Fronted:
-    """What one AccelBlock gave: the fused block (None: cannot observe 6 DOF), alerts, whether a
-    sensor was left out for disagreeing (the analysis restarts without what it spoilt)."""
+    """What one AccelBlock gave: the fused block to analyse (None: cannot observe 6 DOF, or in doubt),
+    alerts, whether a sensor was left out for disagreeing (the analysis restarts without what it
+    spoilt), and the fused block to record (None: cannot observe 6 DOF)."""
 
-    __slots__ = ("block", "alerts", "left_out")
+    __slots__ = ("block", "alerts", "left_out", "fused")
 
-    def __init__(self, block: CentroidBlock | None, alerts: list[Alert], left_out: bool):
-        self.block, self.alerts, self.left_out = block, alerts, left_out
+    def __init__(self, block: CentroidBlock | None, alerts: list[Alert], left_out: bool,
+                 fused: CentroidBlock | None = None):
+        self.block, self.alerts, self.left_out, self.fused = block, alerts, left_out, fused
 
 
 class AccelFrontEnd:
@@ -47,17 +53,21 @@ class AccelFrontEnd:
         self.mountings = cfg.mountings_of(screen_id)
         self.fusion = Fusion(fs, cfg.screen.drive_hz, cfg.sensors.highpass_hz)
         self.judge = SensorJudge(cfg.sensors, fs)
+        self.clips = ClipWatch(cfg.sensors.judge_s, fs)
         self.active: dict[str, Alert] = {}  # sensor name -> its active sensor_fault
         self.blind = ""  # why the good sensors cannot observe the six motions ("" when they can)
         self.raised = 0  # sensor_fault alerts raised (not counting level changes and clears)
+        self._names: set[str] = set()  # the last block's sensors
+        self._back: dict[str, float] = {}  # sensors back in the blocks within the high-pass's settling: since when
 
     def restart(self, fs: float) -> None:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
         if fs != self.judge.fs:
             self.fusion = Fusion(fs, self.cfg.screen.drive_hz, self.cfg.sensors.highpass_hz)
-            self.judge.fs = fs
+            self.judge.fs = self.clips.fs = fs
         self.fusion.reset()
         self.judge.reset()
+        self._names = set()  # every filter starts afresh: each sensor settles again
 
     def admit(self, names: tuple[str, ...]) -> None:
         """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past
@@ -69,18 +79,35 @@ class AccelFrontEnd:
 
     def update(self, b: AccelBlock) -> Fronted:
         cleaned = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
-        changes = self.judge.update(b.names, self._evidence(cleaned), b.n)
+        clipping = [self.judge.leave_out(k, why) for k, why in self.clips.update(b.names, b.data) if k in self.judge.good]
+        if clipping:
+            self.judge.reset_sums()  # of another good set
+        changes = clipping + self.judge.update(b.names, ev := self._evidence(cleaned), b.n)
         if any(c.reason == FORGOTTEN for c in changes):
             self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
         disp = self.fusion.fuse(cleaned.readings, self.judge.good)
+        fused = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         alerts = [self._alert(b.t_end, c) for c in changes if c.good]
         blind = "" if disp is not None else self._blind_reason(b.names)
+        doubt = self._doubt(b, ev) if disp is not None and not changes else ""
+        if doubt:
+            disp, blind = None, f"{doubt}: not diagnosed until the sensor check tells which sensor is wrong"
         if bool(blind) != bool(self.blind):
             alerts += self._relevel(b.t_end, Level.ALARM if blind else Level.WARNING, blind)
         self.blind = blind  # a sensor left out while the screen cannot be diagnosed is raised at alarm
         alerts += [self._alert(b.t_end, c) for c in changes if not c.good]
-        block = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
-        return Fronted(block, alerts, any(not c.good and c.reason != NO_DATA for c in changes))
+        return Fronted(None if disp is None else fused, alerts, any(not c.good and c.reason != NO_DATA for c in changes),
+                       fused)
+
+    def _doubt(self, b: AccelBlock, ev: Evidence) -> str:
+        """Why this block's good sensors fit one rigid motion worse than usual ("" when they do not, or while
+        one is back after a gap in its blocks for less than the high-pass's settling: 1 / ``highpass_hz``)."""
+        self._back.update((k, b.t0) for k in set(b.names) - self._names)
+        self._names, settle = set(b.names), 1.0 / self.cfg.sensors.highpass_hz
+        self._back = {k: t for k, t in self._back.items() if b.t0 - t < settle}
+        if ev.full is None or set(self._back) & self.judge.good:
+            return ""
+        return self.judge.usual.doubt(ev.full.ratio, {k: d.ratio for k, d in ev.predicted.items() if k in self.judge.good})
 
     def _evidence(self, cleaned: Cleaned) -> Evidence:
         clean, f = cleaned.readings, self.fusion

@@ -175,7 +175,7 @@ class ScreenPipeline:
             self.front.restart(block.fs)
         got = self.front.update(block)
         out += self._track(got.alerts)
-        self.fused = got.block
+        self.fused = got.fused
         if got.left_out or got.block is None:  # what the window holds was seen with that sensor
             self.reset_signal()
         return None if got.block is None else got.block.data

@@ -1,0 +1,83 @@
+"""Each sensor's usual disagreement with the others, learned, and the step above it that names a sensor.
+
+A calibrated sensor misses the rigid motion of the others by a few tenths of a per cent (its
+sensitivity and position errors, noise), an uncalibrated one by a few per cent. A sensor that loses
+5 % of its gain, or clips, stays inside the absolute limit ``max_disagreement`` (10 %, for ±5 %
+sensors), yet it spoils the fault's rocking, a few per cent of the main motion, and the screen would
+read healthy. So each good sensor's miss is also held against its own usual one: an exponential
+average of its verdicts (each weighs ``alpha`` = ``judge_s / usual_s``) while it stays within
+``step`` of it. Beyond that step, two verdicts in a row name the sensor (:meth:`Usual.blames`), as a
+miss beyond the absolute limit does at once. The good set's own fit is learned the same way; a block
+whose fit (or one sensor) is worse than that by the step is in doubt (:meth:`Usual.doubt`): the front end does not
+analyse it, and the screen is ``unknown`` until the check tells which sensor it is. A sensor wrong from
+its first verdict has that as its usual: only the absolute limit names it.
+
+>>> u = Usual(step=0.02, alpha=0.5)
+>>> u.learn({"a": 0.004, "b": 0.006}, 0.005); u.learn({"a": 0.006, "b": 0.006}, 0.005)
+>>> round(u.limit(["a"], 0.10), 3), u.limit(["c"], 0.10), u.doubt(0.03, {}), u.doubt(0.02, {"a": 0.01})
+(0.025, 0.1, 'the good sensors fit one rigid motion to 3.0% (usually 0.5%)', '')
+>>> u.doubt(0.005, {"b": 0.03}), u.agrees("a", 0.012, 0.05), u.agrees("a", 0.02, 0.05)
+("b misses the others' rigid motion by 3.0% (usually 0.6%)", True, False)
+>>> u.blames(["a"], 0.05, 0.10), u.blames(["a"], 0.05, 0.10), u.blames(["b"], 0.2, 0.10)
+(False, True, True)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+__all__ = ["Usual"]
+
+
+@dataclass
+class Usual:
+    """The usual misses of one screen's sensors (learned state); ``step`` and ``alpha`` as above."""
+
+    step: float
+    alpha: float
+    sensors: dict[str, float] = field(default_factory=dict)  # per sensor: its usual miss (relative RMS)
+    fit: float | None = None  # the good set's usual fit to one rigid motion (None: not learned for this set)
+    _stepped: tuple[str, ...] = ()  # the sensors the last verdict found beyond their usual miss
+
+    def learn(self, predicted: Mapping[str, float], fit: float | None) -> None:
+        """One verdict in which no sensor was left out: each good sensor's miss and the good set's fit."""
+        for k, r in predicted.items():
+            self.sensors[k] = self._moved(self.sensors.get(k), r)
+        if fit is not None:
+            self.fit = self._moved(self.fit, fit)
+
+    def _moved(self, usual: float | None, r: float) -> float:
+        if usual is None:
+            return r
+        return usual + self.alpha * (r - usual) if r <= usual + self.step else usual  # a step is not learned
+
+    def limit(self, names: Sequence[str], absolute: float) -> float:
+        """The miss beyond which ``names`` are blamed: their usual one plus the step, at most ``absolute``."""
+        usual = [self.sensors[k] for k in names if k in self.sensors]
+        return min(absolute, max(usual) + self.step) if usual and len(usual) == len(names) else absolute
+
+    def blames(self, names: Sequence[str], worst: float, absolute: float) -> bool:
+        """Whether ``names``, missing by ``worst``, are to be left out: beyond ``absolute`` at once, beyond
+        their usual miss by the step in two verdicts in a row."""
+        stepped = tuple(sorted(names)) if worst > self.limit(names, absolute) else ()
+        again, self._stepped = bool(stepped) and stepped == self._stepped, stepped
+        return worst > absolute or again
+
+    def doubt(self, fit: float, predicted: Mapping[str, float]) -> str:
+        """Why a block whose good sensors fit one rigid motion to ``fit``, each predicted by the others to
+        ``predicted``, is worse than usual by the step (the fit, or the worst sensor); "" when it is not."""
+        if self.fit is not None and fit > self.fit + self.step:
+            return f"the good sensors fit one rigid motion to {fit:.1%} (usually {self.fit:.1%})"
+        over = {k: r - self.sensors[k] for k, r in predicted.items() if k in self.sensors and r > self.sensors[k] + self.step}
+        k = max(over, key=over.__getitem__, default=None)
+        return "" if k is None else f"{k} misses the others' rigid motion by {predicted[k]:.1%} (usually {self.sensors[k]:.1%})"
+
+    def agrees(self, name: str, ratio: float, agree_again: float) -> bool:
+        """Whether a left-out sensor predicted to ``ratio`` agrees: under ``agree_again`` and within half the
+        step of its usual miss (a sensor a few per cent off is not taken back to be left out again)."""
+        return ratio < min(agree_again, self.sensors.get(name, agree_again) + 0.5 * self.step)
+
+    def new_set(self) -> None:
+        """The good set changed: its fit is learned afresh."""
+        self.fit, self._stepped = None, ()
