@@ -168,8 +168,6 @@ def test_b_at_65_percent_losing_two_of_four_sensors_is_never_called_healthy(fiel
     assert _summary(field, "b-left2")["state"] != "healthy"
 
 
-@pytest.mark.xfail(strict=True, reason="a sensor whose position changes between blocks is accepted (no refusal "
-                   "counted); it is named as a sensor fault and then taken back at the new position")
 def test_a_position_that_changes_is_refused_and_counted(tmp_path):
     def moved():
         for k, b in enumerate(accel_blocks(_case("moved", FOUR, 0, duration_s=30.0))):

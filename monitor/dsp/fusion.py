@@ -158,6 +158,15 @@ class Fusion:
         x = clean[name]
         return Disagreement(float(np.sum((x - pred) ** 2)), float(np.sum(pred**2)), float(np.sum(x**2)))
 
+    def moved(self, names: tuple[str, ...], positions: np.ndarray) -> str:
+        """The first of ``names`` whose position (N, 3) m differs from the one it had (by over 1 µm), as
+        ``name (old) -> (new)``; "" when none does (the contract: the same positions block to block)."""
+        for name, pos in zip(names, positions):
+            old = self._positions.get(name)
+            if old is not None and np.max(np.abs(np.subtract(old, pos))) > 1e-6:
+                return f"{name} ({', '.join(f'{v:g}' for v in old)}) -> ({', '.join(f'{v:g}' for v in pos)})"
+        return ""
+
     def _learn_positions(self, names: tuple[str, ...], positions: np.ndarray) -> None:
         for name, pos in zip(names, positions):
             p = tuple(pos.tolist())

@@ -69,9 +69,14 @@ class AccelFrontEnd:
         self.judge.reset()
         self._names = set()  # every filter starts afresh: each sensor settles again
 
-    def admit(self, names: tuple[str, ...]) -> None:
+    def admit(self, names: tuple[str, ...], positions: np.ndarray) -> None:
         """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past
-        ``MAX_KNOWN`` sensor names: a unit renaming its sensors block after block."""
+        ``MAX_KNOWN`` sensor names (a unit renaming its sensors block after block), or that moves a
+        sensor (the contract: the same positions from block to block; a sensor forgotten after
+        ``FORGET_S`` out of the blocks, or a screen forgotten, may come back elsewhere)."""
+        if moved := self.fusion.moved(names, positions):
+            raise InvalidBlock("bad_position", f"{self.screen_id}: sensor {moved} m: a sensor's position is the same "
+                                               "from block to block")
         known = self.known | set(names)
         if len(known) > MAX_KNOWN:
             raise InvalidBlock("bad_sensors", f"{self.screen_id}: {len(known)} sensor names within {FORGET_S:g} s, "

@@ -121,7 +121,7 @@ class ScreenPipeline:
     def _admit(self, block: Block) -> Admission:
         """The sequencer's word on the next block (raises ``InvalidBlock``; then nothing changed)."""
         if isinstance(block, AccelBlock) and self.front is not None:
-            self.front.admit(block.names)  # too many sensor names: refused, nothing changed
+            self.front.admit(block.names, block.positions)  # too many names, or one moved: refused
         elif self.sequencer.blocks and (isinstance(block, AccelBlock) or self.front is not None):
             raise InvalidBlock("mixed_input", f"{self.screen_id} sends {'AccelBlocks' if self.front else 'CentroidBlocks'}"
                                               "; one screen has one kind of input")
