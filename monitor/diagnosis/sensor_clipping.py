@@ -6,7 +6,8 @@ extreme. It misses the rigid motion of the others by a few per cent only (its pe
 on four coplanar sensors cannot be told from its neighbour's, so it is named by its flat tops:
 :func:`pinned` counts, per sensor, the samples of its most pinned axis that equal that axis's
 maximum or minimum in the block (three or more alike: a real signal's extreme is one sample, and noise
-does not repeat it); :class:`ClipWatch` names a sensor pinned in more than ``share`` of the samples of
+does not repeat it), and more than the next value in holds (a coarse ADC's steps repeat every value,
+the extremes fewer times than the next); :class:`ClipWatch` names a sensor pinned in more than ``share`` of the samples of
 a verdict of ``judge_s``. A sensor that reads one value throughout (dead) is not pinned.
 
 >>> x = np.sin(np.linspace(0.0, 20.0, 1000))
@@ -28,15 +29,29 @@ __all__ = ["pinned", "ClipWatch", "PIN_SHARE"]
 
 PIN_SHARE = 0.05  # of a verdict's samples pinned at an extreme: clipping
 _ALIKE = 3  # samples at one extreme before they count as pinned
+_OVER_NEXT = 3  # and this many times those at the next value in (a sine's crest on an ADC step: under 2.5)
 
 
 def pinned(data: np.ndarray) -> np.ndarray:
-    """(N,): per sensor of ``data`` (N, 3, n), the samples of its most pinned axis at that axis's max or min."""
-    hi, lo = data.max(axis=2, keepdims=True), data.min(axis=2, keepdims=True)
-    at_hi, at_lo = (data == hi).sum(axis=2), (data == lo).sum(axis=2)
-    moving = hi[..., 0] > lo[..., 0]
-    count = np.where(at_hi >= _ALIKE, at_hi, 0) + np.where(at_lo >= _ALIKE, at_lo, 0)
-    return np.where(moving, count, 0).max(axis=1)
+    """(N,): per sensor of ``data`` (N, 3, n), the samples of its most pinned axis at that axis's max or min.
+
+    An extreme counts when ``_ALIKE`` samples or more share it and at least ``_OVER_NEXT`` times as many as
+    share the next value in from it: a rail holds the motion beyond it, while a coarse ADC's top step holds
+    only a peak's crest, fewer samples than the step below it on the way up (a quiet axis's noise over
+    three steps: most on the middle one). An axis that reads one value throughout (dead) is not pinned.
+    """
+    return (_at_extreme(data, 1.0) + _at_extreme(data, -1.0)).max(axis=1)
+
+
+def _at_extreme(data: np.ndarray, sign: float) -> np.ndarray:
+    """(N, 3): per axis, the samples pinned at its max (``sign`` 1) or min (-1), as :func:`pinned` counts them."""
+    x = sign * data
+    top = x.max(axis=2, keepdims=True)
+    at_top = (x == top).sum(axis=2)
+    below = np.where(x < top, x, -np.inf).max(axis=2, keepdims=True)  # the next value in (-inf: none)
+    at_below = ((x == below) & np.isfinite(below)).sum(axis=2)
+    rail = (at_top >= _ALIKE) & (at_top >= _OVER_NEXT * at_below) & np.isfinite(below[..., 0])
+    return np.where(rail, at_top, 0)
 
 
 @dataclass

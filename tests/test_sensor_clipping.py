@@ -1,0 +1,48 @@
+"""Clipping (:mod:`monitor.diagnosis.sensor_clipping`) against what is not clipping: a coarse ADC's steps.
+
+A healthy screen's accelerometers read through an ADC whose step is 0.05 m/s² repeat the extreme value
+of their quiet axis (and the peaks of the others) sample after sample: no flat top, no sensor named.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from monitor.diagnosis.sensor_clipping import ClipWatch, pinned
+from monitor.physics.accelerometers import default_layout
+from monitor.physics.scenario import Scenario
+from monitor.physics.simulator import simulate
+from monitor.pipeline.core import Pipeline
+from monitor.records import Alert
+
+STEP = 0.05  # m/s²: a coarse ADC's step
+
+
+def _quantised(x: np.ndarray) -> np.ndarray:
+    return np.round(x / STEP) * STEP
+
+
+def test_coarse_steps_are_not_flat_tops() -> None:
+    rng = np.random.default_rng(1)
+    t = np.arange(2000) / 1000.0
+    big = 30.0 * np.sin(2 * np.pi * 15.3 * t)
+    quiet = 0.3 * np.sin(2 * np.pi * 15.3 * t + 0.4) + rng.normal(0.0, 0.02, t.size)
+    sensor = np.stack([big, quiet, 9.81 + 0.5 * big])
+    clipped = np.stack([np.clip(big, -25.0, 25.0), quiet, 9.81 + 0.5 * big])
+    counts = pinned(_quantised(np.stack([sensor, clipped])))
+    assert counts[0] < 0.05 * t.size  # steps, not a rail
+    assert counts[1] > 0.2 * t.size  # a rail, quantised or not
+    w = ClipWatch(judge_s=2.0, fs=1000.0)
+    assert [k for k, _ in w.update(("a", "b"), _quantised(np.stack([sensor, clipped])))] == ["b"]
+
+
+def test_a_healthy_screen_through_a_coarse_adc_is_not_clipping() -> None:
+    p = Pipeline()
+    sc = Scenario(duration_s=12.0, seed=3, accel=default_layout(sensitivity_error=0.02))
+    faults = []
+    for b in simulate(p.model, sc):
+        out = p.update(dataclasses.replace(b, data=_quantised(b.data)))
+        faults += [o.message for o in out if isinstance(o, Alert) and o.active and o.kind.value == "sensor_fault"]
+    assert faults == []
