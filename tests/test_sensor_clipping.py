@@ -46,3 +46,13 @@ def test_a_healthy_screen_through_a_coarse_adc_is_not_clipping() -> None:
         out = p.update(dataclasses.replace(b, data=_quantised(b.data)))
         faults += [o.message for o in out if isinstance(o, Alert) and o.active and o.kind.value == "sensor_fault"]
     assert faults == []
+
+
+def test_a_sensor_that_dies_is_not_clipping() -> None:
+    """Its reading goes to zero (or any one value) and stays: a flat run to the block's end is no rail."""
+    t = np.arange(1000) / 1000.0
+    x = np.stack([20.0 * np.sin(2 * np.pi * 15.3 * t), 9.81 + np.sin(2 * np.pi * 15.3 * t), 0.1 * np.cos(t)])
+    dying = np.where(t < 0.7, x, 0.0)
+    w = ClipWatch(judge_s=1.0, fs=1000.0)
+    assert pinned(np.stack([x, dying])).tolist() == [0, 0]
+    assert w.update(("a", "b"), np.stack([x, dying])) == []

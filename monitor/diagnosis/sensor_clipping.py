@@ -8,15 +8,16 @@ on four coplanar sensors cannot be told from its neighbour's, so it is named by 
 maximum or minimum in the block (three or more alike: a real signal's extreme is one sample, and noise
 does not repeat it), and more than the next value in holds (a coarse ADC's steps repeat every value,
 the extremes fewer times than the next); :class:`ClipWatch` names a sensor pinned in more than ``share`` of the samples of
-a verdict of ``judge_s``. A sensor that reads one value throughout (dead) is not pinned.
+a verdict of ``judge_s``. A sensor that reads one value throughout (dead), or from some sample to the
+block's end (dying), is not pinned.
 
 >>> x = np.sin(np.linspace(0.0, 20.0, 1000))
 >>> data = np.stack([np.stack([x, x, x]), np.stack([x, np.clip(x, -2.0, 0.8), x])])
 >>> pinned(data).tolist()
-[0, 204]
+[0, 192]
 >>> w = ClipWatch(judge_s=1.0, fs=1000.0)
 >>> w.update(("a", "b"), data[..., :500]), w.update(("a", "b"), data[..., 500:])
-([], [('b', 'clips: 20% of its samples pinned at the top or bottom of its range (over-range?)')])
+([], [('b', 'clips: 19% of its samples pinned at the top or bottom of its range (over-range?)')])
 """
 
 from __future__ import annotations
@@ -38,7 +39,9 @@ def pinned(data: np.ndarray) -> np.ndarray:
     An extreme counts when ``_ALIKE`` samples or more share it and at least ``_OVER_NEXT`` times as many as
     share the next value in from it: a rail holds the motion beyond it, while a coarse ADC's top step holds
     only a peak's crest, fewer samples than the step below it on the way up (a quiet axis's noise over
-    three steps: most on the middle one). An axis that reads one value throughout (dead) is not pinned.
+    three steps: most on the middle one). A rail is left again: a run that reaches the block's first or
+    last sample is not counted (a sensor that dies, reading zero or one value from then on, is no rail),
+    nor is an axis that reads one value throughout (dead).
     """
     return (_at_extreme(data, 1.0) + _at_extreme(data, -1.0)).max(axis=1)
 
@@ -47,7 +50,9 @@ def _at_extreme(data: np.ndarray, sign: float) -> np.ndarray:
     """(N, 3): per axis, the samples pinned at its max (``sign`` 1) or min (-1), as :func:`pinned` counts them."""
     x = sign * data
     top = x.max(axis=2, keepdims=True)
-    at_top = (x == top).sum(axis=2)
+    at = x == top
+    edge = np.cumprod(at, axis=2, dtype=bool) | np.cumprod(at[..., ::-1], axis=2, dtype=bool)[..., ::-1]
+    at_top = (at & ~edge).sum(axis=2)  # a run to the block's first or last sample: a sensor dying, maybe
     below = np.where(x < top, x, -np.inf).max(axis=2, keepdims=True)  # the next value in (-inf: none)
     at_below = ((x == below) & np.isfinite(below)).sum(axis=2)
     rail = (at_top >= _ALIKE) & (at_top >= _OVER_NEXT * at_below) & np.isfinite(below[..., 0])
