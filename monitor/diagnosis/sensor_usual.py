@@ -6,7 +6,9 @@ sensitivity and position errors, noise), an uncalibrated one by a few per cent. 
 sensors), yet it spoils the fault's rocking, a few per cent of the main motion, and the screen would
 read healthy. So each good sensor's miss is also held against its own usual one: an exponential
 average of its verdicts (each weighs ``alpha`` = ``judge_s / usual_s``) while it stays within
-``step`` of it. Beyond that step, two verdicts in a row name the sensor (:meth:`Usual.blames`), as a
+``step`` of it; one below it weighs ``DOWN`` (a quarter): what raises a miss (the small motion of a
+start-up ramp, noise, a knock) passes, so the lower miss is the sensor's, and the usual learned from a
+screen started from rest comes down to it within a few verdicts rather than a few ``usual_s``. Beyond that step, two verdicts in a row name the sensor (:meth:`Usual.blames`), as a
 miss beyond the absolute limit does at once. The good set's own fit is learned the same way; a block
 whose fit (or one sensor) is worse than that by the step is in doubt (:meth:`Usual.doubt`): the front end does not
 analyse it, and the screen is ``unknown`` until the check tells which sensor it is. A sensor wrong from
@@ -27,7 +29,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["Usual"]
+__all__ = ["Usual", "DOWN"]
+
+DOWN = 0.25  # the weight of a verdict below the usual miss: a start-up ramp, noise or a knock only raise a miss
 
 
 @dataclass
@@ -50,7 +54,9 @@ class Usual:
     def _moved(self, usual: float | None, r: float) -> float:
         if usual is None:
             return r
-        return usual + self.alpha * (r - usual) if r <= usual + self.step else usual  # a step is not learned
+        if r > usual + self.step:
+            return usual  # a step is not learned
+        return usual + (max(self.alpha, DOWN) if r < usual else self.alpha) * (r - usual)
 
     def limit(self, names: Sequence[str], absolute: float) -> float:
         """The miss beyond which ``names`` are blamed: their usual one plus the step, at most ``absolute``."""
