@@ -9,8 +9,10 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 
-from monitor.diagnosis.sensor_clipping import ClipWatch, pinned
+from monitor.diagnosis.sensor_clipping import PIN_SHARE, ClipWatch, pinned
+from monitor.physics.model import ScreenModel
 from monitor.physics.accelerometers import default_layout
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
@@ -18,6 +20,7 @@ from monitor.pipeline.core import Pipeline
 from monitor.records import Alert
 
 STEP = 0.05  # m/s²: a coarse ADC's step
+MODEL = ScreenModel()
 
 
 def _quantised(x: np.ndarray) -> np.ndarray:
@@ -36,6 +39,19 @@ def test_coarse_steps_are_not_flat_tops() -> None:
     assert counts[1] > 0.2 * t.size  # a rail, quantised or not
     w = ClipWatch(judge_s=2.0, fs=1000.0)
     assert [k for k, _ in w.update(("a", "b"), _quantised(np.stack([sensor, clipped])))] == ["b"]
+
+
+@pytest.mark.parametrize("step", [0.01, 0.05, 0.1, 0.3])
+@pytest.mark.parametrize("fs,n", [(1000.0, 100), (500.0, 37)])
+def test_a_coarse_adcs_steps_pin_no_sensor_and_a_rail_still_shows(step: float, fs: float, n: int) -> None:
+    """The simulator's four sensors for 4 s, read through an ADC of ``step`` m/s²; clipped at ±25 m/s²."""
+    blocks = list(simulate(MODEL, Scenario(duration_s=4.0, seed=3, fs=fs, block=n,
+                                           accel=default_layout(sensitivity_error=0.02))))[5:]
+    samples = sum(b.n for b in blocks)
+    steps = sum(pinned(np.round(b.data / step) * step) for b in blocks) / samples
+    rails = sum(pinned(np.round(np.clip(b.data, -25.0, 25.0) / step) * step) for b in blocks) / samples
+    assert steps.max() < PIN_SHARE, steps.tolist()
+    assert rails.min() > PIN_SHARE, rails.tolist()
 
 
 def test_a_healthy_screen_through_a_coarse_adc_is_not_clipping() -> None:

@@ -30,6 +30,7 @@ __all__ = ["pinned", "ClipWatch", "PIN_SHARE"]
 
 PIN_SHARE = 0.05  # of a verdict's samples pinned at an extreme: clipping
 _ALIKE = 3  # samples at one extreme before they count as pinned
+_OUT = 0.25  # of the axis's range: how far beyond its mean a rail is (a quiet axis's value is not)
 _OVER_NEXT = 3  # and this many times those at the next value in (a sine's crest on an ADC step: under 2.5)
 
 
@@ -41,7 +42,8 @@ def pinned(data: np.ndarray) -> np.ndarray:
     only a peak's crest, fewer samples than the step below it on the way up (a quiet axis's noise over
     three steps: most on the middle one). A rail is left again: a run that reaches the block's first or
     last sample is not counted (a sensor that dies, reading zero or one value from then on, is no rail),
-    nor is an axis that reads one value throughout (dead).
+    nor is an axis that reads one value throughout (dead), nor a value within ``_OUT`` of the axis's range
+    from its mean (a quiet axis on a coarse ADC reads 0 but for a few noise steps: those are its extremes).
     """
     return (_at_extreme(data, 1.0) + _at_extreme(data, -1.0)).max(axis=1)
 
@@ -55,7 +57,9 @@ def _at_extreme(data: np.ndarray, sign: float) -> np.ndarray:
     at_top = (at & ~edge).sum(axis=2)  # a run to the block's first or last sample: a sensor dying, maybe
     below = np.where(x < top, x, -np.inf).max(axis=2, keepdims=True)  # the next value in (-inf: none)
     at_below = ((x == below) & np.isfinite(below)).sum(axis=2)
-    rail = (at_top >= _ALIKE) & (at_top >= _OVER_NEXT * at_below) & np.isfinite(below[..., 0])
+    bottom, mean = x.min(axis=2), x.mean(axis=2)
+    beyond = top[..., 0] - mean > _OUT * (top[..., 0] - bottom)  # the axis's usual value is no rail
+    rail = (at_top >= _ALIKE) & (at_top >= _OVER_NEXT * at_below) & np.isfinite(below[..., 0]) & beyond
     return np.where(rail, at_top, 0)
 
 
