@@ -9,7 +9,7 @@ maximum or minimum in the block (three or more alike: a real signal's extreme is
 does not repeat it), and more than the next value in holds (a coarse ADC's steps repeat every value,
 the extremes fewer times than the next); :class:`ClipWatch` names a sensor pinned in more than ``share`` of the samples of
 a verdict of ``judge_s``. A sensor that reads one value throughout (dead), or from some sample to the
-block's end (dying), is not pinned.
+block's end (dying), is not pinned, nor a quiet axis reading its usual value (its mean).
 
 >>> x = np.sin(np.linspace(0.0, 20.0, 1000))
 >>> data = np.stack([np.stack([x, x, x]), np.stack([x, np.clip(x, -2.0, 0.8), x])])
