@@ -30,15 +30,24 @@ def _no_leftovers():
     kill_leftovers()
 
 
+def _role(p: Proc) -> str:
+    """The last role a failover daemon logged: ACTIVE, standby, or "" (none yet)."""
+    roles = ["ACTIVE" if "ACTIVE" in x else "standby" for x in p.lines if "ACTIVE" in x or "standby (" in x]
+    return roles[-1] if roles else ""
+
+
 def test_a_failover_pair_on_every_screen_spelled_star_and_double_star_elects_one_active(tmp_path):
+    """One group, so one active once the tokens have met (before, two groups: both active for good; on a loaded
+    machine the newcomer may be active for a moment before it sees the older token, then stands by)."""
     with router() as endpoint:
         a = monitor_daemon(endpoint, tmp_path / "a", "--failover", "--no-record")  # --screens '*', the default
         a.wait_for("ACTIVE")
         b = monitor_daemon(endpoint, tmp_path / "b", "--failover", "--screens", "**", "--no-record")
-        assert wait_until(lambda: any("ACTIVE" in x or "standby (" in x for x in b.lines), 15), "".join(b.lines)
-        time.sleep(1.0)  # the tokens have met
+        assert wait_until(lambda: sorted(map(_role, (a, b))) == ["ACTIVE", "standby"], 20), "".join(a.lines + b.lines)
+        time.sleep(2.0)  # and it holds
+        roles = [_role(a), _role(b)]
         assert a.stop() == 0 and b.stop() == 0
-    assert sum(any("ACTIVE" in x for x in p.lines) for p in (a, b)) == 1, "".join(a.lines + b.lines)
+    assert roles == ["ACTIVE", "standby"], "".join(a.lines + b.lines)
 
 
 def test_a_peer_daemon_started_before_its_router_serves_the_routers_clients_once_it_is_up(tmp_path):
