@@ -13,6 +13,7 @@ from contextlib import contextmanager
 
 import zenoh
 
+from monitor.apps.status import ask_status
 from monitor.live.transport import free_port, loopback
 
 
@@ -87,8 +88,6 @@ def monitor_daemon(endpoint: str, record_dir, *extra: str) -> Proc:
 
 
 def statuses(session: zenoh.Session, key_expr: str = "screens/*/status") -> list[dict]:
-    """Every reply (no consolidation: Zenoh's default keeps one per key, which would hide a screen two daemons
+    """Every reply, as ``monitor status`` asks (no consolidation: one per key would hide a screen two daemons
     answer for)."""
-    return [json.loads(r.ok.payload.to_bytes()) for r in session.get(key_expr, timeout=5,
-                                                                     consolidation=zenoh.ConsolidationMode.NONE)
-            if r.ok is not None]
+    return [json.loads(r) for r in ask_status(session, key_expr, 5.0)[0]]

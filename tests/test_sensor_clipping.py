@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from monitor.diagnosis.sensor_clipping import PIN_SHARE, ClipWatch, pinned
+from monitor.diagnosis.sensor_clipping import PIN_SHARE, clipping, pinned
 from monitor.physics.model import ScreenModel
 from monitor.physics.accelerometers import default_layout
 from monitor.physics.scenario import Scenario
@@ -37,8 +37,8 @@ def test_coarse_steps_are_not_flat_tops() -> None:
     counts = pinned(_quantised(np.stack([sensor, clipped])))
     assert counts[0] < 0.05 * t.size  # steps, not a rail
     assert counts[1] > 0.2 * t.size  # a rail, quantised or not
-    w = ClipWatch(judge_s=2.0, fs=1000.0)
-    assert [k for k, _ in w.update(("a", "b"), _quantised(np.stack([sensor, clipped])))] == ["b"]
+    assert clipping(dict(zip("ab", counts.tolist())), t.size)[0] == "b"  # type: ignore[index]
+    assert clipping({"a": int(counts[0])}, t.size) is None
 
 
 @pytest.mark.parametrize("step", [0.01, 0.05, 0.1, 0.3])
@@ -69,6 +69,5 @@ def test_a_sensor_that_dies_is_not_clipping() -> None:
     t = np.arange(1000) / 1000.0
     x = np.stack([20.0 * np.sin(2 * np.pi * 15.3 * t), 9.81 + np.sin(2 * np.pi * 15.3 * t), 0.1 * np.cos(t)])
     dying = np.where(t < 0.7, x, 0.0)
-    w = ClipWatch(judge_s=1.0, fs=1000.0)
     assert pinned(np.stack([x, dying])).tolist() == [0, 0]
-    assert w.update(("a", "b"), np.stack([x, dying])) == []
+    assert clipping(dict(zip("ab", pinned(np.stack([x, dying])).tolist())), t.size) is None

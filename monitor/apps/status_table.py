@@ -41,6 +41,7 @@ OVERLOADED: 1 screen analysed in turns (900 blocks turned away)
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -160,10 +161,7 @@ def format_table(statuses: Sequence[Status]) -> str:
 
 def _served_twice(statuses: Sequence[Status]) -> list[str]:
     """A warning line naming the screens more than one daemon answered for (none: no line)."""
-    seen: dict[object, int] = {}
-    for s in statuses:
-        seen[s.get("screen_id")] = seen.get(s.get("screen_id"), 0) + 1
-    twice = sorted(str(sid) for sid, n in seen.items() if n > 1)
+    twice = sorted(str(sid) for sid, n in Counter(s.get("screen_id") for s in statuses).items() if n > 1)
     if not twice:
         return []
     names = ", ".join(twice[:10]) + (f", ... ({len(twice) - 10} more)" if len(twice) > 10 else "")

@@ -13,8 +13,8 @@ verdict: a bad sensor spoils every set it is in, so it is found by leaving it
 out, never by how badly it predicts the others. A left-out sensor is taken back
 after ``agree_intervals`` verdicts in a row in which the good ones predict it
 better than ``agree_again`` (one the good ones cannot predict: while all present sensors fit that well).
-Missing from the blocks for ``judge_s``, or rattling (``RATTLE``× the others' energy far above the
-speed, twice in a row), it is left out. Two verdicts in a row pointing at the one pair whose absence
+Missing from the blocks for ``judge_s``, clipping (:mod:`.sensor_clipping`) or rattling (``RATTLE``× the
+others' energy far above the speed, twice in a row), it is left out. Two verdicts in a row pointing at the one pair whose absence
 explains a misfit that no one sensor's does leave both out; at three that disagree (no redundancy), all.
 While the screen hardly moves (below ``min_motion``) nothing is judged.
 
@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .sensor_clipping import clipping
 from .sensor_evidence import Change, Evidence, SensorSettings, Sum
 from .sensor_ties import break_tie
 from .sensor_usual import Usual
@@ -65,6 +66,7 @@ class SensorJudge:
     _rocking: dict[str, float] = field(default_factory=dict)  # per good sensor: the others' rocking, summed
     _level: dict[str, float] = field(default_factory=dict)  # per sensor: its reading's energy, summed
     _rattle: dict[str, float] = field(default_factory=dict)  # per sensor: its energy far above the speed, summed
+    _pinned: dict[str, float] = field(default_factory=dict)  # per sensor: its samples at a rail, summed
     _sums: dict[tuple[str, str], Sum] = field(default_factory=dict)  # (what, sensor) -> energies
     _rattler: str = ""  # the sensor that rattled in the last verdict
     _doubt: tuple[str, ...] = ()  # the sensors last verdict would have left out together (acted on twice)
@@ -83,7 +85,7 @@ class SensorJudge:
     def reset_sums(self) -> None:
         """Start the next verdict's sums."""
         self._n = 0
-        for sums in (self._sums, self._dc, self._rocking, self._level, self._rattle):
+        for sums in (self._sums, self._dc, self._rocking, self._level, self._rattle, self._pinned):
             sums.clear()
 
     def update(self, present: tuple[str, ...], evidence: Evidence, n: int) -> list[Change]:
@@ -113,12 +115,10 @@ class SensorJudge:
         for what, by_name in parts:
             for name, d in by_name.items():
                 self._sums.setdefault((what, name), Sum()).add(d)
-        for name, v in evidence.rocking.items():
-            self._rocking[name] = self._rocking.get(name, 0.0) + v
-        for name, v in evidence.level.items():
-            self._level[name] = self._level.get(name, 0.0) + v
-        for name, v in evidence.rattle.items():
-            self._rattle[name] = self._rattle.get(name, 0.0) + v
+        for sums, got in ((self._rocking, evidence.rocking), (self._level, evidence.level),
+                          (self._rattle, evidence.rattle), (self._pinned, evidence.pinned)):
+            for name, v in got.items():
+                sums[name] = sums.get(name, 0.0) + v
         for name, dc in evidence.dc.items():
             self._dc[name] = self._dc.get(name, 0.0) + n * dc
         self._n += n
@@ -136,7 +136,7 @@ class SensorJudge:
         # rigid motion (not noise alone); a dead one needs no agreement
         moving = bool(level) and level[len(level) // 2] >= s.min_motion**2 * self._n
         agreed = moving and min(fits, default=1.0) < s.agree_again
-        changes = (self._dead(present) or self._rattling(present)) if moving else []
+        changes = (self._dead(present) or self._clipping(present) or self._rattling(present)) if moving else []
         doubt, self._doubt = self._doubt, ()
         if moving and not agreed and not changes:
             changes = self._untold(doubt)
@@ -168,6 +168,11 @@ class SensorJudge:
         if k is None or level[k] >= 0.01 * others[len(others) // 2]:
             return []
         return [self.leave_out(k, "reads almost no motion (dead or disconnected)")]
+
+    def _clipping(self, present: tuple[str, ...]) -> list[Change]:
+        """A good sensor pinned at a rail in more than ``PIN_SHARE`` of the verdict's samples (sensor_clipping.py)."""
+        got = clipping({k: v for k, v in self._pinned.items() if k in self.good and k in present}, self._n)
+        return [self.leave_out(*got)] if got else []
 
     def _rattling(self, present: tuple[str, ...]) -> list[Change]:
         """A good sensor with RATTLE× the others' median energy far above the speed: loose, whatever the layout."""

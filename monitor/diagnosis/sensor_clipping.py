@@ -7,26 +7,25 @@ on four coplanar sensors cannot be told from its neighbour's, so it is named by 
 :func:`pinned` counts, per sensor, the samples of its most pinned axis that equal that axis's
 maximum or minimum in the block (three or more alike: a real signal's extreme is one sample, and noise
 does not repeat it), and more than the next value in holds (a coarse ADC's steps repeat every value,
-the extremes fewer times than the next); :class:`ClipWatch` names a sensor pinned in more than ``share`` of the samples of
-a verdict of ``judge_s``. A sensor that reads one value throughout (dead), or from some sample to the
+the extremes fewer times than the next); :func:`clipping` names the sensor pinned in more than ``share`` of
+the samples of a verdict (the sensor check's, :mod:`.sensor_check`, which sums :func:`pinned` per block). A sensor that reads one value throughout (dead), or from some sample to the
 block's end (dying), is not pinned, nor a quiet axis reading its usual value (its mean).
 
 >>> x = np.sin(np.linspace(0.0, 20.0, 1000))
 >>> data = np.stack([np.stack([x, x, x]), np.stack([x, np.clip(x, -2.0, 0.8), x])])
 >>> pinned(data).tolist()
 [0, 192]
->>> w = ClipWatch(judge_s=1.0, fs=1000.0)
->>> w.update(("a", "b"), data[..., :500]), w.update(("a", "b"), data[..., 500:])
-([], [('b', 'clips: 19% of its samples pinned at the top or bottom of its range (over-range?)')])
+>>> clipping(dict(zip("ab", pinned(data).tolist())), 1000), clipping({"a": 40}, 1000)
+(('b', 'clips: 19% of its samples pinned at the top or bottom of its range (over-range?)'), None)
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["pinned", "ClipWatch", "PIN_SHARE"]
+__all__ = ["pinned", "clipping", "PIN_SHARE"]
 
 PIN_SHARE = 0.05  # of a verdict's samples pinned at an extreme: clipping
 _ALIKE = 3  # samples at one extreme before they count as pinned
@@ -63,24 +62,10 @@ def _at_extreme(data: np.ndarray, sign: float) -> np.ndarray:
     return np.where(rail, at_top, 0)
 
 
-@dataclass
-class ClipWatch:
-    """Pinned samples of one screen's sensors, summed per verdict (learned state)."""
-
-    judge_s: float
-    fs: float
-    share: float = PIN_SHARE
-    _pinned: dict[str, int] = field(default_factory=dict)
-    _n: int = 0
-
-    def update(self, names: tuple[str, ...], data: np.ndarray) -> list[tuple[str, str]]:
-        """One block (``data`` (N, 3, n) of sensors ``names``); at each verdict, (sensor, why) to leave out."""
-        for name, k in zip(names, pinned(data).tolist()):
-            self._pinned[name] = self._pinned.get(name, 0) + int(k)
-        self._n += data.shape[2]
-        if self._n < self.judge_s * self.fs:
-            return []
-        out = [(k, f"clips: {v / self._n:.0%} of its samples pinned at the top or bottom of its range (over-range?)")
-               for k, v in sorted(self._pinned.items()) if v > self.share * self._n]
-        self._pinned, self._n = {}, 0
-        return out
+def clipping(pinned: Mapping[str, float], n: int, share: float = PIN_SHARE) -> tuple[str, str] | None:
+    """The sensor most pinned in a verdict of ``n`` samples (``pinned``: per sensor, its samples at a rail,
+    summed) and why it is left out, if that is more than ``share`` of them; None else."""
+    k = max(pinned, key=pinned.__getitem__, default=None)
+    if k is None or pinned[k] <= share * n:
+        return None
+    return k, f"clips: {pinned[k] / n:.0%} of its samples pinned at the top or bottom of its range (over-range?)"

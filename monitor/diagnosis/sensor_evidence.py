@@ -74,6 +74,7 @@ class Evidence:
     pairs: Mapping[tuple[str, str], Disagreement] = field(default_factory=dict)  # the fit without two good ones
     everyone: Disagreement | None = None  # every present sensor's fit, the left-out ones too
     rattle: Mapping[str, float] = field(default_factory=dict)  # per sensor: its energy far above the speed
+    pinned: Mapping[str, int] = field(default_factory=dict)  # per sensor: samples at a rail (sensor_clipping.py)
 
 
 @dataclass

@@ -88,14 +88,13 @@ class PacedPublisher:
     def _count(self, k: str, matching: bool) -> None:
         """Count a put on ``k`` unmatched, or hold it while the key's publisher is young (see :class:`Delivery`)."""
         young = self._young.get(k)
-        if young is not None and (matching or time.monotonic() - young[0] >= MATCH_GRACE_S):
+        if young is None:
+            self.unmatched += not matching
+        elif matching or time.monotonic() - young[0] >= MATCH_GRACE_S:
             del self._young[k]
-            self.unmatched += 0 if matching else young[1]  # matched now: those were heard
-        elif young is not None:
+            self.unmatched += 0 if matching else young[1] + 1  # matched now: those held were heard
+        else:
             self._young[k] = (young[0], young[1] + 1)
-            return
-        if not matching:
-            self.unmatched += 1
 
     @property
     def delivery(self) -> Delivery:

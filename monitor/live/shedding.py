@@ -12,8 +12,8 @@ The others take turns (``turn_s``, ``monitor run --shed-turn-s``), as a multiple
 system scans its channels: each screen's :func:`rank` (a hash of its id, in [0, 1)) plus a phase that
 goes round once every ``turn_s / keep`` seconds, modulo 1, is its :meth:`Shedder.priority`; a screen is
 kept while that is under ``keep``. So the kept screens stay ``keep`` of the fleet at every moment, and
-each is analysed ``turn_s`` whole seconds in every ``turn_s / keep`` (a spring fault is alerted within
-about 16 s of a screen's turn starting): no screen goes unwatched for the whole of an overload, and a
+each is analysed ``turn_s`` whole seconds in every ``turn_s / keep`` (a spring fault is alerted once its
+turn has filled a window and passed the alert's on-delay): no screen goes unwatched for the whole of an overload, and a
 fault found in a turn protects its screen from then on. ``turn_s`` 0: a fixed subset, the same screens
 shed on every run and machine.
 
@@ -140,7 +140,7 @@ class Shedder:
             if len(self._ranks) >= _RANKS_KEPT:
                 self._ranks.clear()
             r = self._ranks[screen_id] = -1.0 if self.never(screen_id) else rank(screen_id)
-        return r if r < 0.0 or not self.phase else (r + self.phase) % 1.0
+        return r if r < 0.0 else (r + self.phase) % 1.0
 
     def turn(self, dt: float) -> None:
         """Move the turns on by ``dt`` s (while screens are shed): the phase goes round in ``turn_s / keep`` s."""

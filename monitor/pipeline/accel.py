@@ -5,7 +5,7 @@ sensor and predicts each from the others; the
 :class:`~monitor.diagnosis.sensor_check.SensorJudge` updates the good set; the
 good sensors are fused into the six centroid motions (displacements at the
 design frequency), which go on through the pipeline like a CentroidBlock. A
-sensor left out (or clipping: :mod:`~monitor.diagnosis.sensor_clipping`) raises ``sensor_fault`` (``location``: its name; level
+sensor left out raises ``sensor_fault`` (``location``: its name; level
 ``warning``), taken back it clears; when the good sensors no longer observe all
 six motions every active sensor fault goes to ``alarm`` and the screen is
 ``unknown`` with that reason. So is a block whose good sensors fit one rigid
@@ -22,7 +22,7 @@ import numpy as np
 
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
-from ..diagnosis.sensor_clipping import ClipWatch
+from ..diagnosis.sensor_clipping import pinned
 from ..dsp.fusion import Cleaned, Disagreement, Fusion
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
@@ -53,7 +53,6 @@ class AccelFrontEnd:
         self.mountings = cfg.mountings_of(screen_id)
         self.fusion = Fusion(fs, cfg.screen.drive_hz, cfg.sensors.highpass_hz)
         self.judge = SensorJudge(cfg.sensors, fs)
-        self.clips = ClipWatch(cfg.sensors.judge_s, fs)
         self.active: dict[str, Alert] = {}  # sensor name -> its active sensor_fault
         self.blind = ""  # why the good sensors cannot observe the six motions ("" when they can)
         self.raised = 0  # sensor_fault alerts raised (not counting level changes and clears)
@@ -64,7 +63,7 @@ class AccelFrontEnd:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
         if fs != self.judge.fs:
             self.fusion = Fusion(fs, self.cfg.screen.drive_hz, self.cfg.sensors.highpass_hz)
-            self.judge.fs = self.clips.fs = fs
+            self.judge.fs = fs
         self.fusion.reset()
         self.judge.reset()
         self._names = set()  # every filter starts afresh: each sensor settles again
@@ -84,37 +83,38 @@ class AccelFrontEnd:
 
     def update(self, b: AccelBlock) -> Fronted:
         cleaned = self.fusion.clean(b.names, b.positions, b.data, self.mountings)
-        clipping = [self.judge.leave_out(k, why) for k, why in self.clips.update(b.names, b.data) if k in self.judge.good]
-        if clipping:
-            self.judge.reset_sums()  # of another good set
-        changes = clipping + self.judge.update(b.names, ev := self._evidence(cleaned), b.n)
+        ev = self._evidence(cleaned, dict(zip(b.names, pinned(b.data).tolist())))
+        changes = self.judge.update(b.names, ev, b.n)
         if any(c.reason == FORGOTTEN for c in changes):
             self.fusion.keep(self.known)  # a forgotten sensor leaves nothing behind
         disp = self.fusion.fuse(cleaned.readings, self.judge.good)
         fused = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
+        settling = self._settling(b)
+        doubt = self._doubt(ev) if fused is not None and not changes and not settling & self.judge.good else ""
+        blind = self._blind_reason(b.names) if fused is None else \
+            f"{doubt}: not diagnosed until the sensor check tells which sensor is wrong" if doubt else ""
         alerts = [self._alert(b.t_end, c) for c in changes if c.good]
-        blind = "" if disp is not None else self._blind_reason(b.names)
-        doubt = self._doubt(b, ev) if disp is not None and not changes else ""
-        if doubt:
-            disp, blind = None, f"{doubt}: not diagnosed until the sensor check tells which sensor is wrong"
         if bool(blind) != bool(self.blind):
             alerts += self._relevel(b.t_end, Level.ALARM if blind else Level.WARNING, blind)
         self.blind = blind  # a sensor left out while the screen cannot be diagnosed is raised at alarm
         alerts += [self._alert(b.t_end, c) for c in changes if not c.good]
-        return Fronted(None if disp is None else fused, alerts, any(not c.good and c.reason != NO_DATA for c in changes),
-                       fused)
+        return Fronted(None if blind else fused, alerts, any(not c.good and c.reason != NO_DATA for c in changes), fused)
 
-    def _doubt(self, b: AccelBlock, ev: Evidence) -> str:
-        """Why this block's good sensors fit one rigid motion worse than usual ("" when they do not, or while
-        one is back after a gap in its blocks for less than the high-pass's settling: 1 / ``highpass_hz``)."""
+    def _settling(self, b: AccelBlock) -> set[str]:
+        """The sensors back in the blocks (after a gap in theirs, or a restart) for less than the high-pass's
+        settling, 1 / ``highpass_hz`` s: their filters start afresh, so they are held in no doubt."""
         self._back.update((k, b.t0) for k in set(b.names) - self._names)
         self._names, settle = set(b.names), 1.0 / self.cfg.sensors.highpass_hz
         self._back = {k: t for k, t in self._back.items() if b.t0 - t < settle}
-        if ev.full is None or set(self._back) & self.judge.good:
+        return set(self._back)
+
+    def _doubt(self, ev: Evidence) -> str:
+        """Why this block's good sensors fit one rigid motion worse than usual ("" when they do not)."""
+        if ev.full is None:
             return ""
         return self.judge.usual.doubt(ev.full.ratio, {k: d.ratio for k, d in ev.predicted.items() if k in self.judge.good})
 
-    def _evidence(self, cleaned: Cleaned) -> Evidence:
+    def _evidence(self, cleaned: Cleaned, at_rail: dict[str, int]) -> Evidence:
         clean, f = cleaned.readings, self.fusion
         good = self.judge.good & set(clean)
         full = f.residual(clean, good)
@@ -125,7 +125,7 @@ class AccelFrontEnd:
         level = {k: float(np.sum(x**2)) for k, x in clean.items()}
         everyone = full if len(good) == len(clean) else f.residual(clean, set(clean))  # all good: the same fit
         return Evidence(full, without, predicted, rocking, level, cleaned.dc,
-                        self._pairs(clean, good, full, without), everyone, cleaned.hf)
+                        self._pairs(clean, good, full, without), everyone, cleaned.hf, at_rail)
 
     def _pairs(self, clean: dict[str, np.ndarray], good: set[str], full: Disagreement | None,
                without: dict[str, Disagreement]) -> dict[tuple[str, str], Disagreement]:
