@@ -52,6 +52,8 @@ def _at_extreme(data: np.ndarray, sign: float) -> np.ndarray:
     x = sign * data
     top = x.max(axis=2, keepdims=True)
     at = x == top
+    if not (at.sum(axis=2) >= _ALIKE).any():  # the common block: every extreme one sample, nothing pinned
+        return np.zeros(data.shape[:2], dtype=np.int64)
     edge = np.cumprod(at, axis=2, dtype=bool) | np.cumprod(at[..., ::-1], axis=2, dtype=bool)[..., ::-1]
     at_top = (at & ~edge).sum(axis=2)  # a run to the block's first or last sample: a sensor dying, maybe
     below = np.where(x < top, x, -np.inf).max(axis=2, keepdims=True)  # the next value in (-inf: none)
