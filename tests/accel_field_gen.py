@@ -44,7 +44,8 @@ class Sensor:
 @dataclass(frozen=True)
 class Fault:
     """``kind``: dead_const | dead_zero | flip:<x|y|z> | swap:xy | removed | renamed | clip:<m/s²> | gain:<g> |
-    drift:<per minute>."""
+    drift:<per minute> | knock:<peak m/s²>:<every s> (a rock striking near the sensor: a 2 ms half-sine on
+    all three axes, then every so often)."""
 
     sensor: str
     kind: str
@@ -66,6 +67,7 @@ class Case:
     speed: float = 1.0  # running speed as a fraction of the model's design speed
     dc: bool = True  # DC-coupled: gravity and offsets in the readings
     wander: float = 0.0  # the speed swings by ± this fraction, over a 30 s period
+    local: float = 0.0  # m/s² RMS per axis of each sensor's own, non-rigid vibration (side-plate modes)
     t0: float | None = None  # default: today's clock
     seq0: int = 4_000_000_123
 
@@ -106,7 +108,25 @@ def _faulted(a: np.ndarray, fault: Fault, t: np.ndarray, still: np.ndarray) -> n
     elif fault.kind.startswith("drift:"):
         rate = float(fault.kind.split(":")[1])
         b[:, on] = a[:, on] * (1.0 + rate * (t[on] - fault.onset_s) / 60.0)
+    elif fault.kind.startswith("knock:"):
+        peak, every = map(float, fault.kind.split(":")[1:])
+        since, width = (t - fault.onset_s) % every, max(0.002, 3 * (t[1] - t[0]))  # s: 2 samples or more
+        pulse = np.where(on & (since < width), np.sin(np.pi * since / width), 0.0)
+        b += peak * np.array([0.6, 1.0, 0.4])[:, None] * pulse[None, :]
     return b
+
+
+def _plate_modes(rng: np.random.Generator, case: Case) -> np.ndarray:
+    """(3, 3) per axis: three modes' frequencies (Hz, 8× the speed to 0.4 fs), amplitudes, phases."""
+    f0 = ScreenModel().params.omega_rad_s / (2 * np.pi)
+    f = rng.uniform(8 * f0, max(0.4 * case.fs, 8.5 * f0), (3, 3))
+    return np.stack([f, np.full((3, 3), case.local * np.sqrt(2.0 / 3.0)), rng.uniform(0, 2 * np.pi, (3, 3))])
+
+
+def _local(modes: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(3, n) m/s²: one sensor's plate modes at sample times ``t``."""
+    f, amp, ph = modes
+    return np.sum(amp[..., None] * np.sin(2 * np.pi * f[..., None] * t + ph[..., None]), axis=1)
 
 
 def accel_blocks(case: Case) -> Iterator[dict[str, Any]]:
@@ -116,6 +136,7 @@ def accel_blocks(case: Case) -> Iterator[dict[str, Any]]:
     h2 = 0.02 * np.abs(amp[:3]) * np.exp(1j * rng.uniform(0, 2 * np.pi, 3))
     h3 = 0.01 * np.abs(amp[:3]) * np.exp(1j * rng.uniform(0, 2 * np.pi, 3))
     offsets = {s.name: rng.uniform(-case.offset_max, case.offset_max, 3) for s in case.sensors}
+    modes = {s.name: _plate_modes(rng, case) for s in case.sensors}
     t_start = float(np.floor(time.time())) if case.t0 is None else case.t0
     faults = {f.sensor: f for f in case.faults}
     for k in range(int(round(case.duration_s * case.fs / case.n))):
@@ -130,6 +151,8 @@ def accel_blocks(case: Case) -> Iterator[dict[str, Any]]:
                 continue
             still = GRAVITY + offsets[s.name] if case.dc else np.zeros(3)
             a = _rigid(acc6, np.asarray(s.position)) + still[:, None] + rng.normal(0, case.noise, (3, case.n))
+            if case.local:
+                a += _local(modes[s.name], t)
             if f is not None:
                 a = _faulted(a, f, t, still)
             renamed = f is not None and f.kind == "renamed" and t[0] >= f.onset_s

@@ -45,7 +45,8 @@ def test_live_accelerometers_faulty_screen_and_sensor_faults_named_recorded_and_
         got = Collector(s)
         sent = stream(s, MODEL, screens, speed=0)
         assert mon.wait_idle(120)
-        assert got.wait(lambda c: sum(f["screen_id"] == "dead" for f in c.features) >= 10)
+        # the dead sensor is named 2 s after its onset (two verdicts), then a window: a hop every 2 s from 17 s
+        assert got.wait(lambda c: sum(f["screen_id"] == "dead" for f in c.features) >= 9)
     spring = [a for a in got.alerts if a["kind"] == "spring_fault" and a["active"]]
     assert {(a["screen_id"], a["location"]) for a in spring} == {("b60", "B")}  # no spring alert elsewhere
     assert 0.5 < spring[-1]["health"] < 0.7

@@ -17,6 +17,7 @@ import pytest
 import zenoh
 
 from monitor.io.replay import replay
+from monitor.pipeline.config import MonitorConfig
 
 from .accel_field_gen import Case, Fault, Sensor, accel_blocks, hostile_blocks, write_blocks, write_mcap
 from .zenoh_helpers import Collector, client, daemon, wait_until
@@ -56,8 +57,15 @@ SINGLE = {  # screen id -> (layout, faulty sensor, fault)
     "ac-dead": (FOUR, "FE-left", "dead_zero"), "ac-flip-x": (SIX, "s_2", "flip:x"),
     "ac-swap-xy": (EIGHT, "ch03", "swap:xy"),
     "swap-xy-wander": (FOUR, "DE-left", "swap:xy"),
+    "plate-flip-y": (FOUR, "FE-right", "flip:y"), "plate-gain-5": (EIGHT, "ch01", "gain:0.95"),
+    "plate-swap-xy6": (SIX, "s_6", "swap:xy"), "plate-drift": (FIVE, "L2", "drift:0.3"),
 }
 AC_COUPLED = {"ac-dead", "ac-flip-x", "ac-swap-xy"}  # no gravity, no offsets in the readings
+PLATE = 2.0  # m/s² RMS per axis of each sensor's own side-plate modes (8× the speed and up), "plate-" cases
+KNOCKS = {  # screen id -> (layout, sensor, a knock of this peak (m/s²) every so often (s)): a sensor that is fine
+    "knock50": (FOUR, "FE-left", "knock:50:5"), "knock100": (SIX, "s_2", "knock:100:7"),
+    "knock30-3s": (EIGHT, "ch04", "knock:30:3"),
+}
 WANDERING = {"swap-xy-wander"}  # running 1 % below the design speed, swinging by ±0.5 % over 30 s
 TOO_FEW = {  # screen id -> (layout, the two sensors that die)
     "line3": (FIVE, ("R1", "R2")), "left2": (FOUR, ("FE-left", "DE-right")),
@@ -73,6 +81,12 @@ def _cases() -> list[Case]:
             case.dc = sid not in AC_COUPLED
             case.wander, case.speed = (0.005, 0.99) if sid in WANDERING else (0.0, 1.0)
             cases.append(case)
+    for case in cases:
+        case.local = PLATE if case.screen_id[2:].startswith("plate-") else 0.0
+    for k, (sid, (layout, name, kind)) in enumerate(KNOCKS.items()):
+        cases += [_case(f"h-{sid}", layout, k, None, ((name, kind),)), _case(f"b-{sid}", layout, k + 1, B65, ((name, kind),))]
+    cases.append(_case("plate-healthy", SIX, 2))
+    cases[-1].local = 2 * PLATE
     for k, (sid, (layout, names)) in enumerate(TOO_FEW.items()):
         faults = ((names[0], "removed" if k else "dead_const"), (names[1], "dead_zero"))
         cases.append(_case(f"h-{sid}", layout, k, None, faults))
@@ -212,3 +226,25 @@ def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_ze
     assert status["rejected"] == expected
     recorded = replay(sorted((tmp_path / "rec").glob("*.mcap")))
     assert {a.location for a in recorded.alerts if a.kind == "sensor_fault" and a.active} == {"DE-left"}
+
+
+@pytest.mark.parametrize("sid", list(KNOCKS))
+@pytest.mark.parametrize("screen", ["h", "b"])
+def test_a_knocked_sensor_is_kept_and_every_hop_after_the_knocks_is_diagnosed(field, sid, screen):
+    """A rock striking near a sensor now and then (a knock of up to 10 g, 2 ms, every 3-7 s) is no sensor fault:
+    before, the first knocks left the sensor out for good, and each block a knock spoilt, held in doubt, restarted
+    the window, so that the screen went unknown for as long as the knocks came."""
+    got = f"{screen}-{sid}"
+    assert _alerts(field, got, "sensor_fault") == []
+    hops = _hops(field, got, ONSET)
+    assert len(hops) >= (50.0 - ONSET) / MonitorConfig().pipeline.hop_s - 1  # every hop after the onset, but the last
+    assert all(str(f.state) == ("healthy" if screen == "h" else "faulty") for f in hops)
+    if screen == "b":
+        assert [a.location for a in field.alerts if a.screen_id == got and a.kind == "spring_fault"] == ["B"]
+
+
+def test_side_plate_modes_leave_a_healthy_screen_healthy(field):
+    """Each sensor's own side-plate vibration (4 m/s² RMS per axis, above 8× the speed) is not rigid motion,
+    and no sensor's fault: the sensor check judges the band in which the box is rigid."""
+    assert [a.kind for a in field.alerts if a.screen_id == "plate-healthy"] == []
+    assert _summary(field, "plate-healthy")["state"] == "healthy"

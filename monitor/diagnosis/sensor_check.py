@@ -1,22 +1,21 @@
 """Which accelerometers to trust: each is judged by how well the others predict it.
 
-Every ``judge_s`` of samples the :class:`SensorJudge` weighs the evidence
-(:class:`Evidence`, summed over the blocks): the suspect is the good sensor
-without which the others fit one rigid motion best (and, where several do
-equally well, as sensors on one plane do for the axis normal to it, the one
-without which the screen rocks least: a screen's rocking is a few per cent of
-its main motion); it is left out when the others then predict it worse than
-``max_disagreement`` (relative RMS), or than its own usual miss by ``step_disagreement`` in two verdicts
-in a row (:mod:`.sensor_usual`). A sensor that reads almost nothing while
-the others move is left out as dead without any of this. One per
-verdict: a bad sensor spoils every set it is in, so it is found by leaving it
-out, never by how badly it predicts the others. A left-out sensor is taken back
-after ``agree_intervals`` verdicts in a row in which the good ones predict it
-better than ``agree_again`` (one the good ones cannot predict: while all present sensors fit that well).
-Missing from the blocks for ``judge_s``, clipping (:mod:`.sensor_clipping`) or rattling (``RATTLE``× the
-others' energy far above the speed, twice in a row), it is left out. Two verdicts in a row pointing at the one pair whose absence
-explains a misfit that no one sensor's does leave both out; at three that disagree (no redundancy), all.
-While the screen hardly moves (below ``min_motion``) nothing is judged.
+Every ``judge_s`` of samples the :class:`SensorJudge` weighs the evidence (:class:`Evidence`, summed
+over the blocks): the suspect is the good sensor without which the others fit one rigid motion best
+(where several do equally well, as sensors on one plane do for the axis normal to it, the one without
+which the screen rocks least: a screen's rocking is a few per cent of its main motion); it is left out
+when the others then predict it worse than ``max_disagreement`` (relative RMS), or than its own usual
+miss by ``step_disagreement``, in two verdicts in a row (:mod:`.sensor_usual`; a knock can spoil one).
+A sensor that reads almost nothing while the others move is left out as dead without any of this. One
+per verdict: a bad sensor spoils every set it is in, so it is found by leaving it out, never by how
+badly it predicts the others. A left-out sensor is taken back after ``agree_intervals`` verdicts in a
+row in which the good ones predict it better than ``agree_again`` (one the good ones cannot predict:
+while all present sensors fit that well). Missing from the blocks for ``judge_s``, clipping
+(:mod:`.sensor_clipping`) or rattling (:mod:`.sensor_rattle`: ``RATTLE``× the others' energy far above the speed in its
+typical cycle, twice in a row: a loose sensor rattles in every cycle, a knock strikes in a few), it is
+left out. Two verdicts in a row pointing at the one pair whose absence explains a misfit that no one
+sensor's does leave both out; at three that disagree (no redundancy), all. While the screen hardly
+moves (below ``min_motion``) nothing is judged.
 
 >>> from monitor.dsp.fusion import Disagreement
 >>> j = SensorJudge(SensorSettings(judge_s=1.0, settle_s=0.0), fs=100.0)
@@ -39,12 +38,12 @@ import numpy as np
 
 from .sensor_clipping import clipping
 from .sensor_evidence import Change, Evidence, SensorSettings, Sum
+from .sensor_rattle import rattler
 from .sensor_ties import break_tie
 from .sensor_usual import Usual
 
 __all__ = ["SensorSettings", "SensorJudge", "Change", "Evidence", "NO_DATA", "FORGOTTEN"]
 
-RATTLE, RATTLE_FLOOR = 100.0, 0.1  # a rattle: energy far above the speed × the others' median, and over m/s² RMS
 FORGET_S = 60.0  # s: a left-out sensor absent from the blocks this long is forgotten (its alert cleared)
 FORGOTTEN = "no longer in the blocks: forgotten"
 NO_DATA = "sends no data"  # why a sensor missing from the blocks for judge_s is left out
@@ -65,7 +64,7 @@ class SensorJudge:
     _dc: dict[str, np.ndarray] = field(default_factory=dict)  # per sensor: its reading's DC (m/s²) × samples
     _rocking: dict[str, float] = field(default_factory=dict)  # per good sensor: the others' rocking, summed
     _level: dict[str, float] = field(default_factory=dict)  # per sensor: its reading's energy, summed
-    _rattle: dict[str, float] = field(default_factory=dict)  # per sensor: its energy far above the speed, summed
+    _rattle: dict[str, list[np.ndarray]] = field(default_factory=dict)  # per sensor: its energy far above the speed, per cycle
     _pinned: dict[str, float] = field(default_factory=dict)  # per sensor: its samples at a rail, summed
     _sums: dict[tuple[str, str], Sum] = field(default_factory=dict)  # (what, sensor) -> energies
     _rattler: str = ""  # the sensor that rattled in the last verdict
@@ -116,9 +115,11 @@ class SensorJudge:
             for name, d in by_name.items():
                 self._sums.setdefault((what, name), Sum()).add(d)
         for sums, got in ((self._rocking, evidence.rocking), (self._level, evidence.level),
-                          (self._rattle, evidence.rattle), (self._pinned, evidence.pinned)):
+                          (self._pinned, evidence.pinned)):
             for name, v in got.items():
                 sums[name] = sums.get(name, 0.0) + v
+        for name, cycles in evidence.rattle.items():
+            self._rattle.setdefault(name, []).append(cycles)
         for name, dc in evidence.dc.items():
             self._dc[name] = self._dc.get(name, 0.0) + n * dc
         self._n += n
@@ -128,6 +129,7 @@ class SensorJudge:
 
     def _verdict(self, present: tuple[str, ...]) -> list[Change]:
         s, sums = self.settings, self._sums
+        self.usual.next_verdict()
         predicted = {k: v for (what, k), v in sums.items() if what == "predicted" and k in present}
         level = sorted(v for k, v in self._level.items() if k in present)
         fits = [v.ratio for (what, _), v in sums.items() if what in ("full", "without", "pair", "everyone")] or \
@@ -175,16 +177,12 @@ class SensorJudge:
         return [self.leave_out(*got)] if got else []
 
     def _rattling(self, present: tuple[str, ...]) -> list[Change]:
-        """A good sensor with RATTLE× the others' median energy far above the speed: loose, whatever the layout."""
-        hf = {k: v for k, v in self._rattle.items() if k in present}
-        k = max((k for k in hf if k in self.good), key=hf.__getitem__, default=None)
-        median = sorted(v for name, v in hf.items() if name != k)[(len(hf) - 1) // 2] if len(hf) >= 3 else 0.0
-        last, self._rattler = self._rattler, ""
-        if k is None or len(hf) < 3 or hf[k] < RATTLE_FLOOR**2 * 3 * self._n or hf[k] < RATTLE * median:
+        """A good sensor that rattles (sensor_rattle.py) twice in a row: loose, whatever the layout."""
+        got = rattler({k: v for k, v in self._rattle.items() if k in present}, self.good, self._n)
+        last, self._rattler = self._rattler, got[0] if got else ""
+        if got is None or last != got[0]:  # twice in a row: a step (a flip, a sensor dying) rattles once
             return []
-        self._rattler = k  # twice in a row: a step (a flip, a sensor dying) rattles once
-        return [] if last != k else [self.leave_out(k, f"rattles: {math.sqrt(hf[k] / max(median, 1e-300)):.0f}× "
-                                                        "the others' noise far above the running speed (loose?)")]
+        return [self.leave_out(got[0], f"rattles: {got[1]:.0f}× the others' noise far above the running speed (loose?)")]
 
     def _suspect(self, predicted: dict[str, Sum], doubt: tuple[str, ...]) -> list[Change]:
         """The good sensor whose absence leaves the best rigid fit, if the rest predict it badly; when

@@ -73,7 +73,8 @@ class Evidence:
     dc: Mapping[str, np.ndarray]  # per sensor: the mean of what the high-pass removed (gravity, offset), m/s²
     pairs: Mapping[tuple[str, str], Disagreement] = field(default_factory=dict)  # the fit without two good ones
     everyone: Disagreement | None = None  # every present sensor's fit, the left-out ones too
-    rattle: Mapping[str, float] = field(default_factory=dict)  # per sensor: its energy far above the speed
+    rattle: Mapping[str, np.ndarray] = field(default_factory=dict)  # per sensor: its energy far above the speed
+    # per sample, in each cycle of the speed ((m/s²)²)
     pinned: Mapping[str, int] = field(default_factory=dict)  # per sensor: samples at a rail (sensor_clipping.py)
 
 

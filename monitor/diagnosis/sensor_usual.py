@@ -8,8 +8,9 @@ read healthy. So each good sensor's miss is also held against its own usual one:
 average of its verdicts (each weighs ``alpha`` = ``judge_s / usual_s``) while it stays within
 ``step`` of it; one below it weighs ``DOWN`` (a quarter): what raises a miss (the small motion of a
 start-up ramp, noise, a knock) passes, so the lower miss is the sensor's, and the usual learned from a
-screen started from rest comes down to it within a few verdicts rather than a few ``usual_s``. Beyond that step, two verdicts in a row name the sensor (:meth:`Usual.blames`), as a
-miss beyond the absolute limit does at once. The good set's own fit is learned the same way; a block
+screen started from rest comes down to it within a few verdicts rather than a few ``usual_s``. Beyond that
+step, or beyond the absolute limit, in two verdicts in a row the sensor is named (:meth:`Usual.blames`):
+never by one, which a knock (a rock striking near the sensor) can spoil. The good set's own fit is learned the same way; a block
 whose fit (or one sensor) is worse than that by the step is in doubt (:meth:`Usual.doubt`): the front end does not
 analyse it, and the screen is ``unknown`` until the check tells which sensor it is. A sensor wrong from
 its first verdict has that as its usual: only the absolute limit names it.
@@ -20,8 +21,11 @@ its first verdict has that as its usual: only the absolute limit names it.
 (0.025, 0.1, 'the good sensors fit one rigid motion to 3.0% (usually 0.5%)', '')
 >>> u.doubt(0.005, {"b": 0.03}), u.agrees("a", 0.012, 0.05), u.agrees("a", 0.02, 0.05)
 ("b misses the others' rigid motion by 3.0% (usually 0.6%)", True, False)
->>> u.blames(["a"], 0.05, 0.10), u.blames(["a"], 0.05, 0.10), u.blames(["b"], 0.2, 0.10)
-(False, True, True)
+>>> u.next_verdict(); first = u.blames(["a"], 0.05, 0.10)
+>>> u.next_verdict(); first, u.blames(["a"], 0.05, 0.10)   # two verdicts in a row
+(False, True)
+>>> u.next_verdict(); u.next_verdict(); u.blames(["a"], 0.05, 0.10)   # not the verdict before: one knock
+False
 """
 
 from __future__ import annotations
@@ -42,7 +46,8 @@ class Usual:
     alpha: float
     sensors: dict[str, float] = field(default_factory=dict)  # per sensor: its usual miss (relative RMS)
     fit: float | None = None  # the good set's usual fit to one rigid motion (None: not learned for this set)
-    _stepped: tuple[str, ...] = ()  # the sensors the last verdict found beyond their usual miss
+    _stepped: tuple[str, ...] = ()  # the sensors this verdict found beyond their usual miss
+    _before: tuple[str, ...] = ()  # ... and the verdict before
 
     def learn(self, predicted: Mapping[str, float], fit: float | None) -> None:
         """One verdict in which no sensor was left out: each good sensor's miss and the good set's fit."""
@@ -63,12 +68,15 @@ class Usual:
         usual = [self.sensors[k] for k in names if k in self.sensors]
         return min(absolute, max(usual) + self.step) if usual and len(usual) == len(names) else absolute
 
+    def next_verdict(self) -> None:
+        """A verdict begins: what the last one found becomes the one before."""
+        self._before, self._stepped = self._stepped, ()
+
     def blames(self, names: Sequence[str], worst: float, absolute: float) -> bool:
-        """Whether ``names``, missing by ``worst``, are to be left out: beyond ``absolute`` at once, beyond
-        their usual miss by the step in two verdicts in a row."""
-        stepped = tuple(sorted(names)) if worst > self.limit(names, absolute) else ()
-        again, self._stepped = bool(stepped) and stepped == self._stepped, stepped
-        return worst > absolute or again
+        """Whether ``names``, missing by ``worst`` in this verdict, are to be left out: beyond their usual
+        miss by the step (or beyond ``absolute``) in this verdict and the one before."""
+        self._stepped = tuple(sorted(names)) if worst > self.limit(names, absolute) else ()
+        return bool(self._stepped) and self._stepped == self._before
 
     def doubt(self, fit: float, predicted: Mapping[str, float]) -> str:
         """Why a block whose good sensors fit one rigid motion to ``fit``, each predicted by the others to
@@ -86,4 +94,4 @@ class Usual:
 
     def new_set(self) -> None:
         """The good set changed: its fit is learned afresh."""
-        self.fit, self._stepped = None, ()
+        self.fit, self._stepped, self._before = None, (), ()

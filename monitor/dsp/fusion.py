@@ -8,7 +8,14 @@ trace), and the sensors in the good set are fused by rigid-body least squares
 (:mod:`~monitor.physics.rigid_body`). For the sensor check it measures how far a
 set of sensors is from one rigid motion (:meth:`Fusion.residual`) and how well
 the others predict one sensor (:meth:`Fusion.prediction`), as energies of the
-miss and of the fit: :class:`Disagreement`.
+miss and of the fit: :class:`Disagreement`. It measures that in the band where
+the box moves as one rigid body: below ``RIGID_BELOW`` × the design speed (a
+4th-order Butterworth low-pass on the high-passed readings, for the check only).
+Above it a real box is not rigid: each sensor also reads its side plate's own
+modes and the knock of a rock near it, which no rigid motion of the others
+predicts; judged over the whole band, a plate mode of 2 m/s² RMS left no
+sensor set agreeing (so no fault was ever named) and a knock every 5 s left its
+sensor out for good.
 
 The fused accelerations leave as displacements at the design frequency ω_d,
 ``q = −a / ω_d²`` divided by the high-pass's gain there: exact at ω_d, and the
@@ -47,6 +54,7 @@ __all__ = ["Fusion", "Disagreement", "Cleaned"]
 
 NO_MOUNTING = Mounting()
 RATTLE_ABOVE = 6.0  # × the design speed (at most 0.35 fs, at least 3×): the band in which a rattle shows
+RIGID_BELOW = 3.0  # × the design speed (at most 0.4 fs): the band in which the sensors are judged (rigid box)
 
 
 @dataclass(frozen=True)
@@ -66,11 +74,14 @@ class Disagreement:
 class Cleaned(NamedTuple):
     """One block of each sensor (by name): its corrected, high-passed reading (3, n) m/s², the mean of what
     the high-pass removed (gravity and offset, (3,) m/s²), its energy above ``RATTLE_ABOVE`` × the speed
-    (none when the band lies beyond 0.35 fs)."""
+    per sample in each cycle of the speed ((m/s²)², the block's last cycle maybe short; none when the band
+    lies beyond 0.35 fs), and its reading in the rigid band (3, n) m/s², below
+    ``RIGID_BELOW`` × the speed (the reading itself when the rate leaves no room above that band)."""
 
     readings: dict[str, np.ndarray]
     dc: dict[str, np.ndarray]
-    hf: dict[str, float]
+    hf: dict[str, np.ndarray]
+    rigid: dict[str, np.ndarray]
 
 
 class Fusion:
@@ -87,17 +98,21 @@ class Fusion:
         hf_hz = min(RATTLE_ABOVE * drive_hz, 0.35 * fs)  # what a rigid box at the speed does not make (impacts)
         self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz >= 3 * drive_hz else None
         self._hf_state: dict[str, np.ndarray] = {}
+        self._cycle = max(1, round(fs / drive_hz))  # samples in one cycle of the design speed
+        rigid_hz = RIGID_BELOW * drive_hz
+        self._rigid_sos = butter(4, rigid_hz, "lowpass", fs=fs, output="sos") if rigid_hz <= 0.4 * fs else None
+        self._rigid_state: dict[str, np.ndarray] = {}
 
     def reset(self) -> None:
         """Forget the filters (start, gap, new rate): the next block starts them afresh."""
-        self._state.clear()
-        self._hf_state.clear()
+        for state in (self._state, self._hf_state, self._rigid_state):
+            state.clear()
 
     def keep(self, names: Set[str]) -> None:
         """Forget every sensor but ``names`` (the others were taken off the unit): position and filters."""
         gone = [n for n in self._positions if n not in names]
         for name in gone:
-            for state in (self._positions, self._state, self._hf_state):
+            for state in (self._positions, self._state, self._hf_state, self._rigid_state):
                 state.pop(name, None)
         if gone:
             self._matrices.clear()
@@ -107,13 +122,16 @@ class Fusion:
         """One block's readings ``data`` (N, 3, n) m/s² of sensors ``names`` at ``positions`` (N, 3) m,
         corrected and high-passed: name -> (3, n) m/s² in the screen's axes; with what that took off each."""
         self._learn_positions(names, positions)
-        out = Cleaned({}, {}, {})
+        out = Cleaned({}, {}, {}, {})
         for name, raw in zip(names, data):
             x = mountings.get(name, NO_MOUNTING).correct(raw)
             y = out.readings[name] = self._highpass(name, x)
             out.dc[name] = np.mean(x - y, axis=1)  # what the high-pass took: gravity and offset
             if self._hf_sos is not None:
-                out.hf[name] = self._rattle(name, y)
+                hf = np.sum(_filtered(self._hf_sos, self._hf_state, name, y) ** 2, axis=0)
+                starts = np.arange(0, hf.size, self._cycle)
+                out.hf[name] = np.add.reduceat(hf, starts) / np.diff(np.append(starts, hf.size))
+            out.rigid[name] = y if self._rigid_sos is None else _filtered(self._rigid_sos, self._rigid_state, name, y)
         return out
 
     def fuse(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> np.ndarray | None:
@@ -173,8 +191,8 @@ class Fusion:
             if self._positions.get(name) != p:  # a new sensor, or one moved: new matrices
                 self._positions[name] = p
                 self._matrices.clear()
-                self._state.pop(name, None)
-                self._hf_state.pop(name, None)
+                for state in (self._state, self._hf_state, self._rigid_state):
+                    state.pop(name, None)
 
     def _highpass(self, name: str, x: np.ndarray) -> np.ndarray:
         zi = self._state.get(name)
@@ -182,15 +200,6 @@ class Fusion:
             zi = self._zi0[:, None, :] * x[None, :, :1]
         y, self._state[name] = sosfilt(self.sos, x, axis=-1, zi=zi)
         return y
-
-    def _rattle(self, name: str, x: np.ndarray) -> float:
-        """Energy of ``x`` (3, n) far above the running speed (its filter's state carried per sensor)."""
-        assert self._hf_sos is not None
-        zi = self._hf_state.get(name)
-        if zi is None:
-            zi = np.zeros((self._hf_sos.shape[0], 3, 2))
-        y, self._hf_state[name] = sosfilt(self._hf_sos, x, axis=-1, zi=zi)
-        return float(np.sum(y**2))
 
     def _matrix(self, use: tuple[str, ...]) -> np.ndarray | None:
         """The fusion matrix of sensors ``use`` (in that order), None when they cannot see 6 DOF."""
@@ -203,3 +212,12 @@ class Fusion:
             return f
         order = np.concatenate([3 * key.index(n) + np.arange(3) for n in use])  # columns in the order of use
         return f[:, order]
+
+
+def _filtered(sos: np.ndarray, states: dict[str, np.ndarray], name: str, x: np.ndarray) -> np.ndarray:
+    """``x`` (3, n) through the filter ``sos``, its state carried per sensor in ``states`` (from rest)."""
+    zi = states.get(name)
+    if zi is None:
+        zi = np.zeros((sos.shape[0], 3, 2))
+    y, states[name] = sosfilt(sos, x, axis=-1, zi=zi)
+    return y

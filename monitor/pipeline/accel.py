@@ -8,10 +8,14 @@ design frequency), which go on through the pipeline like a CentroidBlock. A
 sensor left out raises ``sensor_fault`` (``location``: its name; level
 ``warning``), taken back it clears; when the good sensors no longer observe all
 six motions every active sensor fault goes to ``alarm`` and the screen is
-``unknown`` with that reason. So is a block whose good sensors fit one rigid
-motion worse than they usually do (:meth:`~monitor.diagnosis.sensor_usual.Usual.doubt`):
-it is not analysed, so that a sensor going wrong spoils no verdict before the
-check has told which it is.
+``unknown`` with that reason. A block whose good sensors fit one rigid motion
+worse than they usually do (:meth:`~monitor.diagnosis.sensor_usual.Usual.doubt`)
+is held, not analysed, so that a sensor going wrong spoils no verdict before
+the check has told which it is: the held blocks go on to the analysis with the
+first block that fits as usual again (a knock, a rock striking near a sensor,
+spoils a block or two), are dropped when the check leaves a sensor out, and
+after ``HOLD_VERDICTS`` verdicts of doubt with no sensor left out the screen is
+``unknown`` with the doubt as its reason until a block fits again.
 """
 
 from __future__ import annotations
@@ -31,18 +35,21 @@ from .config import MonitorConfig
 __all__ = ["AccelFrontEnd", "Fronted"]
 
 MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
+HOLD_VERDICTS = 3  # verdicts' worth of blocks in doubt held (the check names a sensor in two)
 
 
 class Fronted:
-    """What one AccelBlock gave: the fused block to analyse (None: cannot observe 6 DOF, or in doubt),
-    alerts, whether a sensor was left out for disagreeing (the analysis restarts without what it
-    spoilt), and the fused block to record (None: cannot observe 6 DOF)."""
+    """What one AccelBlock gave: the fused blocks to analyse now, in order (this one and those held
+    before it; none while it is held), alerts, why the screen cannot be analysed ("" when it can:
+    the good sensors cannot observe 6 DOF, or a doubt held too long), whether the analysis restarts
+    (a sensor left out for disagreeing: without what it spoilt; held blocks dropped), and the fused
+    block to record (None: cannot observe 6 DOF)."""
 
-    __slots__ = ("block", "alerts", "left_out", "fused")
+    __slots__ = ("blocks", "alerts", "blind", "restart", "fused")
 
-    def __init__(self, block: CentroidBlock | None, alerts: list[Alert], left_out: bool,
+    def __init__(self, blocks: list[CentroidBlock], alerts: list[Alert], blind: str, restart: bool,
                  fused: CentroidBlock | None = None):
-        self.block, self.alerts, self.left_out, self.fused = block, alerts, left_out, fused
+        self.blocks, self.alerts, self.blind, self.restart, self.fused = blocks, alerts, blind, restart, fused
 
 
 class AccelFrontEnd:
@@ -58,6 +65,8 @@ class AccelFrontEnd:
         self.raised = 0  # sensor_fault alerts raised (not counting level changes and clears)
         self._names: set[str] = set()  # the last block's sensors
         self._back: dict[str, float] = {}  # sensors back in the blocks within the high-pass's settling: since when
+        self._held: list[CentroidBlock] = []  # blocks in doubt, held back from the analysis
+        self._doubted = False  # in doubt for longer than the blocks held: the screen is unknown meanwhile
 
     def restart(self, fs: float) -> None:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
@@ -67,6 +76,7 @@ class AccelFrontEnd:
         self.fusion.reset()
         self.judge.reset()
         self._names = set()  # every filter starts afresh: each sensor settles again
+        self._held, self._doubted = [], False  # the analysis restarts too
 
     def admit(self, names: tuple[str, ...], positions: np.ndarray) -> None:
         """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past
@@ -91,14 +101,31 @@ class AccelFrontEnd:
         fused = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         settling = self._settling(b)
         doubt = self._doubt(ev) if fused is not None and not changes and not settling & self.judge.good else ""
-        blind = self._blind_reason(b.names) if fused is None else \
-            f"{doubt}: not diagnosed until the sensor check tells which sensor is wrong" if doubt else ""
+        # a sensor left out for disagreeing spoilt the window; a change of the good set, the blocks held
+        restart = any(not c.good and c.reason != NO_DATA for c in changes) or bool(changes and self._held)
+        blind = self._blind_reason(b.names) if fused is None else ""
+        if restart or blind:
+            self._held, self._doubted = [], False
+        ready, doubted = ([], "") if fused is None else self._hold(fused, doubt)
         alerts = [self._alert(b.t_end, c) for c in changes if c.good]
         if bool(blind) != bool(self.blind):
             alerts += self._relevel(b.t_end, Level.ALARM if blind else Level.WARNING, blind)
         self.blind = blind  # a sensor left out while the screen cannot be diagnosed is raised at alarm
         alerts += [self._alert(b.t_end, c) for c in changes if not c.good]
-        return Fronted(None if blind else fused, alerts, any(not c.good and c.reason != NO_DATA for c in changes), fused)
+        return Fronted(ready, alerts, blind or doubted, restart, fused)
+
+    def _hold(self, fused: CentroidBlock, doubt: str) -> tuple[list[CentroidBlock], str]:
+        """The blocks to analyse now and, after too long in doubt, why none can be (see the module's doc)."""
+        if not doubt:
+            ready, self._held, self._doubted = [*self._held, fused], [], False
+            return ready, ""
+        if not self._doubted:
+            self._held.append(fused)
+            self._doubted = sum(h.n / h.fs for h in self._held) > HOLD_VERDICTS * self.cfg.sensors.judge_s
+        if self._doubted:
+            self._held = []
+            return [], f"{doubt}: not diagnosed until the sensor check tells which sensor is wrong"
+        return [], ""
 
     def _settling(self, b: AccelBlock) -> set[str]:
         """The sensors back in the blocks (after a gap in theirs, or a restart) for less than the high-pass's
@@ -115,14 +142,16 @@ class AccelFrontEnd:
         return self.judge.usual.doubt(ev.full.ratio, {k: d.ratio for k, d in ev.predicted.items() if k in self.judge.good})
 
     def _evidence(self, cleaned: Cleaned, at_rail: dict[str, int]) -> Evidence:
-        clean, f = cleaned.readings, self.fusion
+        """The block's evidence on the sensors: how far they are from one rigid motion in the rigid band
+        (:data:`~monitor.dsp.fusion.RIGID_BELOW`), and what each reads over the whole band."""
+        clean, f = cleaned.rigid, self.fusion
         good = self.judge.good & set(clean)
         full = f.residual(clean, good)
         without = {k: d for k in good if (d := f.residual(clean, good - {k})) is not None}
         ref = good if full is not None else set(clean)  # too few good ones: each is judged by all the others
         predicted = {k: d for k in clean if (d := f.prediction(clean, k, ref - {k})) is not None}
         rocking = {k: r for k in without if (r := f.rocking(clean, good - {k})) is not None}
-        level = {k: float(np.sum(x**2)) for k, x in clean.items()}
+        level = {k: float(np.sum(x**2)) for k, x in cleaned.readings.items()}
         everyone = full if len(good) == len(clean) else f.residual(clean, set(clean))  # all good: the same fit
         return Evidence(full, without, predicted, rocking, level, cleaned.dc,
                         self._pairs(clean, good, full, without), everyone, cleaned.hf, at_rail)

@@ -29,7 +29,7 @@ from ..dsp.demod import Demodulator
 from ..dsp.window import WindowAmplitudes, amplitudes, referred_from_design
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, Block, CentroidBlock, Features, Output
-from .accel import AccelFrontEnd
+from .accel import AccelFrontEnd, Fronted
 from .config import MonitorConfig
 from .diagnoser import Diagnoser, Diagnosis
 from .features import blind_features, build_features
@@ -138,12 +138,13 @@ class ScreenPipeline:
         return [*self._track(adm.alerts)]
 
     def _accel(self, block: AccelBlock, restart: bool, out: list[Output]) -> list[Output]:
-        """An AccelBlock's fusion through the signal stages (sensor alerts go to ``out``)."""
-        data = self._fuse(block, restart, out)
-        if data is None:
-            return self._blind(block.t_end)
-        self._signal(block.t0, [data], [out])
-        judge_hops(self.estimator, [self])
+        """An AccelBlock's fusion, with the blocks held in doubt before it, through the signal stages."""
+        got = self._fuse(block, restart, out)
+        if got.blind:
+            return self._blind(block.t_end, got.blind)
+        if got.blocks:
+            self._signal(got.blocks[0].t0, [b.data for b in got.blocks], [out] * len(got.blocks))
+            judge_hops(self.estimator, [self])
         return []
 
     def _demodulate(self, run: list[tuple[list[Output], CentroidBlock]]) -> None:
@@ -167,8 +168,8 @@ class ScreenPipeline:
                     amp = referred_from_design(amp, self.cfg.screen.drive_hz)
                 self.pending.append(PendingHop(outs[bisect_left(ends_at, end.k_end)], t_ref + end.t_end, amp))
 
-    def _fuse(self, block: AccelBlock, restart: bool, out: list[Output]) -> np.ndarray | None:
-        """The block's fused motion (None: blind); sensor alerts go to ``out``."""
+    def _fuse(self, block: AccelBlock, restart: bool, out: list[Output]) -> Fronted:
+        """What the front end made of the block; sensor alerts go to ``out``."""
         if self.front is None:
             self.front = AccelFrontEnd(self.screen_id, block.fs, self.cfg)
         elif restart:
@@ -176,17 +177,18 @@ class ScreenPipeline:
         got = self.front.update(block)
         out += self._track(got.alerts)
         self.fused = got.fused
-        if got.left_out or got.block is None:  # what the window holds was seen with that sensor
+        if got.restart or got.blind:  # what the window holds was seen with that sensor
             self.reset_signal()
-        return None if got.block is None else got.block.data
+        return got
 
-    def _blind(self, time: float) -> list[Output]:
-        """An unknown hop every ``hop_s`` while the good sensors cannot observe the six motions."""
+    def _blind(self, time: float, why: str) -> list[Output]:
+        """An unknown hop every ``hop_s`` (``why``) while the good sensors cannot observe the six motions,
+        or are in doubt."""
         if time < self._blind_next:
             return []
         self._blind_next = time + self.cfg.pipeline.hop_s
         assert self.front is not None
-        f = self.latest = blind_features(self.screen_id, time, self.front.blind, self.baseline,
+        f = self.latest = blind_features(self.screen_id, time, why, self.baseline,
                                          self.front.status(), self.front.ratios)
         self.summary.update(f)
         return [f]
