@@ -37,8 +37,8 @@ def _role(p: Proc) -> str:
 
 
 def test_a_failover_pair_on_every_screen_spelled_star_and_double_star_elects_one_active(tmp_path):
-    """One group, so one active once the tokens have met (before, two groups: both active for good; on a loaded
-    machine the newcomer may be active for a moment before it sees the older token, then stands by)."""
+    """One group, so one active once the tokens have met (before, two groups: both active for good), and it is
+    the older: a newcomer whose first snapshots miss its token on a loaded machine (CI did) yields to it."""
     with router() as endpoint:
         a = monitor_daemon(endpoint, tmp_path / "a", "--failover", "--no-record")  # --screens '*', the default
         a.wait_for("ACTIVE")
