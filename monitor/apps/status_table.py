@@ -37,6 +37,9 @@ s2      healthy  -      100.0 ± 0.4  -      2.0 s ago     600         0
 >>> turns = {**shed, "monitor": {**shed["monitor"], "shedding": {**shed["monitor"]["shedding"], "turn_s": 60.0}}}
 >>> print(format_table([ok, turns]).splitlines()[-1].split("; ")[-1])
 OVERLOADED: 1 screen analysed in turns (900 blocks turned away)
+>>> kept = {**turns["monitor"]["shedding"], "commissioning": ["s2"]}
+>>> print(format_table([ok, {**turns, "monitor": {**turns["monitor"], "shedding": kept}}]).splitlines()[-1].split("; ")[-1])
+OVERLOADED: 1 screen analysed in turns (900 blocks turned away), kept while commissioning: s2
 """
 
 from __future__ import annotations
@@ -144,6 +147,8 @@ def _footer(statuses: Sequence[Status], once: Sequence[Status]) -> str:
             how = "analysed in turns" if any(x.get("turn_s") for x in shedding) else "shed"
             text += (f"; OVERLOADED: {shed} screen{'s' if shed != 1 else ''} {how} "
                      f"({sum(x.get('blocks_shed', 0) for x in shedding)} blocks turned away)")
+            if (kept := sorted({sid for x in shedding for sid in x.get("commissioning", [])})):
+                text += f", kept while commissioning: {', '.join(kept)}"
     return text
 
 

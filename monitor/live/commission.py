@@ -59,6 +59,7 @@ def answer_commission(mon: Monitor, query: zenoh.Query) -> None:
         with mon._lock:
             archived = mon.store.archive(sid) if mon.store is not None else None
             seen = mon.pipeline.recommission(sid)
+            mon.overload.commissioning(sid)  # never shed until it ends (a standby's too: it stays ready)
         body = {"screen_id": sid, "commissioning": "restarted" if seen else "starts with its first block",
                 "needed_s": mon.cfg.pipeline.commissioning_s, "replaced_baseline": str(archived or "") or None,
                 "saved": mon.store is not None}

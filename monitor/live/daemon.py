@@ -76,7 +76,8 @@ class Monitor:
         self._last_arrival: dict[str, float] = {}
         self._last_summary = time.monotonic()
         self._budget = AlertBudget(self.opts.alerts_per_minute)
-        self.overload = Overload(self.opts.shed, self.opts.evict_after_s, self.cfg.alerts.stale_after_s, self.opts.never_shed)
+        self.overload = Overload(self.opts.shed, self.opts.evict_after_s, self.cfg.alerts.stale_after_s, self.opts.never_shed,
+                                 self.pipeline.commissioning)
         p = self.opts.prefix
         chunks = once_each(share_chunks(self.screens, self.opts.worker), self._on_sample)  # --workers N: its part
         self._declared: list[Any] = [session.declare_subscriber(f"{p}/{c}/{leaf}", cb) for c, cb in chunks for leaf in LEAVES]
@@ -247,4 +248,3 @@ class Monitor:
         self.outlets.close()
         self._to_sinks("close")
         log_stopped(self.counters, self.pipeline.rejected, drain_s)
-

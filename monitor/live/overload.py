@@ -5,7 +5,10 @@ A shed screen raises ``not_monitored`` (level warning, on ``<prefix>/<id>/alerts
 blocks are analysed again; in turns (``ShedSettings.turn_s``), once in an overload, cleared when it ends or
 the screen is never shed again (a spring fault found in a turn); while any screen is shed the monitor raises ``overload`` (alarm, on
 ``<prefix>/_monitor/alerts``), raised again with the new counts whenever the kept fraction changes.
-A screen with an active spring fault is never shed. A shed screen's status reply says ``"shed": true``
+A screen with an active spring fault is never shed, nor one commissioning on an operator's request
+(:meth:`Overload.commissioning`) until the pipeline says its commissioning ended (learned, refused, or the
+screen forgotten; asked once a tick). The first commissioning of ``baseline = "learn"`` is not protected:
+a fleet just started would be all of it, and none could be shed. A shed screen's status reply says ``"shed": true``
 (one is given even for a screen none of whose blocks was ever analysed); it is never ``sensor_stale``
 and never forgotten while its blocks come, and the gap when it comes back restarts its analysis as any
 gap does. So does a gap the queue made by dropping blocks (:meth:`Overload.lost`): neither is the
@@ -16,7 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import time
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import Any
 
 from ..constants import AlertKind, Level, valid_screen_id
@@ -37,9 +40,10 @@ class Overload:
     shed, a key expression for the screen id or ``none``; raises :class:`~monitor.errors.ConfigError`)."""
 
     def __init__(self, settings: ShedSettings | None, evict_after_s: float, stale_after_s: float,
-                 never: str = NO_SCREENS):
+                 never: str = NO_SCREENS, commissions: Callable[[str], bool] = lambda sid: False):
         self.never, never_shed = continuous_screens(never, "--never-shed")
         self.shedder = Shedder(settings, never_shed) if settings is not None else None
+        self.commissions = commissions  # whether a screen's commissioning is still under way (the pipeline's)
         self.evict_after_s, self.stale_after_s = evict_after_s, stale_after_s
         self.arrived: dict[str, float] = {}  # screens shed: their last block's arrival (monotonic s)
         self.blocks_shed = 0
@@ -136,6 +140,11 @@ class Overload:
             if isinstance(o, Alert) and o.kind == AlertKind.SPRING_FAULT:
                 (self.shedder.protected.add if o.active else self.shedder.protected.discard)(o.screen_id)
 
+    def commissioning(self, screen_id: str) -> None:
+        """An operator restarted ``screen_id``'s commissioning: keep it whatever the load until it ends."""
+        if self.shedder is not None and len(self.shedder.commissioning) < MAX_SCREENS:
+            self.shedder.commissioning.add(screen_id)
+
     def worked(self, blocks: int, seconds: float, paces: Mapping[str, float]) -> None:
         """The worker handled ``blocks`` in ``seconds`` of work; ``paces``: blocks per second (1 / a block's
         length) of the screens whose blocks it accepted."""
@@ -161,6 +170,8 @@ class Overload:
                                  pace))
         self._offered = self._handled = 0
         self._busy_s, self._dropped = 0.0, dropped
+        for sid in [sid for sid in list(self.shedder.commissioning) if not self.commissions(sid)]:
+            self.shedder.commissioning.discard(sid)  # ended: it takes turns again (one added meanwhile stays)
         for sid, t in list(self.arrived.items()):
             if now - t >= self.evict_after_s:
                 self.arrived.pop(sid, None)
@@ -204,7 +215,8 @@ class Overload:
         if self.shedder is None:
             return None
         return {"keep": round(self.shedder.keep, 4), "screens_shed": len(self.alerted), "blocks_shed": self.blocks_shed,
-                "never_shed": self.never, "turn_s": self.shedder.settings.turn_s}
+                "never_shed": self.never, "turn_s": self.shedder.settings.turn_s,
+                "commissioning": sorted(self.shedder.commissioning)}
 
 
 def _remember(d: dict[Any, Any], k: Any, v: Any) -> None:

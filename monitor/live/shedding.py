@@ -5,8 +5,11 @@ When blocks come faster than the worker can analyse them, the queue fills and bl
 every screen alike; with one block in ten lost, no screen gets a whole window and no features come out
 at all. A :class:`Shedder` instead keeps a fraction ``keep`` of the screens and turns the others'
 blocks away at the door, before they are queued or decoded (counted as shed). Screens ``never`` names
-(``monitor run --never-shed``: those a plant cannot be without) and those in ``protected`` (the daemon
-puts there those with an active spring fault) are always kept.
+(``monitor run --never-shed``: those a plant cannot be without), those in ``protected`` (the daemon
+puts there those with an active spring fault) and those in ``commissioning`` (a commissioning an operator
+asked for, ``monitor commission``, until it ends: in turns it would collect its steady running only a
+turn at a time, each turn's first window lost to the restart, and shed in a fixed subset never) are
+always kept.
 
 The others take turns (``turn_s``, ``monitor run --shed-turn-s``), as a multiplexed condition-monitoring
 system scans its channels: each screen's :func:`rank` (a hash of its id, in [0, 1)) plus a phase that
@@ -117,7 +120,8 @@ class Shedder:
         self.never = never
         self.keep = 1.0  # the fraction of screens analysed (by priority)
         self.phase = 0.0  # the turns' phase, added to each rank (modulo 1)
-        self.protected: set[str] = set()  # kept whatever their rank
+        self.protected: set[str] = set()  # kept whatever their rank: an active spring fault
+        self.commissioning: set[str] = set()  # kept whatever their rank: commissioning on request, until it ends
         self.capacity = self.offered = 0.0  # blocks/s the worker handled per busy second, and were offered, at the last change
         self._ranks: dict[str, float] = {}
         self._overloaded = 0  # overloaded ticks in a row
@@ -133,7 +137,7 @@ class Shedder:
     def priority(self, screen_id: str) -> float:
         """The screen's place in the shedding order now, in [0, 1): its :func:`rank` plus the turns' phase,
         modulo 1 (the highest leave first); -1 for a screen never shed."""
-        if screen_id in self.protected:
+        if screen_id in self.protected or screen_id in self.commissioning:
             return -1.0
         r = self._ranks.get(screen_id)
         if r is None:

@@ -205,6 +205,13 @@ class Pipeline:
         log.info("%s: commissioning restarted", screen_id)
         return True
 
+    def commissioning(self, screen_id: str) -> bool:
+        """Whether ``screen_id`` is commissioning now, or will from its first block (neither refused nor done)."""
+        st = self._screens.get(screen_id)
+        if st is None:
+            return screen_id in self._commission_on_sight
+        return st.learner is not None and not st.learner.refused
+
     # --- reading ------------------------------------------------------------
     def snapshot(self, screen_id: str) -> ScreenSnapshot:
         """A frozen copy of one screen's counters and latest results (KeyError: never seen)."""
