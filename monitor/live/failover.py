@@ -59,9 +59,7 @@ def standing(key: str) -> tuple[int, int, str]:
     >>> max([old, took, later], key=standing) == later
     True
     """
-    name = key.rsplit("/", 1)[-1]
-    head = name.partition("-")[0]
-    ns = int(head) if head.isdigit() else 0
+    name, ns = _name(key), _ns(key)
     return (0, -ns, name) if name.endswith(f"-{FRESH}") else (1, ns, name)
 
 
@@ -127,10 +125,10 @@ class Failover:
         elif self._token is not None and self._mine is not None and others:
             lead = max(others, key=standing)
             if standing(lead) > standing(self._mine):
+                later = _ns(lead) > _ns(self._mine)
                 self._token.undeclare()
                 self._token, self._mine = None, None
-                why = "became active later" if standing(lead)[0] else "was active before this newcomer's claim"
-                self._switch(False, f"{_name(lead)} {why}")
+                self._switch(False, f"{_name(lead)} {'became active later' if later else 'was active before this claim'}")
 
     def _claim(self) -> None:
         fresh = not self._seen and time.monotonic() - self._started < FRESH_S
@@ -155,3 +153,9 @@ class Failover:
 def _name(key: str) -> str:
     """A token's last chunk (``<UNIX ns>-<zid>-<claim>``), as the log names a daemon."""
     return key.rsplit("/", 1)[-1]
+
+
+def _ns(key: str) -> int:
+    """When a token was declared (UNIX ns; 0 for a key of another form)."""
+    head = _name(key).partition("-")[0]
+    return int(head) if head.isdigit() else 0
