@@ -205,6 +205,8 @@ def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_ze
         with client(port) as s:
             alerts = Collector(s)
             pub = s.declare_publisher("screens/live-swap/accel", encoding=zenoh.Encoding.APPLICATION_JSON)
+            # a new publisher learns of the daemon's subscriber a moment late: a put before that is lost
+            assert wait_until(lambda: bool(getattr(pub.matching_status, "matching", pub.matching_status)), 10.0)
             for k, block in enumerate(accel_blocks(case)):
                 wait_until(lambda: time.time() >= start + (k + 1) * case.n / case.fs, 5.0)
                 pub.put(json.dumps(block))
