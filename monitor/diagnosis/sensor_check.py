@@ -5,7 +5,7 @@ over the blocks): the suspect is the good sensor without which the others fit on
 (where several do equally well, as sensors on one plane do for the axis normal to it, the one without
 which the screen rocks least: a screen's rocking is a few per cent of its main motion); it is left out
 when the others then predict it worse than ``max_disagreement`` (relative RMS), or than its own usual
-miss by ``step_disagreement``, in two verdicts in a row (:mod:`.sensor_usual`; a knock can spoil one).
+miss by ``step_disagreement``, in three verdicts in a row (:mod:`.sensor_usual`; a knock can spoil two).
 A sensor that reads almost nothing while the others move is left out as dead without any of this. One
 per verdict: a bad sensor spoils every set it is in, so it is found by leaving it out, never by how
 badly it predicts the others. A left-out sensor is taken back after ``agree_intervals`` verdicts in a

@@ -9,8 +9,9 @@ average of its verdicts (each weighs ``alpha`` = ``judge_s / usual_s``) while it
 ``step`` of it; one below it weighs ``DOWN`` (a quarter): what raises a miss (the small motion of a
 start-up ramp, noise, a knock) passes, so the lower miss is the sensor's, and the usual learned from a
 screen started from rest comes down to it within a few verdicts rather than a few ``usual_s``. Beyond that
-step, or beyond the absolute limit, in two verdicts in a row the sensor is named (:meth:`Usual.blames`):
-never by one, which a knock (a rock striking near the sensor) can spoil. The good set's own fit is learned the same way; a block
+step, or beyond the absolute limit, in ``IN_A_ROW`` (three) verdicts in a row the sensor is named
+(:meth:`Usual.blames`): never by one or two, which a knock (a rock striking near the sensor) can spoil, two
+when its ringing straddles a verdict's end (two had named a sensor knocked every 7 s at that moment, every time). The good set's own fit is learned the same way; a block
 whose fit (or one sensor) is worse than that by the step is in doubt (:meth:`Usual.doubt`): the front end does not
 analyse it, and the screen is ``unknown`` until the check tells which sensor it is. A sensor wrong from
 its first verdict has that as its usual: only the absolute limit names it.
@@ -22,9 +23,10 @@ its first verdict has that as its usual: only the absolute limit names it.
 >>> u.doubt(0.005, {"b": 0.03}), u.agrees("a", 0.012, 0.05), u.agrees("a", 0.02, 0.05)
 ("b misses the others' rigid motion by 3.0% (usually 0.6%)", True, False)
 >>> u.next_verdict(); first = u.blames(["a"], 0.05, 0.10)
->>> u.next_verdict(); first, u.blames(["a"], 0.05, 0.10)   # two verdicts in a row
-(False, True)
->>> u.next_verdict(); u.next_verdict(); u.blames(["a"], 0.05, 0.10)   # not the verdict before: one knock
+>>> u.next_verdict(); second = u.blames(["a"], 0.05, 0.10)   # a knock at a verdict's end spoils two
+>>> u.next_verdict(); first, second, u.blames(["a"], 0.05, 0.10)   # three verdicts in a row
+(False, False, True)
+>>> u.next_verdict(); u.next_verdict(); u.blames(["a"], 0.05, 0.10)   # not the verdicts before: a knock
 False
 """
 
@@ -33,9 +35,10 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["Usual", "DOWN"]
+__all__ = ["Usual", "DOWN", "IN_A_ROW"]
 
 DOWN = 0.25  # the weight of a verdict below the usual miss: a start-up ramp, noise or a knock only raise a miss
+IN_A_ROW = 3  # verdicts in a row beyond the limit that name a sensor: a knock's ringing can straddle two
 
 
 @dataclass
@@ -47,7 +50,7 @@ class Usual:
     sensors: dict[str, float] = field(default_factory=dict)  # per sensor: its usual miss (relative RMS)
     fit: float | None = None  # the good set's usual fit to one rigid motion (None: not learned for this set)
     _stepped: tuple[str, ...] = ()  # the sensors this verdict found beyond their usual miss
-    _before: tuple[str, ...] = ()  # ... and the verdict before
+    _before: tuple[tuple[str, ...], ...] = ()  # ... and the IN_A_ROW - 1 verdicts before, the latest last
 
     def learn(self, predicted: Mapping[str, float], fit: float | None) -> None:
         """One verdict in which no sensor was left out: each good sensor's miss and the good set's fit."""
@@ -70,13 +73,13 @@ class Usual:
 
     def next_verdict(self) -> None:
         """A verdict begins: what the last one found becomes the one before."""
-        self._before, self._stepped = self._stepped, ()
+        self._before, self._stepped = (*self._before, self._stepped)[1 - IN_A_ROW:], ()
 
     def blames(self, names: Sequence[str], worst: float, absolute: float) -> bool:
         """Whether ``names``, missing by ``worst`` in this verdict, are to be left out: beyond their usual
-        miss by the step (or beyond ``absolute``) in this verdict and the one before."""
+        miss by the step (or beyond ``absolute``) in this verdict and the ``IN_A_ROW`` - 1 before."""
         self._stepped = tuple(sorted(names)) if worst > self.limit(names, absolute) else ()
-        return bool(self._stepped) and self._stepped == self._before
+        return bool(self._stepped) and self._before == (self._stepped,) * (IN_A_ROW - 1)
 
     def doubt(self, fit: float, predicted: Mapping[str, float]) -> str:
         """Why a block whose good sensors fit one rigid motion to ``fit``, each predicted by the others to

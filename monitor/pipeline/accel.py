@@ -35,7 +35,7 @@ from .config import MonitorConfig
 __all__ = ["AccelFrontEnd", "Fronted"]
 
 MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
-HOLD_VERDICTS = 3  # verdicts' worth of blocks in doubt held (the check names a sensor in two)
+HOLD_VERDICTS = 4  # verdicts' worth of blocks in doubt held (the check names a sensor in three, after its onset's)
 
 
 class Fronted:

@@ -1,0 +1,73 @@
+"""Field review of the sensor check in the rigid band (issue 13): disturbances a plant has that the first field
+test did not try, on AccelBlocks of the independent generator (:mod:`tests.accel_field_gen`) replayed from MCAP.
+
+- a knock whose ringing straddles a verdict's boundary (spoils two verdicts, not one);
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from monitor.io.replay import replay
+from monitor.physics.model import ScreenModel
+
+from .accel_field_gen import Case, Fault, Sensor, write_mcap
+from .test_accel_field import B65, FOUR, SIX, T0
+
+ONSET = 20.0
+CYCLE_S = 2 * 3.141592653589793 / ScreenModel().params.omega_rad_s  # one cycle of the design speed
+LOOSE = f"knock:30:{CYCLE_S!r}"  # a sensor that lifts off its seat and lands, 3 g, in every cycle
+THREE = [Sensor("a", (2.2, 0.2, 1.5)), Sensor("b", (-2.2, 0.2, 1.5)), Sensor("c", (0.0, 0.3, -1.5))]
+
+KNOCK_AT_BOUNDARY = {  # screen id -> (layout, rate, block, sensor): a 10 g knock every 7 s, 20 ms before a verdict ends
+    "edge4": (FOUR, 1000.0, 100, "FE-left"), "edge6": (SIX, 1000.0, 100, "s_2"),
+    "edge-long": (FOUR, 2000.0, 1000, "DE-right"),  # blocks of 0.5 s: two per verdict
+}
+LOOSE_CASES: dict = {}
+LOW_PLATE: dict = {}
+
+
+def _case(sid: str, sensors: list[Sensor], fs: float, n: int, faults: list[Fault], seed: int,
+          health: dict | None = None) -> Case:
+    return Case(sid, sensors, fs=fs, n=n, duration_s=50.0, t0=T0, faults=faults, seed=seed, health=dict(health or {}),
+                seq0=11 ** 12 + seed)
+
+
+def _cases() -> list[Case]:
+    cases = []
+    for k, (sid, (layout, fs, n, name)) in enumerate(KNOCK_AT_BOUNDARY.items()):
+        for screen, health in (("h", None), ("b", B65)):
+            cases.append(_case(f"{screen}-{sid}", layout, fs, n, [Fault(name, "knock:100:7", ONSET - 0.02)], 40 + k,
+                               health))
+    for k, (sid, (layout, fs, n)) in enumerate(LOOSE_CASES.items()):
+        cases.append(_case(f"b-{sid}", layout, fs, n, [Fault(layout[0].name, LOOSE, ONSET)], 50 + k, B65))
+    for k, (sid, kind) in enumerate(LOW_PLATE.items()):
+        case = _case(f"b-{sid}", FOUR, 1000.0, 100, [Fault("FE-right", kind, ONSET)], 60 + k, B65)
+        case.local, case.local_above, case.local_below = 2.0, 2.3, 2.7
+        cases.append(case)
+    return cases
+
+
+@pytest.fixture(scope="module")
+def field(tmp_path_factory):
+    return replay([write_mcap(tmp_path_factory.mktemp("review") / "review.mcap", _cases())])
+
+
+def _alerts(result, sid: str, kind: str, active: bool | None = True) -> list:
+    return [a for a in result.alerts if a.screen_id == sid and a.kind == kind and active in (None, a.active)]
+
+
+def _hops(result, sid: str, after: float = 0.0) -> list:
+    return [f for f in result.features if f.screen_id == sid and f.time > T0 + after]
+
+
+@pytest.mark.parametrize("sid", list(KNOCK_AT_BOUNDARY))
+@pytest.mark.parametrize("screen", ["h", "b"])
+def test_a_knock_across_a_verdicts_boundary_names_no_sensor(field, sid, screen):
+    """A knock spoils one verdict only when it strikes well inside it; 20 ms before its end its ringing spoils
+    the next too, and two verdicts in a row named the sensor, every 7 s (raised, cleared, raised)."""
+    got = f"{screen}-{sid}"
+    assert _alerts(field, got, "sensor_fault", None) == []
+    hops = _hops(field, got, ONSET)
+    assert len(hops) >= 13  # every hop after the onset but the last: no restart
+    assert all(str(f.state) == ("healthy" if screen == "h" else "faulty") for f in hops)
