@@ -2,6 +2,8 @@
 test did not try, on AccelBlocks of the independent generator (:mod:`tests.accel_field_gen`) replayed from MCAP.
 
 - a knock whose ringing straddles a verdict's boundary (spoils two verdicts, not one);
+- a loose sensor on blocks shorter than a cycle of the speed (2560 Hz, 37 samples);
+- a loose sensor, once left out, judged in the rigid band only (where it agrees);
 """
 
 from __future__ import annotations
@@ -23,7 +25,9 @@ KNOCK_AT_BOUNDARY = {  # screen id -> (layout, rate, block, sensor): a 10 g knoc
     "edge4": (FOUR, 1000.0, 100, "FE-left"), "edge6": (SIX, 1000.0, 100, "s_2"),
     "edge-long": (FOUR, 2000.0, 1000, "DE-right"),  # blocks of 0.5 s: two per verdict
 }
-LOOSE_CASES: dict = {}
+LOOSE_CASES = {  # screen id -> (layout, rate, block)
+    "loose3-short": (THREE, 2560.0, 37), "loose3": (THREE, 1000.0, 100), "loose4": (FOUR, 1000.0, 100),
+}
 LOW_PLATE: dict = {}
 
 
@@ -71,3 +75,18 @@ def test_a_knock_across_a_verdicts_boundary_names_no_sensor(field, sid, screen):
     hops = _hops(field, got, ONSET)
     assert len(hops) >= 13  # every hop after the onset but the last: no restart
     assert all(str(f.state) == ("healthy" if screen == "h" else "faulty") for f in hops)
+
+
+@pytest.mark.parametrize("sid", list(LOOSE_CASES))
+def test_a_loose_sensor_is_named_once_and_stays_out_while_it_rattles(field, sid):
+    """A loose sensor rattles in every cycle. Cut into a block's cycles, a block shorter than a cycle (37 samples
+    at 2560 Hz) held a rattle in a quarter of its 'cycles' only, so the typical one showed none: a loose sensor of
+    three stayed in and B at 65 % read healthy. Once out, it was judged in the rigid band only, where a rattle
+    does not show: taken back after five verdicts, left out again two later, for as long as it rattled."""
+    layout, _, _ = LOOSE_CASES[sid]
+    got = f"b-{sid}"
+    named = _alerts(field, got, "sensor_fault", None)
+    assert [(a.location, a.active) for a in named] == [(layout[0].name, True)]
+    assert "rattles" in named[0].message and named[0].time - (T0 + ONSET) <= 30.0
+    assert all(str(f.state) != "healthy" for f in _hops(field, got))
+    assert [a.location for a in field.alerts if a.screen_id == got and a.kind == "spring_fault"] == ["B"]

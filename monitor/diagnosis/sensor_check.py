@@ -10,7 +10,7 @@ A sensor that reads almost nothing while the others move is left out as dead wit
 per verdict: a bad sensor spoils every set it is in, so it is found by leaving it out, never by how
 badly it predicts the others. A left-out sensor is taken back after ``agree_intervals`` verdicts in a
 row in which the good ones predict it better than ``agree_again`` (one the good ones cannot predict:
-while all present sensors fit that well). Missing from the blocks for ``judge_s``, clipping
+while all present sensors fit that well) and it does not rattle. Missing from the blocks for ``judge_s``, clipping
 (:mod:`.sensor_clipping`) or rattling (:mod:`.sensor_rattle`: ``RATTLE``× the others' energy far above the speed in its
 typical cycle, twice in a row: a loose sensor rattles in every cycle, a knock strikes in a few), it is
 left out. Two verdicts in a row pointing at the one pair whose absence explains a misfit that no one
@@ -38,7 +38,7 @@ import numpy as np
 
 from .sensor_clipping import clipping
 from .sensor_evidence import Change, Evidence, SensorSettings, Sum
-from .sensor_rattle import rattler
+from .sensor_rattle import rattler, rattling
 from .sensor_ties import break_tie
 from .sensor_usual import Usual
 
@@ -151,7 +151,8 @@ class SensorJudge:
             everyone = sums.get(("everyone", ""))  # judges a sensor the others alone cannot predict
             for k in [k for k in self.bad if k in predicted or everyone and k in present]:
                 fit = predicted[k] if k in predicted else everyone
-                self._agreed[k] = self._agreed.get(k, 0) + 1 if fit and self.usual.agrees(k, fit.ratio, s.agree_again) else 0
+                agrees = fit and self.usual.agrees(k, fit.ratio, s.agree_again) and not rattling(self._rattle, k, self._n)
+                self._agreed[k] = self._agreed.get(k, 0) + 1 if agrees else 0  # a rattle is not in the rigid band
                 if self._agreed[k] >= s.agree_intervals:
                     del self.bad[k]
                     self.good.add(k)

@@ -74,8 +74,8 @@ class Disagreement:
 class Cleaned(NamedTuple):
     """One block of each sensor (by name): its corrected, high-passed reading (3, n) m/s², the mean of what
     the high-pass removed (gravity and offset, (3,) m/s²), its energy above ``RATTLE_ABOVE`` × the speed
-    per sample in each cycle of the speed ((m/s²)², the block's last cycle maybe short; none when the band
-    lies beyond 0.35 fs), and its reading in the rigid band (3, n) m/s², below
+    per sample in each cycle of the speed that ended in the block ((m/s²)², cycles running on across
+    blocks, so maybe none; none at all when the band lies beyond 0.35 fs), and its reading in the rigid band (3, n) m/s², below
     ``RIGID_BELOW`` × the speed (the reading itself when the rate leaves no room above that band)."""
 
     readings: dict[str, np.ndarray]
@@ -98,6 +98,7 @@ class Fusion:
         hf_hz = min(RATTLE_ABOVE * drive_hz, 0.35 * fs)  # what a rigid box at the speed does not make (impacts)
         self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz >= 3 * drive_hz else None
         self._hf_state: dict[str, np.ndarray] = {}
+        self._hf_open: dict[str, np.ndarray] = {}  # per sensor: [energy, samples] of its cycle not yet ended
         self._cycle = max(1, round(fs / drive_hz))  # samples in one cycle of the design speed
         rigid_hz = RIGID_BELOW * drive_hz
         self._rigid_sos = butter(4, rigid_hz, "lowpass", fs=fs, output="sos") if rigid_hz <= 0.4 * fs else None
@@ -105,14 +106,14 @@ class Fusion:
 
     def reset(self) -> None:
         """Forget the filters (start, gap, new rate): the next block starts them afresh."""
-        for state in (self._state, self._hf_state, self._rigid_state):
+        for state in (self._state, self._hf_state, self._hf_open, self._rigid_state):
             state.clear()
 
     def keep(self, names: Set[str]) -> None:
         """Forget every sensor but ``names`` (the others were taken off the unit): position and filters."""
         gone = [n for n in self._positions if n not in names]
         for name in gone:
-            for state in (self._positions, self._state, self._hf_state, self._rigid_state):
+            for state in (self._positions, self._state, self._hf_state, self._hf_open, self._rigid_state):
                 state.pop(name, None)
         if gone:
             self._matrices.clear()
@@ -128,9 +129,7 @@ class Fusion:
             y = out.readings[name] = self._highpass(name, x)
             out.dc[name] = np.mean(x - y, axis=1)  # what the high-pass took: gravity and offset
             if self._hf_sos is not None:
-                hf = np.sum(_filtered(self._hf_sos, self._hf_state, name, y) ** 2, axis=0)
-                starts = np.arange(0, hf.size, self._cycle)
-                out.hf[name] = np.add.reduceat(hf, starts) / np.diff(np.append(starts, hf.size))
+                out.hf[name] = self._cycles(name, np.sum(_filtered(self._hf_sos, self._hf_state, name, y) ** 2, axis=0))
             out.rigid[name] = y if self._rigid_sos is None else _filtered(self._rigid_sos, self._rigid_state, name, y)
         return out
 
@@ -191,8 +190,20 @@ class Fusion:
             if self._positions.get(name) != p:  # a new sensor, or one moved: new matrices
                 self._positions[name] = p
                 self._matrices.clear()
-                for state in (self._state, self._hf_state, self._rigid_state):
+                for state in (self._state, self._hf_state, self._hf_open, self._rigid_state):
                     state.pop(name, None)
+
+    def _cycles(self, name: str, hf: np.ndarray) -> np.ndarray:
+        """The energy per sample ``hf`` (n,) of sensor ``name`` as its energy per sample in each cycle of the
+        speed that ends in this block; a cycle a block's end cuts goes on into the next block. Cut at the
+        blocks' ends, a block shorter than a cycle (37 samples at 2560 Hz) was a 'cycle' of its own, and a
+        loose sensor's one impact per cycle fell in a quarter of them: its typical cycle showed no rattle."""
+        energy, k = self._hf_open.get(name, np.zeros(2))
+        ends = np.arange(self._cycle - int(k), hf.size + 1, self._cycle)  # samples into the block where one ends
+        total = energy + np.cumsum(hf)
+        closed = total[ends - 1]
+        self._hf_open[name] = np.array([total[-1] - (closed[-1] if ends.size else 0.0), (k + hf.size) % self._cycle])
+        return np.diff(closed, prepend=0.0) / self._cycle
 
     def _highpass(self, name: str, x: np.ndarray) -> np.ndarray:
         zi = self._state.get(name)
