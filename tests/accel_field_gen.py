@@ -68,6 +68,8 @@ class Case:
     dc: bool = True  # DC-coupled: gravity and offsets in the readings
     wander: float = 0.0  # the speed swings by ± this fraction, over a 30 s period
     local: float = 0.0  # m/s² RMS per axis of each sensor's own, non-rigid vibration (side-plate modes)
+    local_above: float = 8.0  # the plate modes' lowest frequency, × the design speed
+    local_below: float = 0.0  # ... and their highest (0: 0.4 fs)
     t0: float | None = None  # default: today's clock
     seq0: int = 4_000_000_123
 
@@ -117,9 +119,12 @@ def _faulted(a: np.ndarray, fault: Fault, t: np.ndarray, still: np.ndarray) -> n
 
 
 def _plate_modes(rng: np.random.Generator, case: Case) -> np.ndarray:
-    """(3, 3) per axis: three modes' frequencies (Hz, 8× the speed to 0.4 fs), amplitudes, phases."""
+    """(3, 3) per axis: three modes' frequencies (Hz, ``local_above`` × the speed to ``local_below`` × it or
+    0.4 fs), amplitudes, phases."""
     f0 = ScreenModel().params.omega_rad_s / (2 * np.pi)
-    f = rng.uniform(8 * f0, max(0.4 * case.fs, 8.5 * f0), (3, 3))
+    lo = case.local_above * f0
+    hi = case.local_below * f0 if case.local_below else max(0.4 * case.fs, lo + 0.5 * f0)
+    f = rng.uniform(lo, hi, (3, 3))
     return np.stack([f, np.full((3, 3), case.local * np.sqrt(2.0 / 3.0)), rng.uniform(0, 2 * np.pi, (3, 3))])
 
 

@@ -4,6 +4,7 @@ test did not try, on AccelBlocks of the independent generator (:mod:`tests.accel
 - a knock whose ringing straddles a verdict's boundary (spoils two verdicts, not one);
 - a loose sensor on blocks shorter than a cycle of the speed (2560 Hz, 37 samples);
 - a loose sensor, once left out, judged in the rigid band only (where it agrees);
+- side-plate modes below 3x the speed (a mode at 2.5x).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ KNOCK_AT_BOUNDARY = {  # screen id -> (layout, rate, block, sensor): a 10 g knoc
 LOOSE_CASES = {  # screen id -> (layout, rate, block)
     "loose3-short": (THREE, 2560.0, 37), "loose3": (THREE, 1000.0, 100), "loose4": (FOUR, 1000.0, 100),
 }
-LOW_PLATE: dict = {}
+LOW_PLATE = {"plate25-gain": "gain:0.95", "plate25-flip": "flip:y"}  # FE-right; modes at 2.3-2.7x the speed
 
 
 def _case(sid: str, sensors: list[Sensor], fs: float, n: int, faults: list[Fault], seed: int,
@@ -49,7 +50,9 @@ def _cases() -> list[Case]:
         case = _case(f"b-{sid}", FOUR, 1000.0, 100, [Fault("FE-right", kind, ONSET)], 60 + k, B65)
         case.local, case.local_above, case.local_below = 2.0, 2.3, 2.7
         cases.append(case)
-    return cases
+    healthy = _case("h-plate25", FOUR, 1000.0, 100, [], 70)
+    healthy.local, healthy.local_above, healthy.local_below = 2.0, 2.3, 2.7
+    return [*cases, healthy]
 
 
 @pytest.fixture(scope="module")
@@ -90,3 +93,20 @@ def test_a_loose_sensor_is_named_once_and_stays_out_while_it_rattles(field, sid)
     assert "rattles" in named[0].message and named[0].time - (T0 + ONSET) <= 30.0
     assert all(str(f.state) != "healthy" for f in _hops(field, got))
     assert [a.location for a in field.alerts if a.screen_id == got and a.kind == "spring_fault"] == ["B"]
+
+
+@pytest.mark.parametrize("sid", list(LOW_PLATE))
+def test_side_plate_modes_at_2_5x_the_speed_do_not_hide_a_sensor_fault(field, sid):
+    """Side-plate modes are the plate's own, wherever they lie: one at 2.5x the speed (40 Hz), inside a band
+    judged below 3x, left every sensor missing the others' motion by 10 %: no fault was named, a 5 % weak sensor
+    stayed in and B at 65 % read healthy at 100 %."""
+    got = f"b-{sid}"
+    assert {a.location for a in _alerts(field, got, "sensor_fault")} == {"FE-right"}
+    assert all(str(f.state) != "healthy" for f in _hops(field, got))
+    assert [a.location for a in field.alerts if a.screen_id == got and a.kind == "spring_fault"] == ["B"]
+
+
+def test_side_plate_modes_at_2_5x_the_speed_leave_a_healthy_screen_healthy(field):
+    assert [a.kind for a in field.alerts if a.screen_id == "h-plate25"] == []
+    hops = _hops(field, "h-plate25")
+    assert hops and all(str(f.state) == "healthy" for f in hops)

@@ -9,13 +9,14 @@ trace), and the sensors in the good set are fused by rigid-body least squares
 set of sensors is from one rigid motion (:meth:`Fusion.residual`) and how well
 the others predict one sensor (:meth:`Fusion.prediction`), as energies of the
 miss and of the fit: :class:`Disagreement`. It measures that in the band where
-the box moves as one rigid body: below ``RIGID_BELOW`` × the design speed (a
-4th-order Butterworth low-pass on the high-passed readings, for the check only).
-Above it a real box is not rigid: each sensor also reads its side plate's own
+the box moves as one rigid body: around the running speed, ``RIGID_BAND`` × the
+design speed (a 4th-order Butterworth band-pass on the high-passed readings, for
+the check only; a rigid fit is the same through any filter all sensors share).
+Elsewhere a real box is not rigid: each sensor also reads its side plate's own
 modes and the knock of a rock near it, which no rigid motion of the others
 predicts; judged over the whole band, a plate mode of 2 m/s² RMS left no
 sensor set agreeing (so no fault was ever named) and a knock every 5 s left its
-sensor out for good.
+sensor out for good; judged below 3 × the speed, so did a plate mode at 2.5 ×.
 
 The fused accelerations leave as displacements at the design frequency ω_d,
 ``q = −a / ω_d²`` divided by the high-pass's gain there: exact at ω_d, and the
@@ -54,7 +55,7 @@ __all__ = ["Fusion", "Disagreement", "Cleaned"]
 
 NO_MOUNTING = Mounting()
 RATTLE_ABOVE = 6.0  # × the design speed (at most 0.35 fs, at least 3×): the band in which a rattle shows
-RIGID_BELOW = 3.0  # × the design speed (at most 0.4 fs): the band in which the sensors are judged (rigid box)
+RIGID_BAND = (0.7, 1.4)  # × the design speed (at most 0.4 fs): the band in which the sensors are judged (rigid box)
 
 
 @dataclass(frozen=True)
@@ -75,8 +76,8 @@ class Cleaned(NamedTuple):
     """One block of each sensor (by name): its corrected, high-passed reading (3, n) m/s², the mean of what
     the high-pass removed (gravity and offset, (3,) m/s²), its energy above ``RATTLE_ABOVE`` × the speed
     per sample in each cycle of the speed that ended in the block ((m/s²)², cycles running on across
-    blocks, so maybe none; none at all when the band lies beyond 0.35 fs), and its reading in the rigid band (3, n) m/s², below
-    ``RIGID_BELOW`` × the speed (the reading itself when the rate leaves no room above that band)."""
+    blocks, so maybe none; none at all when the band lies beyond 0.35 fs), and its reading in the rigid band (3, n) m/s², ``RIGID_BAND``
+    × the speed (the reading itself when the rate leaves no room above that band)."""
 
     readings: dict[str, np.ndarray]
     dc: dict[str, np.ndarray]
@@ -100,8 +101,8 @@ class Fusion:
         self._hf_state: dict[str, np.ndarray] = {}
         self._hf_open: dict[str, np.ndarray] = {}  # per sensor: [energy, samples] of its cycle not yet ended
         self._cycle = max(1, round(fs / drive_hz))  # samples in one cycle of the design speed
-        rigid_hz = RIGID_BELOW * drive_hz
-        self._rigid_sos = butter(4, rigid_hz, "lowpass", fs=fs, output="sos") if rigid_hz <= 0.4 * fs else None
+        rigid_hz = [k * drive_hz for k in RIGID_BAND]
+        self._rigid_sos = butter(4, rigid_hz, "bandpass", fs=fs, output="sos") if rigid_hz[1] <= 0.4 * fs else None
         self._rigid_state: dict[str, np.ndarray] = {}
 
     def reset(self) -> None:

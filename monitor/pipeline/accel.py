@@ -143,7 +143,7 @@ class AccelFrontEnd:
 
     def _evidence(self, cleaned: Cleaned, at_rail: dict[str, int]) -> Evidence:
         """The block's evidence on the sensors: how far they are from one rigid motion in the rigid band
-        (:data:`~monitor.dsp.fusion.RIGID_BELOW`), and what each reads over the whole band."""
+        (:data:`~monitor.dsp.fusion.RIGID_BAND`), and what each reads over the whole band."""
         clean, f = cleaned.rigid, self.fusion
         good = self.judge.good & set(clean)
         full = f.residual(clean, good)
