@@ -4,7 +4,8 @@ test did not try, on AccelBlocks of the independent generator (:mod:`tests.accel
 - a knock whose ringing straddles a verdict's boundary (spoils two verdicts, not one);
 - a loose sensor on blocks shorter than a cycle of the speed (2560 Hz, 37 samples);
 - a loose sensor, once left out, judged in the rigid band only (where it agrees);
-- side-plate modes below 3x the speed (a mode at 2.5x).
+- side-plate modes below 3x the speed (a mode at 2.5x);
+- a sensor 2.5-3 % weak among six or eight: in doubt in every block, never named.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from monitor.io.replay import replay
 from monitor.physics.model import ScreenModel
 
 from .accel_field_gen import Case, Fault, Sensor, write_mcap
-from .test_accel_field import B65, FOUR, SIX, T0
+from .test_accel_field import B65, EIGHT, FOUR, SIX, T0
 
 ONSET = 20.0
 CYCLE_S = 2 * 3.141592653589793 / ScreenModel().params.omega_rad_s  # one cycle of the design speed
@@ -29,6 +30,7 @@ KNOCK_AT_BOUNDARY = {  # screen id -> (layout, rate, block, sensor): a 10 g knoc
 LOOSE_CASES = {  # screen id -> (layout, rate, block)
     "loose3-short": (THREE, 2560.0, 37), "loose3": (THREE, 1000.0, 100), "loose4": (FOUR, 1000.0, 100),
 }
+WEAK = {"weak6": (SIX, "s_1", "gain:0.975"), "weak8": (EIGHT, "ch00", "gain:0.97")}  # id -> (layout, sensor, fault)
 LOW_PLATE = {"plate25-gain": "gain:0.95", "plate25-flip": "flip:y"}  # FE-right; modes at 2.3-2.7x the speed
 
 
@@ -50,6 +52,8 @@ def _cases() -> list[Case]:
         case = _case(f"b-{sid}", FOUR, 1000.0, 100, [Fault("FE-right", kind, ONSET)], 60 + k, B65)
         case.local, case.local_above, case.local_below = 2.0, 2.3, 2.7
         cases.append(case)
+    for k, (sid, (layout, name, kind)) in enumerate(WEAK.items()):
+        cases.append(_case(f"b-{sid}", layout, 1000.0, 100, [Fault(name, kind, ONSET)], 80 + k, B65))
     healthy = _case("h-plate25", FOUR, 1000.0, 100, [], 70)
     healthy.local, healthy.local_above, healthy.local_below = 2.0, 2.3, 2.7
     return [*cases, healthy]
@@ -110,3 +114,17 @@ def test_side_plate_modes_at_2_5x_the_speed_leave_a_healthy_screen_healthy(field
     assert [a.kind for a in field.alerts if a.screen_id == "h-plate25"] == []
     hops = _hops(field, "h-plate25")
     assert hops and all(str(f.state) == "healthy" for f in hops)
+
+
+@pytest.mark.parametrize("sid", list(WEAK))
+def test_a_sensor_a_few_per_cent_weak_among_many_is_named_not_left_in_doubt_for_good(field, sid):
+    """One of eight sensors 3 % weak misfits the eight by 0.9 %; without each of the others the fit is as bad, so
+    all of them were 'within the tie' (1 % of the best) and none was named, while every block was in doubt of it:
+    the screen was unknown from then on, with no sensor alert to say why."""
+    _, name, _ = WEAK[sid]
+    got = f"b-{sid}"
+    named = _alerts(field, got, "sensor_fault")
+    assert {a.location for a in named} == {name} and min(a.time for a in named) - (T0 + ONSET) <= 30.0
+    hops = _hops(field, got)
+    assert all(str(f.state) != "healthy" for f in hops)
+    assert all(str(f.state) == "faulty" for f in _hops(field, got, ONSET + 15.0))

@@ -196,7 +196,8 @@ class SensorJudge:
         best = min(v.ratio for v in without.values())
         if best > self.settings.agree_again and any(what == "pair" for what, _ in self._sums):
             return self._pair(doubt)  # no one sensor explains it: two at once, or wait
-        tie = 0.5 * min(self.settings.agree_again, self.settings.step_disagreement)
+        # tied: nearer the best than the whole set's fit (a 3 % weak one of eight misfits the eight by 0.9 %)
+        tie = 0.5 * min(self.settings.agree_again, self.settings.step_disagreement, full.ratio - best if full else 1.0)
         ties = break_tie([k for k in without if without[k].ratio <= best + tie], self._rocking, self._dc, self._n)
         if len(ties) > 2:
             return []  # no one sensor (or pair) explains it: noise or a transient, not a sensor
