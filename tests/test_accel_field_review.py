@@ -5,7 +5,8 @@ test did not try, on AccelBlocks of the independent generator (:mod:`tests.accel
 - a loose sensor on blocks shorter than a cycle of the speed (2560 Hz, 37 samples);
 - a loose sensor, once left out, judged in the rigid band only (where it agrees);
 - side-plate modes below 3x the speed (a mode at 2.5x);
-- a sensor 2.5-3 % weak among six or eight: in doubt in every block, never named.
+- a sensor 2.5-3 % weak among six or eight: in doubt in every block, never named;
+- a sensor 2 % weak of four corners (a known gap: within the step, not named; B at 65 % reads healthy).
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ def _cases() -> list[Case]:
         cases.append(case)
     for k, (sid, (layout, name, kind)) in enumerate(WEAK.items()):
         cases.append(_case(f"b-{sid}", layout, 1000.0, 100, [Fault(name, kind, ONSET)], 80 + k, B65))
+    cases.append(_case("b-weak4-2", FOUR, 1000.0, 100, [Fault("FE-right", "gain:0.98", ONSET)], 90, B65))
     healthy = _case("h-plate25", FOUR, 1000.0, 100, [], 70)
     healthy.local, healthy.local_above, healthy.local_below = 2.0, 2.3, 2.7
     return [*cases, healthy]
@@ -128,3 +130,9 @@ def test_a_sensor_a_few_per_cent_weak_among_many_is_named_not_left_in_doubt_for_
     hops = _hops(field, got)
     assert all(str(f.state) != "healthy" for f in hops)
     assert all(str(f.state) == "faulty" for f in _hops(field, got, ONSET + 15.0))
+
+
+@pytest.mark.xfail(strict=True, reason="known gap (README, Limits): a sensor within step_disagreement of its usual "
+                                       "miss is not named, and 2 % on a feed-end corner cancels B's rocking")
+def test_a_feed_end_corner_2_percent_weak_does_not_turn_b_at_65_percent_healthy(field):
+    assert all(str(f.state) != "healthy" for f in _hops(field, "b-weak4-2"))
