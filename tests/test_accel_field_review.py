@@ -136,3 +136,18 @@ def test_a_sensor_a_few_per_cent_weak_among_many_is_named_not_left_in_doubt_for_
                                        "miss is not named, and 2 % on a feed-end corner cancels B's rocking")
 def test_a_feed_end_corner_2_percent_weak_does_not_turn_b_at_65_percent_healthy(field):
     assert all(str(f.state) != "healthy" for f in _hops(field, "b-weak4-2"))
+
+
+def test_the_cycles_a_rattle_is_judged_by_run_on_across_blocks():
+    """Energies per cycle of the speed are the same whatever the blocks' lengths (37 samples, under a cycle)."""
+    import numpy as np
+
+    from monitor.dsp.fusion import Fusion
+
+    rng = np.random.default_rng(3)
+    pos, x = np.array([[1.0, 0.0, 1.0]]), rng.normal(0.0, 1.0, (1, 3, 37 * 40))
+    whole, parts = Fusion(2560.0, 16.0), Fusion(2560.0, 16.0)
+    one = whole.clean(("a",), pos, x, {}).hf["a"]
+    cut = np.concatenate([parts.clean(("a",), pos, x[..., k:k + 37], {}).hf["a"] for k in range(0, x.shape[-1], 37)])
+    assert one.size == cut.size == 37 * 40 // 160
+    np.testing.assert_allclose(cut, one, rtol=1e-9)
