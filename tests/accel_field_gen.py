@@ -44,8 +44,8 @@ class Sensor:
 @dataclass(frozen=True)
 class Fault:
     """``kind``: dead_const | dead_zero | flip:<x|y|z> | swap:xy | removed | renamed | clip:<m/s²> | gain:<g> |
-    drift:<per minute> | knock:<peak m/s²>:<every s> (a rock striking near the sensor: a 2 ms half-sine on
-    all three axes, then every so often)."""
+    drift:<per minute> | knock:<peak m/s²>:<every s>[:<for s>] (a rock striking near the sensor: a 2 ms
+    half-sine on all three axes, then every so often; for so long, if given)."""
 
     sensor: str
     kind: str
@@ -111,8 +111,9 @@ def _faulted(a: np.ndarray, fault: Fault, t: np.ndarray, still: np.ndarray) -> n
         rate = float(fault.kind.split(":")[1])
         b[:, on] = a[:, on] * (1.0 + rate * (t[on] - fault.onset_s) / 60.0)
     elif fault.kind.startswith("knock:"):
-        peak, every = map(float, fault.kind.split(":")[1:])
+        peak, every, *until = map(float, fault.kind.split(":")[1:])
         since, width = (t - fault.onset_s) % every, max(0.002, 3 * (t[1] - t[0]))  # s: 2 samples or more
+        on &= t < fault.onset_s + (until[0] if until else np.inf)
         pulse = np.where(on & (since < width), np.sin(np.pi * since / width), 0.0)
         b += peak * np.array([0.6, 1.0, 0.4])[:, None] * pulse[None, :]
     return b

@@ -55,6 +55,7 @@ def _cases() -> list[Case]:
         cases.append(case)
     for k, (sid, (layout, name, kind)) in enumerate(WEAK.items()):
         cases.append(_case(f"b-{sid}", layout, 1000.0, 100, [Fault(name, kind, ONSET)], 80 + k, B65))
+    cases.append(_case("b-dense", FOUR, 1000.0, 100, [Fault("FE-left", "knock:100:1.3:12", ONSET - 5.0)], 95, B65))
     cases.append(_case("b-weak4-2", FOUR, 1000.0, 100, [Fault("FE-right", "gain:0.98", ONSET)], 90, B65))
     healthy = _case("h-plate25", FOUR, 1000.0, 100, [], 70)
     healthy.local, healthy.local_above, healthy.local_below = 2.0, 2.3, 2.7
@@ -151,3 +152,12 @@ def test_the_cycles_a_rattle_is_judged_by_run_on_across_blocks():
     cut = np.concatenate([parts.clean(("a",), pos, x[..., k:k + 37], {}).hf["a"] for k in range(0, x.shape[-1], 37)])
     assert one.size == cut.size == 37 * 40 // 160
     np.testing.assert_allclose(cut, one, rtol=1e-9)
+
+
+def test_a_sensor_knocked_every_second_is_left_out_and_taken_back_once_the_knocks_stop(field):
+    """10 g every 1.3 s spoils three verdicts in a row (README, Limits): left out, and back five verdicts after
+    the last knock (27 s), once; B at 65 % stays found throughout."""
+    named = [(a.location, a.active) for a in _alerts(field, "b-dense", "sensor_fault", None)]
+    assert named == [("FE-left", True), ("FE-left", False)]
+    assert _alerts(field, "b-dense", "sensor_fault", False)[0].time >= T0 + ONSET + 7.0
+    assert all(str(f.state) == "faulty" for f in _hops(field, "b-dense"))
