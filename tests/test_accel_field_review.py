@@ -6,6 +6,7 @@ test did not try, on AccelBlocks of the independent generator (:mod:`tests.accel
 - a loose sensor, once left out, judged in the rigid band only (where it agrees);
 - side-plate modes below 3x the speed (a mode at 2.5x);
 - a sensor 2.5-3 % weak among six or eight: in doubt in every block, never named;
+- a screen stopped after running (in doubt of its noise);
 - a sensor 2 % weak of four corners (a known gap: within the step, not named; B at 65 % reads healthy).
 """
 
@@ -16,7 +17,7 @@ import pytest
 from monitor.io.replay import replay
 from monitor.physics.model import ScreenModel
 
-from .accel_field_gen import Case, Fault, Sensor, write_mcap
+from .accel_field_gen import Case, Fault, Sensor, accel_blocks, write_blocks, write_mcap
 from .test_accel_field import B65, EIGHT, FOUR, SIX, T0
 
 ONSET = 20.0
@@ -65,6 +66,15 @@ def _cases() -> list[Case]:
 @pytest.fixture(scope="module")
 def field(tmp_path_factory):
     return replay([write_mcap(tmp_path_factory.mktemp("review") / "review.mcap", _cases())])
+
+
+@pytest.fixture(scope="module")
+def stopped(tmp_path_factory):
+    """A healthy screen that runs for 30 s, then stands (2 % of the speed) for 20 s: one stream."""
+    running = Case("stops", FOUR, fs=1000.0, n=100, duration_s=30.0, t0=T0, seed=71, seq0=1000)
+    standing = Case("stops", FOUR, fs=1000.0, n=100, duration_s=20.0, t0=T0 + 30.0, seed=71, seq0=1300, speed=0.02)
+    blocks = [*accel_blocks(running), *accel_blocks(standing)]
+    return replay([write_blocks(tmp_path_factory.mktemp("stops") / "stops.mcap", "stops", blocks)])
 
 
 def _alerts(result, sid: str, kind: str, active: bool | None = True) -> list:
@@ -161,3 +171,12 @@ def test_a_sensor_knocked_every_second_is_left_out_and_taken_back_once_the_knock
     assert named == [("FE-left", True), ("FE-left", False)]
     assert _alerts(field, "b-dense", "sensor_fault", False)[0].time >= T0 + ONSET + 7.0
     assert all(str(f.state) == "faulty" for f in _hops(field, "b-dense"))
+
+
+def test_a_screen_stopped_after_running_is_not_in_doubt_of_its_sensors(stopped):
+    """Standing, the sensors read noise, which fits no rigid motion (85 %): every block was in doubt and the screen
+    read "not diagnosed until the sensor check tells which sensor is wrong" for as long as it stood. Below
+    min_motion nothing is judged, and nothing is in doubt either."""
+    late = [f for f in stopped.features if f.time > T0 + 32.0]
+    assert late and all("sensor check" not in f.reason for f in late)
+    assert [a.kind for a in stopped.alerts] == []

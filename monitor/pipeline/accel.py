@@ -100,7 +100,7 @@ class AccelFrontEnd:
         disp = self.fusion.fuse(cleaned.readings, self.judge.good)
         fused = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         settling = self._settling(b)
-        doubt = self._doubt(ev) if fused is not None and not changes and not settling & self.judge.good else ""
+        doubt = self._doubt(ev, b.n) if fused is not None and not changes and not settling & self.judge.good else ""
         # a sensor left out for disagreeing spoilt the window; a change of the good set, the blocks held
         restart = any(not c.good and c.reason != NO_DATA for c in changes) or bool(changes and self._held)
         blind = self._blind_reason(b.names) if fused is None else ""
@@ -135,9 +135,13 @@ class AccelFrontEnd:
         self._back = {k: t for k, t in self._back.items() if b.t0 - t < settle}
         return set(self._back)
 
-    def _doubt(self, ev: Evidence) -> str:
-        """Why this block's good sensors fit one rigid motion worse than usual ("" when they do not)."""
-        if ev.full is None:
+    def _doubt(self, ev: Evidence, n: int) -> str:
+        """Why this block of ``n`` samples' good sensors fit one rigid motion worse than usual ("" when they do
+        not, or hardly move in the band judged: below ``min_motion``, as the check judges nothing). A screen
+        stopped after running fitted to 85 % (noise), and read "not diagnosed until the sensor check tells
+        which sensor is wrong" for as long as it stood."""
+        good = self.judge.good & set(ev.predicted)
+        if ev.full is None or ev.full.own < self.cfg.sensors.min_motion ** 2 * n * max(len(good), 1):
             return ""
         return self.judge.usual.doubt(ev.full.ratio, {k: d.ratio for k, d in ev.predicted.items() if k in self.judge.good})
 
