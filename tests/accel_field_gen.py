@@ -44,8 +44,8 @@ class Sensor:
 @dataclass(frozen=True)
 class Fault:
     """``kind``: dead_const | dead_zero | flip:<x|y|z> | swap:xy | removed | renamed | clip:<m/s²> | gain:<g> |
-    drift:<per minute> | knock:<peak m/s²>:<every s> (a rock striking near the sensor: a 2 ms half-sine on
-    all three axes, then every so often)."""
+    drift:<per minute> | knock:<peak m/s²>:<every s>[:<for s>] (a rock striking near the sensor: a 2 ms
+    half-sine on all three axes, then every so often; for so long, if given)."""
 
     sensor: str
     kind: str
@@ -68,6 +68,8 @@ class Case:
     dc: bool = True  # DC-coupled: gravity and offsets in the readings
     wander: float = 0.0  # the speed swings by ± this fraction, over a 30 s period
     local: float = 0.0  # m/s² RMS per axis of each sensor's own, non-rigid vibration (side-plate modes)
+    local_above: float = 8.0  # the plate modes' lowest frequency, × the design speed
+    local_below: float = 0.0  # ... and their highest (0: 0.4 fs)
     t0: float | None = None  # default: today's clock
     seq0: int = 4_000_000_123
 
@@ -109,17 +111,21 @@ def _faulted(a: np.ndarray, fault: Fault, t: np.ndarray, still: np.ndarray) -> n
         rate = float(fault.kind.split(":")[1])
         b[:, on] = a[:, on] * (1.0 + rate * (t[on] - fault.onset_s) / 60.0)
     elif fault.kind.startswith("knock:"):
-        peak, every = map(float, fault.kind.split(":")[1:])
+        peak, every, *until = map(float, fault.kind.split(":")[1:])
         since, width = (t - fault.onset_s) % every, max(0.002, 3 * (t[1] - t[0]))  # s: 2 samples or more
+        on &= t < fault.onset_s + (until[0] if until else np.inf)
         pulse = np.where(on & (since < width), np.sin(np.pi * since / width), 0.0)
         b += peak * np.array([0.6, 1.0, 0.4])[:, None] * pulse[None, :]
     return b
 
 
 def _plate_modes(rng: np.random.Generator, case: Case) -> np.ndarray:
-    """(3, 3) per axis: three modes' frequencies (Hz, 8× the speed to 0.4 fs), amplitudes, phases."""
+    """(3, 3) per axis: three modes' frequencies (Hz, ``local_above`` × the speed to ``local_below`` × it or
+    0.4 fs), amplitudes, phases."""
     f0 = ScreenModel().params.omega_rad_s / (2 * np.pi)
-    f = rng.uniform(8 * f0, max(0.4 * case.fs, 8.5 * f0), (3, 3))
+    lo = case.local_above * f0
+    hi = case.local_below * f0 if case.local_below else max(0.4 * case.fs, lo + 0.5 * f0)
+    f = rng.uniform(lo, hi, (3, 3))
     return np.stack([f, np.full((3, 3), case.local * np.sqrt(2.0 / 3.0)), rng.uniform(0, 2 * np.pi, (3, 3))])
 
 

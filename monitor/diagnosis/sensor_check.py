@@ -5,12 +5,12 @@ over the blocks): the suspect is the good sensor without which the others fit on
 (where several do equally well, as sensors on one plane do for the axis normal to it, the one without
 which the screen rocks least: a screen's rocking is a few per cent of its main motion); it is left out
 when the others then predict it worse than ``max_disagreement`` (relative RMS), or than its own usual
-miss by ``step_disagreement``, in two verdicts in a row (:mod:`.sensor_usual`; a knock can spoil one).
+miss by ``step_disagreement``, in three verdicts in a row (:mod:`.sensor_usual`; a knock can spoil two).
 A sensor that reads almost nothing while the others move is left out as dead without any of this. One
 per verdict: a bad sensor spoils every set it is in, so it is found by leaving it out, never by how
 badly it predicts the others. A left-out sensor is taken back after ``agree_intervals`` verdicts in a
 row in which the good ones predict it better than ``agree_again`` (one the good ones cannot predict:
-while all present sensors fit that well). Missing from the blocks for ``judge_s``, clipping
+while all present sensors fit that well) and it does not rattle. Missing from the blocks for ``judge_s``, clipping
 (:mod:`.sensor_clipping`) or rattling (:mod:`.sensor_rattle`: ``RATTLE``× the others' energy far above the speed in its
 typical cycle, twice in a row: a loose sensor rattles in every cycle, a knock strikes in a few), it is
 left out. Two verdicts in a row pointing at the one pair whose absence explains a misfit that no one
@@ -38,7 +38,7 @@ import numpy as np
 
 from .sensor_clipping import clipping
 from .sensor_evidence import Change, Evidence, SensorSettings, Sum
-from .sensor_rattle import rattler
+from .sensor_rattle import rattler, rattling
 from .sensor_ties import break_tie
 from .sensor_usual import Usual
 
@@ -151,7 +151,8 @@ class SensorJudge:
             everyone = sums.get(("everyone", ""))  # judges a sensor the others alone cannot predict
             for k in [k for k in self.bad if k in predicted or everyone and k in present]:
                 fit = predicted[k] if k in predicted else everyone
-                self._agreed[k] = self._agreed.get(k, 0) + 1 if fit and self.usual.agrees(k, fit.ratio, s.agree_again) else 0
+                agrees = fit and self.usual.agrees(k, fit.ratio, s.agree_again) and not rattling(self._rattle, k, self._n)
+                self._agreed[k] = self._agreed.get(k, 0) + 1 if agrees else 0  # a rattle is not in the rigid band
                 if self._agreed[k] >= s.agree_intervals:
                     del self.bad[k]
                     self.good.add(k)
@@ -195,7 +196,8 @@ class SensorJudge:
         best = min(v.ratio for v in without.values())
         if best > self.settings.agree_again and any(what == "pair" for what, _ in self._sums):
             return self._pair(doubt)  # no one sensor explains it: two at once, or wait
-        tie = 0.5 * min(self.settings.agree_again, self.settings.step_disagreement)
+        # tied: nearer the best than the whole set's fit (a 3 % weak one of eight misfits the eight by 0.9 %)
+        tie = 0.5 * min(self.settings.agree_again, self.settings.step_disagreement, full.ratio - best if full else 1.0)
         ties = break_tie([k for k in without if without[k].ratio <= best + tie], self._rocking, self._dc, self._n)
         if len(ties) > 2:
             return []  # no one sensor (or pair) explains it: noise or a transient, not a sensor

@@ -9,13 +9,14 @@ trace), and the sensors in the good set are fused by rigid-body least squares
 set of sensors is from one rigid motion (:meth:`Fusion.residual`) and how well
 the others predict one sensor (:meth:`Fusion.prediction`), as energies of the
 miss and of the fit: :class:`Disagreement`. It measures that in the band where
-the box moves as one rigid body: below ``RIGID_BELOW`` × the design speed (a
-4th-order Butterworth low-pass on the high-passed readings, for the check only).
-Above it a real box is not rigid: each sensor also reads its side plate's own
+the box moves as one rigid body: around the running speed, ``RIGID_BAND`` × the
+design speed (a 4th-order Butterworth band-pass on the high-passed readings, for
+the check only; a rigid fit is the same through any filter all sensors share).
+Elsewhere a real box is not rigid: each sensor also reads its side plate's own
 modes and the knock of a rock near it, which no rigid motion of the others
 predicts; judged over the whole band, a plate mode of 2 m/s² RMS left no
 sensor set agreeing (so no fault was ever named) and a knock every 5 s left its
-sensor out for good.
+sensor out for good; judged below 3 × the speed, so did a plate mode at 2.5 ×.
 
 The fused accelerations leave as displacements at the design frequency ω_d,
 ``q = −a / ω_d²`` divided by the high-pass's gain there: exact at ω_d, and the
@@ -54,7 +55,7 @@ __all__ = ["Fusion", "Disagreement", "Cleaned"]
 
 NO_MOUNTING = Mounting()
 RATTLE_ABOVE = 6.0  # × the design speed (at most 0.35 fs, at least 3×): the band in which a rattle shows
-RIGID_BELOW = 3.0  # × the design speed (at most 0.4 fs): the band in which the sensors are judged (rigid box)
+RIGID_BAND = (0.7, 1.4)  # × the design speed (at most 0.4 fs): the band in which the sensors are judged (rigid box)
 
 
 @dataclass(frozen=True)
@@ -74,9 +75,9 @@ class Disagreement:
 class Cleaned(NamedTuple):
     """One block of each sensor (by name): its corrected, high-passed reading (3, n) m/s², the mean of what
     the high-pass removed (gravity and offset, (3,) m/s²), its energy above ``RATTLE_ABOVE`` × the speed
-    per sample in each cycle of the speed ((m/s²)², the block's last cycle maybe short; none when the band
-    lies beyond 0.35 fs), and its reading in the rigid band (3, n) m/s², below
-    ``RIGID_BELOW`` × the speed (the reading itself when the rate leaves no room above that band)."""
+    per sample in each cycle of the speed that ended in the block ((m/s²)², cycles running on across
+    blocks, so maybe none; none at all when the band lies beyond 0.35 fs), and its reading in the rigid band (3, n) m/s², ``RIGID_BAND``
+    × the speed (the reading itself when the rate leaves no room above that band)."""
 
     readings: dict[str, np.ndarray]
     dc: dict[str, np.ndarray]
@@ -98,21 +99,22 @@ class Fusion:
         hf_hz = min(RATTLE_ABOVE * drive_hz, 0.35 * fs)  # what a rigid box at the speed does not make (impacts)
         self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz >= 3 * drive_hz else None
         self._hf_state: dict[str, np.ndarray] = {}
+        self._hf_open: dict[str, np.ndarray] = {}  # per sensor: [energy, samples] of its cycle not yet ended
         self._cycle = max(1, round(fs / drive_hz))  # samples in one cycle of the design speed
-        rigid_hz = RIGID_BELOW * drive_hz
-        self._rigid_sos = butter(4, rigid_hz, "lowpass", fs=fs, output="sos") if rigid_hz <= 0.4 * fs else None
+        rigid_hz = [k * drive_hz for k in RIGID_BAND]
+        self._rigid_sos = butter(4, rigid_hz, "bandpass", fs=fs, output="sos") if rigid_hz[1] <= 0.4 * fs else None
         self._rigid_state: dict[str, np.ndarray] = {}
 
     def reset(self) -> None:
         """Forget the filters (start, gap, new rate): the next block starts them afresh."""
-        for state in (self._state, self._hf_state, self._rigid_state):
+        for state in (self._state, self._hf_state, self._hf_open, self._rigid_state):
             state.clear()
 
     def keep(self, names: Set[str]) -> None:
         """Forget every sensor but ``names`` (the others were taken off the unit): position and filters."""
         gone = [n for n in self._positions if n not in names]
         for name in gone:
-            for state in (self._positions, self._state, self._hf_state, self._rigid_state):
+            for state in (self._positions, self._state, self._hf_state, self._hf_open, self._rigid_state):
                 state.pop(name, None)
         if gone:
             self._matrices.clear()
@@ -128,9 +130,7 @@ class Fusion:
             y = out.readings[name] = self._highpass(name, x)
             out.dc[name] = np.mean(x - y, axis=1)  # what the high-pass took: gravity and offset
             if self._hf_sos is not None:
-                hf = np.sum(_filtered(self._hf_sos, self._hf_state, name, y) ** 2, axis=0)
-                starts = np.arange(0, hf.size, self._cycle)
-                out.hf[name] = np.add.reduceat(hf, starts) / np.diff(np.append(starts, hf.size))
+                out.hf[name] = self._cycles(name, np.sum(_filtered(self._hf_sos, self._hf_state, name, y) ** 2, axis=0))
             out.rigid[name] = y if self._rigid_sos is None else _filtered(self._rigid_sos, self._rigid_state, name, y)
         return out
 
@@ -191,8 +191,20 @@ class Fusion:
             if self._positions.get(name) != p:  # a new sensor, or one moved: new matrices
                 self._positions[name] = p
                 self._matrices.clear()
-                for state in (self._state, self._hf_state, self._rigid_state):
+                for state in (self._state, self._hf_state, self._hf_open, self._rigid_state):
                     state.pop(name, None)
+
+    def _cycles(self, name: str, hf: np.ndarray) -> np.ndarray:
+        """The energy per sample ``hf`` (n,) of sensor ``name`` as its energy per sample in each cycle of the
+        speed that ends in this block; a cycle a block's end cuts goes on into the next block. Cut at the
+        blocks' ends, a block shorter than a cycle (37 samples at 2560 Hz) was a 'cycle' of its own, and a
+        loose sensor's one impact per cycle fell in a quarter of them: its typical cycle showed no rattle."""
+        energy, k = self._hf_open.get(name, np.zeros(2))
+        ends = np.arange(self._cycle - int(k), hf.size + 1, self._cycle)  # samples into the block where one ends
+        total = energy + np.cumsum(hf)
+        closed = total[ends - 1]
+        self._hf_open[name] = np.array([total[-1] - (closed[-1] if ends.size else 0.0), (k + hf.size) % self._cycle])
+        return np.diff(closed, prepend=0.0) / self._cycle
 
     def _highpass(self, name: str, x: np.ndarray) -> np.ndarray:
         zi = self._state.get(name)
