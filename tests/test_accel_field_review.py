@@ -7,7 +7,7 @@ test did not try, on AccelBlocks of the independent generator (:mod:`tests.accel
 - side-plate modes below 3x the speed (a mode at 2.5x);
 - a sensor 2.5-3 % weak among six or eight: in doubt in every block, never named;
 - a screen stopped after running (in doubt of its noise);
-- a sensor 2 % weak of four corners (a known gap: within the step, not named; B at 65 % reads healthy).
+- a sensor 2 % weak of four corners (within the 2 % step, as it was: not named; B at 65 % read healthy).
 """
 
 from __future__ import annotations
@@ -143,10 +143,10 @@ def test_a_sensor_a_few_per_cent_weak_among_many_is_named_not_left_in_doubt_for_
     assert all(str(f.state) == "faulty" for f in _hops(field, got, ONSET + 15.0))
 
 
-@pytest.mark.xfail(strict=True, reason="known gap (README, Limits): a sensor within step_disagreement of its usual "
-                                       "miss is not named, and 2 % on a feed-end corner cancels B's rocking")
 def test_a_feed_end_corner_2_percent_weak_does_not_turn_b_at_65_percent_healthy(field):
+    """With step_disagreement at 2 % (before), 2 % on a feed-end corner was not named and cancelled B's rocking."""
     assert all(str(f.state) != "healthy" for f in _hops(field, "b-weak4-2"))
+    assert {a.location for a in field.alerts if a.screen_id == "b-weak4-2" and a.kind == "sensor_fault"} == {"FE-right"}
 
 
 def test_the_cycles_a_rattle_is_judged_by_run_on_across_blocks():

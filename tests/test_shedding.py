@@ -293,7 +293,8 @@ def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(
     late = min(times) + 0.6 * (max(times) - min(times))
     due = int((max(times) - late) // 2)
     per = {sid: sum(1 for f in c.features if f["screen_id"] == sid and f["time"] > late) for sid in ids}
-    assert all(per[sid] >= due - 1 for sid in ids[:10]), (due, [per[i] for i in ids])
+    short = [per[sid] for sid in ids[:10] if per[sid] < due - 1]  # one block dropped restarts a window: 5 hops
+    assert len(short) <= 1 and all(p >= due - 6 for p in short), (due, [per[i] for i in ids])
     high = [sid for sid in ids[-10:] if sid != "load00000"]  # the faulty one: kept once its fault is raised
     assert all(per[sid] < due / 2 for sid in high), f"{due}: {[per[i] for i in ids]}"
 

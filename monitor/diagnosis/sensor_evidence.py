@@ -36,7 +36,7 @@ class SensorSettings:
     agree_intervals: int = 5  # verdicts in a row below agree_again to take a sensor back
     settle_s: float = 1.0  # after a (re)start, s before the first verdict (filters settle)
     min_motion: float = 0.5  # m/s² RMS: a screen moving less (stopped) is not judged
-    step_disagreement: float = 0.02  # relative RMS miss beyond a sensor's usual one that names it (three verdicts in a row)
+    step_disagreement: float = 0.01  # relative RMS miss beyond a sensor's usual one that names it (three verdicts in a row)
     usual_s: float = 300.0  # s over which a sensor's usual miss is averaged (sensor_usual.py)
 
     def __post_init__(self) -> None:
