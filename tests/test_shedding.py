@@ -17,7 +17,7 @@ from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.records import CentroidBlock
 
-from .zenoh_helpers import Collector, live_monitor, wait_until
+from .zenoh_helpers import Collector, live_monitor, load_publisher, wait_until
 
 
 def _run(shedder: Shedder, screens: int, per_screen: float, capacity: float, ticks: int,
@@ -203,8 +203,7 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
     never = {f"load0005{i}" for i in range(10)}
     with live_monitor(tmp_path / "rec", shed=settings, never_shed="load0005$*") as (mon, s):
         c = Collector(s)
-        pub = subprocess.Popen([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
-                                str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
+        pub = load_publisher(mon.endpoint, n, seconds, speed)
         seen: list[dict] = []
         while pub.poll() is None:
             time.sleep(0.5)
@@ -253,8 +252,7 @@ def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ra
     settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=2.0)
     with live_monitor(tmp_path / "rec", shed=settings) as (mon, s):
         c = Collector(s)
-        pub = subprocess.Popen([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
-                                str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
+        pub = load_publisher(mon.endpoint, n, seconds, speed)
         shed_sets: list[frozenset[str]] = []
         while pub.poll() is None:
             time.sleep(0.5)

@@ -4,8 +4,6 @@ subset, its commissioning would stall or never finish on a daemon that stays ove
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import time
 
 import zenoh
@@ -14,7 +12,7 @@ from monitor.live.overload import Overload
 from monitor.live.shedding import ShedSettings, rank
 from monitor.pipeline.config import MonitorConfig, PipelineSettings
 
-from .zenoh_helpers import Collector, live_monitor, wait_until
+from .zenoh_helpers import Collector, live_monitor, load_publisher, wait_until
 
 
 def test_a_screen_commissioning_on_request_is_kept_at_every_turn_until_its_commissioning_ends():
@@ -58,8 +56,7 @@ def test_an_overloaded_daemon_keeps_a_screen_commissioning_until_it_is_commissio
     with live_monitor(tmp_path / "rec", config=cfg, shed=settings) as (mon, s):
         assert _commission(s, sid)["commissioning"] == "starts with its first block"
         c = Collector(s)
-        pub = subprocess.Popen([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
-                                str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
+        pub = load_publisher(mon.endpoint, n, seconds, speed)
         overloaded: list[dict] = []
         while pub.poll() is None:
             time.sleep(0.5)

@@ -24,6 +24,13 @@ def wait_until(predicate, timeout: float = 10.0) -> bool:
     return True
 
 
+def load_publisher(endpoint: str, screens: int, seconds: float, speed: float) -> subprocess.Popen:
+    """``monitor.apps.load_publisher``: ``screens`` JSON screens for ``seconds`` of data at ``speed``x real time
+    into ``endpoint`` (its standard output, the blocks it sent, piped)."""
+    return subprocess.Popen([sys.executable, "-m", "monitor.apps.load_publisher", endpoint, str(screens),
+                             str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
+
+
 def wait_for_peer(session: zenoh.Session, timeout: float = 10.0) -> None:
     end = time.monotonic() + timeout
     while not list(session.info.peers_zid()):

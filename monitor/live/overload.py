@@ -170,8 +170,7 @@ class Overload:
                                  pace))
         self._offered = self._handled = 0
         self._busy_s, self._dropped = 0.0, dropped
-        for sid in [sid for sid in list(self.shedder.commissioning) if not self.commissions(sid)]:
-            self.shedder.commissioning.discard(sid)  # ended: it takes turns again (one added meanwhile stays)
+        self.shedder.commissioning -= {sid for sid in list(self.shedder.commissioning) if not self.commissions(sid)}
         for sid, t in list(self.arrived.items()):
             if now - t >= self.evict_after_s:
                 self.arrived.pop(sid, None)

@@ -121,7 +121,7 @@ class AccelFrontEnd:
             return ready, ""
         if not self._doubted:
             self._held.append(fused)
-            self._doubted = sum(h.n / h.fs for h in self._held) > HOLD_VERDICTS * self.cfg.sensors.judge_s
+            self._doubted = fused.t_end - self._held[0].t0 > HOLD_VERDICTS * self.cfg.sensors.judge_s  # contiguous
         if self._doubted:
             self._held = []
             return [], f"{doubt}: not diagnosed until the sensor check tells which sensor is wrong"
