@@ -204,7 +204,8 @@ def test_live_a_miswired_sensor_is_named_and_hostile_blocks_refused_over_real_ze
     with daemon(tmp_path / "rec") as (port, proc, _):
         with client(port) as s:
             alerts = Collector(s)
-            pub = s.declare_publisher("screens/live-swap/accel", encoding=zenoh.Encoding.APPLICATION_JSON)
+            pub = s.declare_publisher("screens/live-swap/accel", encoding=zenoh.Encoding.APPLICATION_JSON,
+                                      congestion_control=zenoh.CongestionControl.BLOCK)  # DROP loses blocks: a busy daemon
             # a new publisher learns of the daemon's subscriber a moment late: a put before that is lost
             assert wait_until(lambda: bool(getattr(pub.matching_status, "matching", pub.matching_status)), 10.0)
             for k, block in enumerate(accel_blocks(case)):
