@@ -75,6 +75,8 @@ def test_bench_prints_figures():
     assert "x real time" in out and "% of a core per screen" in out
     assert "protobuf vs json:" in out and "x faster by wall time" in out
     assert "batched (50 a screen)" in out and "the same outputs" in out and "filterpy KalmanFilter" in out
+    assert "4 accelerometers (12 channels)" in out and "6 accelerometers (18 channels)" in out
+    assert "x the centroid blocks'" in out
 
 
 def test_zenoh_config_file_is_used(tmp_path):

@@ -92,7 +92,7 @@ def test_a_renamed_sensor_once_forgotten_leaves_nothing_in_the_fusion():
         front = front or AccelFrontEnd("a1", b.fs, MonitorConfig())
         forgotten += [a.location for a in front.update(b).alerts if not a.active and "forgotten" in a.message]
     assert forgotten == ["feed-left"] and "feed-left" not in front.known
-    assert set(front.fusion._positions) == set(front.fusion._state) == set(front.fusion._hf_state) == front.known
+    assert set(front.fusion.geometry.positions) == set(front.fusion._state) == set(front.fusion._hf_state) == front.known
 
 
 def _offline(blocks):

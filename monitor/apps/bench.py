@@ -8,7 +8,9 @@
 - the encodings: decoding a block, and replay as a whole process, JSON beside protobuf
   (:mod:`monitor.apps.bench_encoding`);
 - batching: the pipeline batched against one block at a time, and the Kalman smoothing against a
-  per-sample filterpy loop (:mod:`monitor.apps.bench_batch`).
+  per-sample filterpy loop (:mod:`monitor.apps.bench_batch`);
+- accelerometers: the pipeline on four and six sensors' AccelBlocks against the same screens'
+  CentroidBlocks (:mod:`monitor.apps.bench_accel`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from ..io.replay import replay
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate
+from .bench_accel import AccelReport, bench_accel, format_accel_bench
 from .bench_batch import BatchReport, bench_batching, format_batching
 from .bench_encoding import EncodingReport, bench_encodings, format_encodings
 
@@ -95,18 +98,22 @@ class BenchReport:
     replayed: list[Path] = field(default_factory=list)
     encodings: EncodingReport | None = None
     batching: BatchReport | None = None
+    accel: AccelReport | None = None
 
 
 def bench(seconds: float = 60.0, screens: int = 10, recordings: str | Path = "recordings") -> BenchReport:
     """Measure the figures (the daemon's with ``screens`` sensors in another process; batching on at
-    most 8 screens × 15..30 s: :func:`~monitor.apps.bench_batch.bench_batching`)."""
+    most 8 screens × 15..30 s: :func:`~monitor.apps.bench_batch.bench_batching`; accelerometers on at most
+    4: :func:`~monitor.apps.bench_accel.bench_accel`)."""
     sim = bench_simulator(ScreenModel(), seconds)
     daemon = bench_daemon(screens, seconds)
     paths = sorted(Path(recordings).glob("*.mcap"))
     replayed = bench_replay(paths) if paths else None
     encodings = bench_encodings(ScreenModel(), screens, seconds)
-    batching = bench_batching(ScreenModel(), min(screens, 8), min(max(seconds, 15.0), 30.0))  # a few s
-    return BenchReport(seconds, screens, sim, daemon, str(recordings), replayed, paths, encodings, batching)
+    short = min(max(seconds, 15.0), 30.0)  # a few s each
+    batching = bench_batching(ScreenModel(), min(screens, 8), short)
+    accel = bench_accel(ScreenModel(), min(screens, 4), short)
+    return BenchReport(seconds, screens, sim, daemon, str(recordings), replayed, paths, encodings, batching, accel)
 
 
 def format_bench(r: BenchReport) -> str:
@@ -124,4 +131,6 @@ def format_bench(r: BenchReport) -> str:
         lines += format_encodings(r.encodings)
     if r.batching is not None:
         lines += format_batching(r.batching)
+    if r.accel is not None:
+        lines += format_accel_bench(r.accel)
     return "\n".join(lines)

@@ -25,8 +25,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.accel:
         from .evaluate_accel import evaluate_accel, format_accel
 
-        res = evaluate_accel(args.quick, args.sensitivity_error, args.duration, args.jobs,
-                             MonitorConfig.load(args.config), terminal_progress("evaluate --accel: runs"))
+        layout, name = _layout(args)
+        res = evaluate_accel(args.quick, layout, args.duration, args.jobs, MonitorConfig.load(args.config),
+                             terminal_progress("evaluate --accel: runs"), name)
         print(json.dumps(res, indent=2) if args.json else format_accel(res))
         return 0
     result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config),
@@ -61,16 +62,33 @@ def _evaluate_as_built(args: argparse.Namespace) -> int:
 
 def _as_built_accel(args: argparse.Namespace, centroid: list[Any], kw: dict[str, Any]) -> int:
     """``--as-built --accel``: the same screens through commissioned accelerometers, beside the centroid path."""
-    from ..physics.accelerometers import default_layout
     from .evaluate_accel import compare_as_built, format_compare
     from .evaluate_asbuilt import evaluate_as_built
 
-    layout = default_layout(sensitivity_error=args.sensitivity_error)
+    layout, name = _layout(args)
     accel = evaluate_as_built(jobs=args.jobs, noise_um=args.noise, layout=layout,
                               progress=terminal_progress("evaluate --as-built --accel: screens"), **kw)
     result = compare_as_built(centroid, accel)
-    print(json.dumps(result, indent=2) if args.json else format_compare(result, args.sensitivity_error))
+    print(json.dumps(result, indent=2) if args.json else format_compare(result, layout.sensitivity_error, name))
     return 0
+
+
+def _layout(args: argparse.Namespace) -> tuple[Any, str]:
+    """``--accel [LAYOUT]`` and ``--sensitivity-error``: the layout evaluated (its own sensor faults left out),
+    and what to call it. The corners are calibrated (±0.3 %) unless told; a file keeps its own
+    ``sensitivity_error`` unless told."""
+    from dataclasses import replace
+
+    from .evaluate_accel import without_faults
+    from .sim_args import load_layout
+
+    layout = without_faults(load_layout(args.accel))
+    err = args.sensitivity_error
+    if err is None:
+        err = 0.003 if args.accel == "corners" else layout.sensitivity_error
+    name = "four corner accelerometers" if args.accel == "corners" else f"{len(layout.sensors)} accelerometers " \
+        f"({args.accel})"
+    return replace(layout, sensitivity_error=err), name
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -124,10 +142,12 @@ def add_checks(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--as-built", action="store_true",
                    help="as-built screens: commissioning, then faults (see README); with --quick a corner of it")
     p.add_argument("--seeds", type=integer(lo=1), default=20, help="with --as-built: as-built screens drawn (default 20)")
-    p.add_argument("--accel", action="store_true", help="the accelerometer path beside the centroid path, and "
-                   "sensor faults (four corner sensors; see README)")
-    p.add_argument("--sensitivity-error", type=number(lo=0, hi=0.2), default=0.003,
-                   help="with --accel: sensitivities drawn within +-this per axis (default 0.003, calibrated)")
+    p.add_argument("--accel", nargs="?", const="corners", type=path, metavar="LAYOUT",
+                   help="the accelerometer path beside the centroid path, and sensor faults: four corner sensors, or "
+                        "the layout TOML given (as simulate --accel takes; its own sensor faults left out; see README)")
+    p.add_argument("--sensitivity-error", type=number(lo=0, hi=0.2),
+                   help="with --accel: sensitivities drawn within +-this per axis (default: 0.003, calibrated, "
+                        "for the corners; a layout file's own sensitivity_error)")
     p.set_defaults(func=cmd_evaluate)
 
 

@@ -1,19 +1,27 @@
-"""``python -m monitor evaluate --accel``: the accelerometer path beside the centroid path, and sensor faults.
+"""``python -m monitor evaluate --accel [LAYOUT]``: the accelerometer path beside the centroid path, and sensor faults.
 
 Every case of the evaluation grid (:func:`~monitor.apps.evaluate.grid`) runs
-twice through a fresh pipeline: as CentroidBlocks, and as the AccelBlocks of
-four corner sensors (±2.2, 0.2, ±1.5) m whose sensitivities are drawn within
-``±sensitivity_error`` per axis (a new draw per case). The figures compare the
-two end-of-run summaries. Then each kind of sensor fault is injected into one
-sensor of a healthy screen (and of a screen whose group B is at 65 %) ``ONSET_S``
-into a 60 s run: it must be named in a ``sensor_fault`` alert, with no
-``spring_fault`` on the healthy screen; two dead sensors of one end leave the
-other two on one line: the screen must end ``unknown``.
+twice through a fresh pipeline: as CentroidBlocks, and as the AccelBlocks of a
+sensor layout (by default four corner sensors at (±2.2, 0.2, ±1.5) m) whose
+sensitivities are drawn within the layout's ``sensitivity_error`` per axis (a
+new draw per case). The figures compare the two end-of-run summaries. Then each
+kind of sensor fault is injected into one sensor (the faults taken in turn over
+the layout's sensors, in its order) of a healthy screen and of a screen whose
+group B is at 65 % ``ONSET_S`` into a 60 s run: it must be named in a
+``sensor_fault`` alert, with no ``spring_fault`` on the healthy screen, and the
+B screen's health is set beside the centroid path's on the same screen. Last,
+the two sensors nearest the feed end go dead: on four corners that leaves the
+other two on one line, and the screen's last hops must be ``unknown`` (the summary keeps the verdict of
+the hops it could judge).
+
+>>> [f"{f}@{s[0]}" for f, s, g in sensor_faults(default_layout())[:5:2]]
+['dead@feed-left', 'flip:x@feed-right', 'flip:y@discharge-left']
+>>> sensor_faults(default_layout())[-1]
+('dead', ('feed-left', 'feed-right'), None)
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -22,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ..constants import AlertKind
+from ..constants import AlertKind, State
 from ..physics.accelerometers import Layout, default_layout
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate
@@ -32,16 +40,33 @@ from ..records import Alert
 from .argtypes import cores
 from .evaluate import Case, Outcome, grid, run_case
 
-__all__ = ["evaluate_accel", "SENSOR_FAULTS", "run_sensor_fault", "format_accel", "compare_as_built", "format_compare"]
+__all__ = ["evaluate_accel", "SENSOR_FAULTS", "sensor_faults", "run_sensor_fault", "format_accel",
+           "compare_as_built", "format_compare", "without_faults"]
 
 ONSET_S = 15.0
-SENSOR_FAULTS = (("dead", "feed-left"), ("flip:x", "feed-right"), ("flip:y", "discharge-left"),
-                 ("swap:xy", "discharge-right"), ("gain:0.7", "feed-left"), ("loose", "feed-right"),
-                 ("drift:0.3", "discharge-left"), ("missing", "discharge-right"))
+SENSOR_FAULTS = ("dead", "flip:x", "flip:y", "swap:xy", "gain:0.7", "loose", "drift:0.3", "missing")
 
 
-def _pair(case: Case, duration_s: float, cfg: MonitorConfig, err: float) -> tuple[Outcome, Outcome]:
-    return run_case(case, duration_s, cfg), run_case(case, duration_s, cfg, default_layout(sensitivity_error=err))
+def without_faults(layout: Layout) -> Layout:
+    """The layout with no sensor fault of its own (the evaluation injects its own)."""
+    return replace(layout, sensors=tuple(replace(s, fault="", fault_onset_s=0.0) for s in layout.sensors))
+
+
+def sensor_faults(layout: Layout) -> list[tuple[str, tuple[str, ...], str | None]]:
+    """(fault, the sensors it is put on, the screen's spring fault) of each sensor-fault run on ``layout``:
+    each fault of ``SENSOR_FAULTS`` on the next sensor in the layout's order, on a healthy and a B screen; then
+    the two sensors nearest the feed end (largest x) both dead."""
+    names = [s.name for s in layout.sensors]
+    runs: list[tuple[str, tuple[str, ...], str | None]] = [
+        (f, (names[i % len(names)],), g) for i, f in enumerate(SENSOR_FAULTS) for g in (None, "B")]
+    feed = sorted(layout.sensors, key=lambda s: -s.position[0])[:2]
+    if len(feed) == 2:
+        runs.append(("dead", tuple(s.name for s in sorted(feed, key=lambda s: names.index(s.name))), None))
+    return runs
+
+
+def _pair(case: Case, duration_s: float, cfg: MonitorConfig, layout: Layout) -> tuple[Outcome, Outcome]:
+    return run_case(case, duration_s, cfg), run_case(case, duration_s, cfg, layout)
 
 
 @dataclass(frozen=True)
@@ -54,25 +79,35 @@ class SensorFaultRun:
     spring_alerts: int  # spring_fault alerts raised (a healthy screen: must be 0)
     state: str  # end-of-run summary
     location: str | None
-    reason: str
+    reason: str  # the last hop's, when it is unknown
+    health: float | None = None  # end-of-run summary's
+    centroid_health: float | None = None  # the same screen on the centroid path (a screen with a spring fault)
 
 
-def run_sensor_fault(fault: str, sensors: tuple[str, ...], group: str | None, duration_s: float = 60.0,
-                     seed: int = 0) -> SensorFaultRun:
-    """One screen whose sensors ``sensors`` get ``fault`` at ``ONSET_S``."""
-    base = default_layout(sensitivity_error=0.003)
-    layout = Layout(tuple(replace(s, fault=fault, fault_onset_s=ONSET_S) if s.name in sensors else s
-                          for s in base.sensors), base.noise, base.gravity, base.sensitivity_error)
-    p = Pipeline()
+def run_sensor_fault(fault: str, sensors: tuple[str, ...], group: str | None, layout: Layout | None = None,
+                     config: MonitorConfig | None = None, duration_s: float = 60.0, seed: int = 0) -> SensorFaultRun:
+    """One screen whose sensors ``sensors`` of ``layout`` (default: the four corners, calibrated) get ``fault``
+    at ``ONSET_S``."""
+    base = layout or default_layout(sensitivity_error=0.003)
+    faulty = replace(base, sensors=tuple(replace(s, fault=fault, fault_onset_s=ONSET_S) if s.name in sensors else s
+                                         for s in base.sensors))
     sc = Scenario(screen_id="ev", duration_s=duration_s, fault_group=group, fault_health=0.65 if group else 1.0,
-                  seed=seed, accel=layout)
+                  seed=seed, accel=faulty)
+    p = Pipeline(config)
     alerts = [o for b in simulate(p.model, sc) for o in p.update(b) if isinstance(o, Alert) and o.active]
     named = [a for a in alerts if a.kind == AlertKind.SENSOR_FAULT and a.location in sensors]
     wrong = {a.location for a in alerts if a.kind == AlertKind.SENSOR_FAULT and a.location not in sensors}
     s, latest = p.summary("ev"), p.snapshot("ev").latest
+    centroid = None
+    if group is not None:
+        c = Pipeline(config)
+        for b in simulate(c.model, replace(sc, accel=None)):
+            c.update(b)
+        centroid = c.summary("ev")["health"]
     return SensorFaultRun(fault, "+".join(sensors), group, named[0].time - sc.t0 - ONSET_S if named else None,
                           len(wrong), sum(a.kind == AlertKind.SPRING_FAULT for a in alerts), s["state"],
-                          s["location"], latest.reason if latest is not None else "")
+                          s["location"], latest.reason if latest is not None and latest.state == State.UNKNOWN else "", s["health"],
+                          centroid)
 
 
 def _mean(v: Iterable[float]) -> float:
@@ -80,24 +115,25 @@ def _mean(v: Iterable[float]) -> float:
     return float(np.mean(x)) if x else math.nan
 
 
-def evaluate_accel(quick: bool = False, sensitivity_error: float = 0.003, duration_s: float = 24.0, jobs: int = 0,
-                   config: MonitorConfig | None = None,
-                   progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
-    """The grid on both paths and the sensor faults, in ``jobs`` processes; scored."""
+def evaluate_accel(quick: bool = False, layout: Layout | None = None, duration_s: float = 24.0, jobs: int = 0,
+                   config: MonitorConfig | None = None, progress: Callable[[int, int], None] | None = None,
+                   name: str = "four corner accelerometers") -> dict[str, Any]:
+    """The grid on both paths and the sensor faults, seen through ``layout`` (default: the four corners,
+    calibrated to ±0.3 %; its own sensor faults left out) in ``jobs`` processes; scored. ``name`` says
+    what the layout is, in the report."""
     cases, cfg = grid(quick), config or MonitorConfig()
-    faults: list[tuple[str, tuple[str, ...], str | None]] = [
-        (f, (s,), g) for (f, s), g in itertools.product(SENSOR_FAULTS, (None, "B"))]
-    faults.append(("dead", ("feed-left", "feed-right"), None))
+    lay = without_faults(layout or default_layout(sensitivity_error=0.003))
     with ProcessPoolExecutor(jobs or cores()) as ex:
-        futures: list[Future[Any]] = [ex.submit(_pair, c, duration_s, cfg, sensitivity_error) for c in cases]
-        futures += [ex.submit(run_sensor_fault, f, s, g) for f, s, g in faults]
+        futures: list[Future[Any]] = [ex.submit(_pair, c, duration_s, cfg, lay) for c in cases]
+        futures += [ex.submit(run_sensor_fault, f, s, g, lay, cfg) for f, s, g in sensor_faults(lay)]
         done: list[Any] = []
         for i, fut in enumerate(futures):
             done.append(fut.result())
             if progress is not None:
                 progress(i + 1, len(futures))
     pairs, runs = done[: len(cases)], done[len(cases):]
-    return {"grid": {"cases": len(cases), "sensitivity_error": sensitivity_error, "quick": quick},
+    return {"grid": {"cases": len(cases), "sensitivity_error": lay.sensitivity_error, "quick": quick,
+                     "layout": name, "sensors": len(lay.sensors)},
             "paths": _score_pairs(pairs), "sensor_faults": [r.__dict__ for r in runs]}
 
 
@@ -120,7 +156,7 @@ def _score_pairs(pairs: list[Any]) -> dict[str, Any]:
 
 def format_accel(result: dict[str, Any]) -> str:
     g, p = result["grid"], result["paths"]
-    lines = [f"{g['cases']} grid cases on both paths; four corner accelerometers, sensitivities within "
+    lines = [f"{g['cases']} grid cases on both paths; {g['layout']}, sensitivities within "
              f"±{100 * g['sensitivity_error']:g} % per axis",
              f"  same verdict (state and group) as the centroid path: {p['same_verdict']:.1%}",
              f"  health vs the centroid path: mean {p['health_diff_mean_pp']:.2f} pp, worst "
@@ -133,9 +169,11 @@ def format_accel(result: dict[str, Any]) -> str:
         named = "not named" if r["named_after_s"] is None else f"named after {r['named_after_s']:4.1f} s"
         screen = "healthy" if r["group"] is None else f"group {r['group']} at 65%"
         verdict = f"{r['state']} {r['location'] or ''}".strip()
+        if r["centroid_health"] is not None and r["state"] == "faulty" and r["health"] is not None:
+            verdict += f" {r['health']:.1%} (centroid path {r['centroid_health']:.1%})"
         lines.append(f"  {r['fault']:>9} on {r['sensor']:<26} {screen:<16} {named:<18} other sensors named "
                      f"{r['wrong_sensors']}, spring alerts {r['spring_alerts']}, ends {verdict}"
-                     + (f" ({r['reason']})" if r["state"] == "unknown" else ""))
+                     + (f"; last hop unknown ({r['reason']})" if r["reason"] else ""))
     return "\n".join(lines)
 
 
@@ -153,8 +191,8 @@ def compare_as_built(centroid: list[Any], accel: list[Any]) -> dict[str, Any]:
             "commissioned": sum(a.commissioned for a in healthy)}
 
 
-def format_compare(result: dict[str, Any], err: float) -> str:
-    lines = [f"accelerometer path (four corners, sensitivities within ±{100 * err:g} % per axis, commissioned) "
+def format_compare(result: dict[str, Any], err: float, name: str = "four corner accelerometers") -> str:
+    lines = [f"accelerometer path ({name}, sensitivities within ±{100 * err:g} % per axis, commissioned) "
              "beside the centroid path, same cases:",
              f"  same verdict: {result['same_location']:.1%}; healthy screens: {result['healthy_alerts']} spring "
              f"alerts on {result['healthy_screens']} ({result['commissioned']} commissioned)",

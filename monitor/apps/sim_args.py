@@ -12,14 +12,14 @@ from ..physics.fleet import parse_fleet, scenario_from
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 
-__all__ = ["scenarios_from_args", "check_drive", "check_encoding"]
+__all__ = ["scenarios_from_args", "check_drive", "check_encoding", "load_layout"]
 
 
 def scenarios_from_args(args: argparse.Namespace) -> list[Scenario]:
     """The simulated screens: a fleet file, or one scenario per ``--screen``; ``--accel``: all of them
     seen through that accelerometer layout."""
     scenarios = _scenarios(args)
-    layout = _layout(args.accel) if getattr(args, "accel", None) else None
+    layout = load_layout(args.accel) if getattr(args, "accel", None) else None
     return [replace(sc, accel=layout) for sc in scenarios] if layout else scenarios
 
 
@@ -41,7 +41,7 @@ def _scenarios(args: argparse.Namespace) -> list[Scenario]:
                            **{k: v + i for k, v in as_built.items()}}) for i, sid in enumerate(ids)]
 
 
-def _layout(path: str) -> Layout:
+def load_layout(path: str) -> Layout:
     """``--accel``: ``corners`` (four sensors at (±2.2, 0.2, ±1.5) m) or a layout TOML file."""
     if path == "corners":
         return default_layout()

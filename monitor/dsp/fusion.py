@@ -41,7 +41,7 @@ the same few degrees, which the diagnosis does not see (no phase reference).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Set
+from collections.abc import Callable, Mapping, Set
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -49,7 +49,7 @@ import numpy as np
 from scipy.signal import butter, sosfilt, sosfilt_zi, sosfreqz
 
 from .mounting import Mounting
-from ..physics.rigid_body import design, fusion_matrix, observes_all
+from .geometry import Geometry
 
 __all__ = ["Fusion", "Disagreement", "Cleaned"]
 
@@ -94,8 +94,7 @@ class Fusion:
         gain = abs(sosfreqz(self.sos, worN=[drive_hz], fs=fs)[1][0])
         self.to_displacement = -1.0 / (2 * math.pi * drive_hz) ** 2 / gain
         self._state: dict[str, np.ndarray] = {}  # per sensor: (sections, 3, 2) filter state
-        self._matrices: dict[tuple[str, ...], np.ndarray | None] = {}
-        self._positions: dict[str, tuple[float, ...]] = {}
+        self.geometry = Geometry()
         hf_hz = min(RATTLE_ABOVE * drive_hz, 0.35 * fs)  # what a rigid box at the speed does not make (impacts)
         self._hf_sos = butter(4, hf_hz, "highpass", fs=fs, output="sos") if hf_hz >= 3 * drive_hz else None
         self._hf_state: dict[str, np.ndarray] = {}
@@ -112,87 +111,82 @@ class Fusion:
 
     def keep(self, names: Set[str]) -> None:
         """Forget every sensor but ``names`` (the others were taken off the unit): position and filters."""
-        gone = [n for n in self._positions if n not in names]
+        gone = [n for n in self.geometry.positions if n not in names]
+        self.geometry.drop(gone)
         for name in gone:
-            for state in (self._positions, self._state, self._hf_state, self._hf_open, self._rigid_state):
+            for state in (self._state, self._hf_state, self._hf_open, self._rigid_state):
                 state.pop(name, None)
-        if gone:
-            self._matrices.clear()
 
     def clean(self, names: tuple[str, ...], positions: np.ndarray, data: np.ndarray,
               mountings: Mapping[str, Mounting]) -> Cleaned:
         """One block's readings ``data`` (N, 3, n) m/s² of sensors ``names`` at ``positions`` (N, 3) m,
-        corrected and high-passed: name -> (3, n) m/s² in the screen's axes; with what that took off each."""
-        self._learn_positions(names, positions)
-        out = Cleaned({}, {}, {}, {})
-        for name, raw in zip(names, data):
-            x = mountings.get(name, NO_MOUNTING).correct(raw)
-            y = out.readings[name] = self._highpass(name, x)
-            out.dc[name] = np.mean(x - y, axis=1)  # what the high-pass took: gravity and offset
-            if self._hf_sos is not None:
-                out.hf[name] = self._cycles(name, np.sum(_filtered(self._hf_sos, self._hf_state, name, y) ** 2, axis=0))
-            out.rigid[name] = y if self._rigid_sos is None else _filtered(self._rigid_sos, self._rigid_state, name, y)
+        corrected and high-passed: name -> (3, n) m/s² in the screen's axes; with what that took off each.
+        Each filter runs once over all the sensors (their states stacked): the same numbers as sensor by
+        sensor, at a quarter of the calls on four sensors."""
+        for name in self.geometry.learn(names, positions):  # a new sensor, or one moved: its filters afresh
+            for state in (self._state, self._hf_state, self._hf_open, self._rigid_state):
+                state.pop(name, None)
+        x = np.stack([mountings.get(name, NO_MOUNTING).correct(raw) for name, raw in zip(names, data)])
+        # start in the steady state of the first sample: offsets leave no transient
+        y = _filtered(self.sos, self._state, names, x, lambda i: self._zi0[:, None, :] * x[i, None, :, :1])
+        dc = np.mean(x - y, axis=2)  # what the high-pass took: gravity and offset
+        out = Cleaned(dict(zip(names, y)), dict(zip(names, dc)), {}, {})
+        if self._hf_sos is not None:
+            hf = np.sum(_filtered(self._hf_sos, self._hf_state, names, y) ** 2, axis=1)
+            out.hf.update((name, self._cycles(name, e)) for name, e in zip(names, hf))
+        rigid = y if self._rigid_sos is None else _filtered(self._rigid_sos, self._rigid_state, names, y)
+        out.rigid.update(zip(names, rigid))
         return out
 
     def fuse(self, clean: Mapping[str, np.ndarray], good: Set[str]) -> np.ndarray | None:
         """(6, n) centroid displacements at the design frequency from the good sensors (None: they
         cannot observe all six motions)."""
         use = tuple(n for n in clean if n in good)
-        f = self._matrix(use)
+        f = self.geometry.matrix(use)
         return None if f is None else self.to_displacement * (f @ np.concatenate([clean[n] for n in use]))
 
     def residual(self, clean: Mapping[str, np.ndarray], use: Set[str]) -> Disagreement | None:
         """How far sensors ``use`` are from one rigid motion: the least-squares fit's miss (None: they
         leave no redundancy, i.e. they cannot observe six motions with three readings to spare)."""
         names = tuple(sorted(n for n in clean if n in use))
-        f = self._matrix(names) if len(names) >= 3 else None
+        f = self.geometry.matrix(names) if len(names) >= 3 else None
         if f is None:
             return None
         x = np.concatenate([clean[n] for n in names])
-        fit = design(np.array([self._positions[n] for n in names])) @ (f @ x)
-        return Disagreement(float(np.sum((x - fit) ** 2)), float(np.sum(fit**2)), float(np.sum(x**2)))
+        fit = self.geometry.design(names) @ (f @ x)
+        return Disagreement(_energy(x - fit), _energy(fit), _energy(x))
 
     def rocking(self, clean: Mapping[str, np.ndarray], use: Set[str]) -> float | None:
         """How much the motion sensors ``use`` see rocks: RMS of z, θx and θy (at the layout's lever arms)
         ÷ RMS of x and y. A screen rocks little; a bad sensor taken as good makes it rock a lot."""
         names = tuple(sorted(n for n in clean if n in use))
-        f = self._matrix(names)
+        f = self.geometry.matrix(names)
         if f is None:
             return None
-        q = f @ np.concatenate([clean[n] for n in names])
-        pos = np.array([self._positions[n] for n in names])
-        lever_x, lever_z = np.sqrt(np.mean(pos[:, 0] ** 2)), np.sqrt(np.mean(pos[:, 2] ** 2))
-        rock = np.sum(q[2] ** 2) + lever_z**2 * np.sum(q[3] ** 2) + lever_x**2 * np.sum(q[4] ** 2)
-        return float(np.sqrt(rock / max(float(np.sum(q[0] ** 2 + q[1] ** 2)), 1e-300)))
+        sq = np.square(f @ np.concatenate([clean[n] for n in names]))
+        e, (lever_x, lever_z) = np.add.reduce(sq, axis=1), self.geometry.levers(names)
+        rock = e[2] + lever_z**2 * e[3] + lever_x**2 * e[4]
+        return float(np.sqrt(rock / max(float(np.add.reduce(sq[0] + sq[1])), 1e-300)))
 
     def prediction(self, clean: Mapping[str, np.ndarray], name: str, use: Set[str]) -> Disagreement | None:
         """Sensor ``name`` against the motion the sensors ``use`` (without it) see; None: they cannot
         observe six motions."""
         others = tuple(sorted(n for n in clean if n in use and n != name))
-        f = self._matrix(others)
+        f = self.geometry.matrix(others)
         if f is None:
             return None
-        pred = design(np.array([self._positions[name]])) @ (f @ np.concatenate([clean[n] for n in others]))
+        pred = self.geometry.design((name,)) @ (f @ np.concatenate([clean[n] for n in others]))
         x = clean[name]
-        return Disagreement(float(np.sum((x - pred) ** 2)), float(np.sum(pred**2)), float(np.sum(x**2)))
+        return Disagreement(_energy(x - pred), _energy(pred), _energy(x))
 
     def moved(self, names: tuple[str, ...], positions: np.ndarray) -> str:
         """The first of ``names`` whose position (N, 3) m differs from the one it had (by over 1 µm), as
         ``name (old) -> (new)``; "" when none does (the contract: the same positions block to block)."""
         for name, pos in zip(names, positions):
-            old = self._positions.get(name)
+            old = self.geometry.positions.get(name)
             if old is not None and np.max(np.abs(np.subtract(old, pos))) > 1e-6:
                 return f"{name} ({', '.join(f'{v:g}' for v in old)}) -> ({', '.join(f'{v:g}' for v in pos)})"
         return ""
-
-    def _learn_positions(self, names: tuple[str, ...], positions: np.ndarray) -> None:
-        for name, pos in zip(names, positions):
-            p = tuple(pos.tolist())
-            if self._positions.get(name) != p:  # a new sensor, or one moved: new matrices
-                self._positions[name] = p
-                self._matrices.clear()
-                for state in (self._state, self._hf_state, self._hf_open, self._rigid_state):
-                    state.pop(name, None)
 
     def _cycles(self, name: str, hf: np.ndarray) -> np.ndarray:
         """The energy per sample ``hf`` (n,) of sensor ``name`` as its energy per sample in each cycle of the
@@ -206,30 +200,18 @@ class Fusion:
         self._hf_open[name] = np.array([total[-1] - (closed[-1] if ends.size else 0.0), (k + hf.size) % self._cycle])
         return np.diff(closed, prepend=0.0) / self._cycle
 
-    def _highpass(self, name: str, x: np.ndarray) -> np.ndarray:
-        zi = self._state.get(name)
-        if zi is None:  # start in the steady state of the first sample: offsets leave no transient
-            zi = self._zi0[:, None, :] * x[None, :, :1]
-        y, self._state[name] = sosfilt(self.sos, x, axis=-1, zi=zi)
-        return y
 
-    def _matrix(self, use: tuple[str, ...]) -> np.ndarray | None:
-        """The fusion matrix of sensors ``use`` (in that order), None when they cannot see 6 DOF."""
-        key = tuple(sorted(use))
-        if key not in self._matrices:
-            pos = np.array([self._positions[n] for n in key]).reshape(-1, 3)
-            self._matrices[key] = fusion_matrix(pos) if observes_all(pos) else None
-        f = self._matrices[key]
-        if f is None or key == use:
-            return f
-        order = np.concatenate([3 * key.index(n) + np.arange(3) for n in use])  # columns in the order of use
-        return f[:, order]
+def _energy(x: np.ndarray) -> float:
+    """Σ x² (as ``np.sum(x**2)``, without its wrapper)."""
+    return float(np.add.reduce(np.square(x), axis=None))
 
 
-def _filtered(sos: np.ndarray, states: dict[str, np.ndarray], name: str, x: np.ndarray) -> np.ndarray:
-    """``x`` (3, n) through the filter ``sos``, its state carried per sensor in ``states`` (from rest)."""
-    zi = states.get(name)
-    if zi is None:
-        zi = np.zeros((sos.shape[0], 3, 2))
-    y, states[name] = sosfilt(sos, x, axis=-1, zi=zi)
+def _filtered(sos: np.ndarray, states: dict[str, np.ndarray], names: tuple[str, ...], x: np.ndarray,
+              start: Callable[[int], np.ndarray] | None = None) -> np.ndarray:
+    """``x`` (N, 3, n) of sensors ``names`` through the filter ``sos`` in one call, each sensor's state
+    (sections, 3, 2) carried in ``states``; a sensor without one starts at ``start(its index)``, or at rest."""
+    zi = np.stack([states[n] if n in states else start(i) if start is not None else np.zeros((sos.shape[0], 3, 2))
+                   for i, n in enumerate(names)], axis=1)
+    y, zf = sosfilt(sos, x, axis=-1, zi=zi)
+    states.update((n, zf[:, i]) for i, n in enumerate(names))
     return y

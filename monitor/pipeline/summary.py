@@ -61,7 +61,7 @@ class SummaryPolicy:
         hp = [f.health_paper for f in same if f.health_paper is not None]
         votes = Counter(f.location_paper for f in same if f.location_paper)
         base.update(state=str(last.state), location=last.location, side=None if last.side is None else str(last.side),
-                    health=round(float(np.mean([f.health for f in same])), 4),
+                    health=round(float(np.asarray([f.health for f in same], dtype=float).mean()), 4),
                     health_paper=round(float(np.mean(hp)), 4) if hp else None,
                     location_paper=votes.most_common(1)[0][0] if votes else None)
         return base
