@@ -132,8 +132,7 @@ class Fusion:
         dc = np.mean(x - y, axis=2)  # what the high-pass took: gravity and offset
         out = Cleaned(dict(zip(names, y)), dict(zip(names, dc)), {}, {})
         if self._hf_sos is not None:
-            hf = np.sum(_filtered(self._hf_sos, self._hf_state, names, y) ** 2, axis=1)
-            out.hf.update((name, self._cycles(name, e)) for name, e in zip(names, hf))
+            out.hf.update(self._cycles(names, np.sum(_filtered(self._hf_sos, self._hf_state, names, y) ** 2, axis=1)))
         rigid = y if self._rigid_sos is None else _filtered(self._rigid_sos, self._rigid_state, names, y)
         out.rigid.update(zip(names, rigid))
         return out
@@ -188,18 +187,26 @@ class Fusion:
                 return f"{name} ({', '.join(f'{v:g}' for v in old)}) -> ({', '.join(f'{v:g}' for v in pos)})"
         return ""
 
-    def _cycles(self, name: str, hf: np.ndarray) -> np.ndarray:
-        """The energy per sample ``hf`` (n,) of sensor ``name`` as its energy per sample in each cycle of the
-        speed that ends in this block; a cycle a block's end cuts goes on into the next block. Cut at the
-        blocks' ends, a block shorter than a cycle (37 samples at 2560 Hz) was a 'cycle' of its own, and a
-        loose sensor's one impact per cycle fell in a quarter of them: its typical cycle showed no rattle."""
-        energy, k = self._hf_open.get(name, np.zeros(2))
-        ends = np.arange(self._cycle - int(k), hf.size + 1, self._cycle)  # samples into the block where one ends
-        total = energy + np.cumsum(hf)
-        closed = total[ends - 1]
-        self._hf_open[name] = np.array([total[-1] - (closed[-1] if ends.size else 0.0), (k + hf.size) % self._cycle])
-        return np.diff(closed, prepend=0.0) / self._cycle
-
+    def _cycles(self, names: tuple[str, ...], hf: np.ndarray) -> dict[str, np.ndarray]:
+        """The energy per sample ``hf`` (N, n) of sensors ``names`` as each one's energy per sample in each cycle
+        of the speed that ends in this block; a cycle a block's end cuts goes on into the next block (the sensors
+        whose cycles stand alike, as a fleet's usually do, in one pass). Cut at the blocks' ends, a block shorter
+        than a cycle (37 samples at 2560 Hz) was a 'cycle' of its own, and a loose sensor's one impact per cycle
+        fell in a quarter of them: its typical cycle showed no rattle."""
+        opened = [self._hf_open.get(name, np.zeros(2)) for name in names]
+        into = [int(o[1]) for o in opened]  # samples of each sensor's open cycle
+        out, n = {}, hf.shape[1]
+        for k in sorted(set(into)):
+            rows = [i for i, kk in enumerate(into) if kk == k]
+            ends = np.arange(self._cycle - k, n + 1, self._cycle)  # samples into the block where one ends
+            total = np.array([opened[i][0] for i in rows])[:, None] + np.cumsum(hf[rows], axis=1)
+            closed = total[:, ends - 1]
+            left = total[:, -1] - (closed[:, -1] if ends.size else 0.0)
+            per = np.concatenate([closed[:, :1], closed[:, 1:] - closed[:, :-1]], axis=1) / self._cycle
+            for j, i in enumerate(rows):
+                self._hf_open[names[i]] = np.array([left[j], (k + n) % self._cycle])
+                out[names[i]] = per[j]
+        return out
 
 def _energy(x: np.ndarray) -> float:
     """Σ x² (as ``np.sum(x**2)``, without its wrapper)."""
