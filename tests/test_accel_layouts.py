@@ -15,6 +15,7 @@ from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.core import Pipeline
+from monitor.records import Features
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -162,3 +163,19 @@ def test_evaluate_refuses_a_bad_layout_in_one_line(tmp_path):
     bad.write_text('[[sensor]]\nname = "a"\nposition = [1, 0]\n')
     for given, words in ((bad, ("lay.toml",)), (tmp_path / "none.toml", ("none.toml",))):
         assert_one_line(cli("monitor", "evaluate", "--accel", str(given), "--quick"), *words)
+
+
+def test_a_flip_no_rigid_fit_can_see_never_reads_a_faulty_screen_healthy():
+    """On three sensors a Y axis flipped is a rigid motion too (three Y readings fix Y, θx and θz), so the check
+    cannot see it. The fused Y fell to a third while X stayed: the first window holding a second of it was
+    judged healthy on a B screen at 65 %, and the summary said healthy. A channel carrying the motion whose
+    amplitude changes in the window makes it unsteady, whichever channel it is."""
+    three = changed(THREE, discharge_left={"fault": "flip:y", "fault_onset_s": 15.0})
+    p = Pipeline(MonitorConfig())
+    sc = Scenario(screen_id="t", duration_s=40.0, fault_group="B", fault_health=0.65, seed=0, t0=T0, accel=three)
+    hops = [o for b in simulate(MODEL, sc) for o in p.update(b) if isinstance(o, Features)]
+    before = [f for f in hops if f.time < T0 + 15.0]
+    assert before and all((str(f.state), f.location) == ("faulty", "B") for f in before)
+    after = [f for f in hops if f.time >= T0 + 15.0]
+    assert after and all(str(f.state) == "unknown" for f in after)
+    assert (p.summary("t")["state"], p.summary("t")["location"]) == ("faulty", "B")

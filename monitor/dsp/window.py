@@ -29,6 +29,7 @@ __all__ = ["Segment", "Rolling", "WindowAmplitudes", "amplitudes", "referred_fro
 
 REL_FLOOR = 2e-5  # relative precision floor of a complex amplitude
 ABS_FLOOR = 1e-12  # m or rad
+MOTION_SHARE = 0.3  # a channel carries the motion when its mean amplitude is this share of the main channel's
 
 
 @dataclass
@@ -110,7 +111,8 @@ class WindowAmplitudes:
     z: np.ndarray  # (6,) complex amplitudes at the running frequency, q = Re(Z e^{iωt}), m and rad
     var: np.ndarray  # (6,) noise variance E|δZ|²
     frequency_hz: float
-    amplitude_spread: float  # (max − min)/mean of the main channel's segment amplitudes
+    amplitude_spread: float  # (max − min)/mean of the segment amplitudes: the largest of the channels that carry
+    # the motion (mean at least MOTION_SHARE of the main channel's)
     phase_rms: float  # rad: residual of the phase after a slow chirp (frequency not steady when large)
     samples: int
 
@@ -152,8 +154,22 @@ def amplitudes(rolling: Rolling, res: Resonator) -> WindowAmplitudes:
     sigma2 = noise2.sum(axis=0) / n.sum() / 20.0  # white noise: E[(Δ³n)²] = 20σ²
     # a floor for noise-free data: the model and the 7-digit encoding are exact to about 1e-5
     var = np.maximum(4.0 * sigma2 / n.sum(), (REL_FLOOR * np.abs(z)) ** 2 + ABS_FLOOR**2)
-    spread = float((mag.max() - mag.min()) / max(mag.mean(), 1e-30))
-    return WindowAmplitudes(z, var, omega / (2 * math.pi), spread, phase_rms, int(n.sum()))
+    return WindowAmplitudes(z, var, omega / (2 * math.pi), _spread(np.abs(ph), main), phase_rms, int(n.sum()))
+
+
+def _spread(mags: np.ndarray, main: int) -> float:
+    """(max − min)/mean of the segment amplitudes ``mags`` (segments, 6), the largest of the channels carrying
+    the motion. Not the main channel's alone: a sensor of three whose Y axis flipped (which no rigid fit can
+    see) left X as it was and Y at a third, and a window holding a second of it was judged healthy on a B
+    screen at 65 %.
+
+    >>> round(_spread(np.array([[4.0, 4.0, 0.1], [4.0, 4.0, 0.2], [4.0, 1.3, 0.1]]), 0), 3)
+    0.871
+    """
+    means = mags.mean(axis=0)
+    carry = means >= MOTION_SHARE * means[main]
+    m = mags[:, carry]
+    return float(np.max((m.max(axis=0) - m.min(axis=0)) / np.maximum(means[carry], 1e-30)))
 
 
 def referred_from_design(amp: WindowAmplitudes, drive_hz: float) -> WindowAmplitudes:
