@@ -4,7 +4,7 @@
 - replay as a user runs it: ``python -m replay FILE --quiet`` as a subprocess (start-up, imports,
   reading, decoding, the pipeline), on the same simulated data written in each encoding, the two
   encodings' runs taken in turn;
-- replay against its floor, in this process: wall time of reading the file and decoding every block
+- replay against its floor, in a fresh process of its own (spawned): wall time of reading the file and decoding every block
   into numpy on one core (:func:`read_and_decode`, what any consumer of the recording must spend)
   beside wall time of the whole replay of the same file, in one process and in one job per core
   (``replay(jobs=...)``), the three taken in turn.
@@ -16,6 +16,7 @@ median over ``repeats`` rounds is printed (the times printed are medians too).
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import resource
 import statistics
 import subprocess
@@ -23,6 +24,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -147,7 +149,10 @@ def bench_encodings(model: ScreenModel, screens: int, seconds: float, repeats: i
             write_simulation(model, scenarios, path, encoding=enc)
         replayed, replay_ratio = replay_processes(paths, repeats)
         jobs = cores()
-        floor, floor_ratio = replay_floor(paths, repeats, jobs)
+        # in a fresh interpreter, as a user's replay starts: jobs forked from this process (by now holding the
+        # daemon figure's Zenoh session and the simulated data) ran at 1.96x the floor, against 1.51x from a fresh one
+        with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as fresh:
+            floor, floor_ratio = fresh.submit(replay_floor, paths, repeats, jobs).result()
     return EncodingReport(100, decode_costs(model), screens, seconds, replayed, floor, replay_ratio, floor_ratio,
                           jobs, repeats)
 
@@ -174,7 +179,7 @@ def format_encodings(r: EncodingReport) -> list[str]:
     wall, cpu = r.replay_ratio
     lines.append(f"  protobuf vs json: {wall:.2f}x faster by wall time, {cpu:.2f}x by CPU (each round's ratio)")
     lines.append("replay against its floor (reading the file and decoding every block into numpy on one core), "
-                 f"wall, in process; replay in one process and in {r.jobs} jobs; each round's ratio to its own "
+                 f"wall, in a fresh process; replay in one process and in {r.jobs} jobs; each round's ratio to its own "
                  f"floor, medians of {r.repeats} rounds")
     lines += [f"  {enc:9} {blocks:6d} blocks  floor {floor:5.2f} s  replay {one:4.2f}x  {r.jobs} jobs {many:4.2f}x "
               "the floor" for enc, (floor, one, many, blocks) in r.floor.items()]
