@@ -22,7 +22,7 @@ from ..constants import CHANNELS, LEVELS, SCREEN_ID, valid_screen_id
 from ..errors import InvalidBlock, MonitorError
 from ..records import CentroidBlock
 
-__all__ = ["parse_block", "encode_block", "key", "screen_of_key", "valid_screen_id", "InvalidBlock",
+__all__ = ["parse_block", "encode_block", "encode_block_f32", "key", "screen_of_key", "valid_screen_id", "InvalidBlock",
            "CentroidBlock", "SCREEN_ID", "MAX_SAMPLES", "FS_RANGE", "DEFAULT_PREFIX", "LEVELS", "T0_RANGE",
            "MAX_SEQ", "MAX_PAYLOAD_BYTES", "MAX_ABS_SAMPLE", "parse_header", "check_header", "check_lengths",
            "check_size", "sample_array"]
@@ -125,3 +125,22 @@ def encode_block(b: CentroidBlock) -> bytes:
     for ch, row in zip(CHANNELS, b.data):
         parts.append(f'"{ch}": [' + ",".join(["%.7g" % v for v in row.tolist()]) + "]")
     return (", ".join(parts) + "}").encode()
+
+
+def encode_block_f32(b: CentroidBlock) -> bytes:
+    """UTF-8 JSON of a block, its samples rounded to float32 (each the shortest decimal naming that float32: up
+    to 9 significant digits), by orjson: about 7× faster than :func:`encode_block`. For what the monitor writes
+    of its own and never analyses again, an accelerometer screen's fusion (``/fused``): encoding it was an
+    eighth of the daemon's work on such a screen.
+
+    >>> import numpy as np
+    >>> b = CentroidBlock("s1", 7, 1765000000.5, 1000.0, np.full((6, 2), 0.1))
+    >>> encode_block_f32(b)[:62]
+    b'{"screen_id":"s1","seq":7,"t0":1765000000.5,"fs":1000.0,"x":[0'
+    >>> got = parse_block(encode_block_f32(b))
+    >>> bool(np.float32(got.data[5, 1]) == np.float32(0.1)), float(got.data[5, 1]), got.seq
+    (True, 0.1, 7)
+    """
+    rows = dict(zip(CHANNELS, b.data.astype(np.float32)))
+    return orjson.dumps({"screen_id": b.screen_id, "seq": b.seq, "t0": b.t0, "fs": b.fs, **rows},
+                        option=orjson.OPT_SERIALIZE_NUMPY)

@@ -20,7 +20,7 @@ from typing import BinaryIO, Protocol
 from mcap.writer import CompressionType, Writer
 
 from ..records import Alert, CentroidBlock, Output
-from .contract import encode_block
+from .contract import encode_block_f32
 from .schemas import BY_LEAF, PROTOBUF_BY_LEAF, SCHEMA_ENCODING, schema_data
 
 __all__ = ["Recorder", "Writes", "record_outputs", "record_fused", "log_entry", "LOG_TOPIC", "ns"]
@@ -173,4 +173,4 @@ def record_outputs(rec: Writes, prefix: str, outputs: Iterable[Output]) -> None:
 def record_fused(rec: Writes, prefix: str, block: CentroidBlock) -> None:
     """An AccelBlock's fusion under ``<prefix>/<id>/fused`` (a CentroidBlock: replay and plots show it;
     replay analyses the ``/accel`` channel it came from, never this one)."""
-    rec.write(f"{prefix}/{block.screen_id}/fused", block.t0, encode_block(block), sequence=block.seq)
+    rec.write(f"{prefix}/{block.screen_id}/fused", block.t0, encode_block_f32(block), sequence=block.seq)

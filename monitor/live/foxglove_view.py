@@ -25,7 +25,7 @@ from typing import Any
 import foxglove
 
 from ..errors import MonitorError
-from ..io.contract import encode_block, key
+from ..io.contract import encode_block_f32, key
 from ..io.recorder import LOG_TOPIC, log_entry, ns
 from ..io.schemas import BY_LEAF
 from ..records import Alert, CentroidBlock, Output
@@ -82,7 +82,7 @@ class FoxgloveView:
                 self._channel(key(self.prefix, block.screen_id, other), other)
         self._log(topic, leaf, block.t0, lambda: payload)
         if leaf != "centroid":
-            self._log(key(self.prefix, block.screen_id, "fused"), "fused", block.t0, lambda: encode_block(block))
+            self._log(key(self.prefix, block.screen_id, "fused"), "fused", block.t0, lambda: encode_block_f32(block))
 
     def on_outputs(self, outputs: Sequence[Output]) -> None:
         for o in outputs:
