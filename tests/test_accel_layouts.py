@@ -142,7 +142,8 @@ def test_a_sensor_back_after_a_dropout_on_three_sensors_is_taken_back_and_the_sc
 def test_evaluate_judges_a_layout_of_the_users_sensor_faults_on_its_own_sensors():
     """``evaluate --accel LAYOUT``'s sensor-fault runs on a layout not the corners: the faults go to the layout's
     own sensors in turn, and a B screen is set beside the centroid path's reading of the same screen."""
-    from monitor.apps.evaluate_accel import run_sensor_fault, sensor_faults, without_faults
+    from monitor.apps.evaluate import run_case
+    from monitor.apps.evaluate_accel import centroid_case, run_sensor_fault, sensor_faults, without_faults
 
     tall = without_faults(example("tall.toml"))
     runs = sensor_faults(tall)
@@ -151,9 +152,10 @@ def test_evaluate_judges_a_layout_of_the_users_sensor_faults_on_its_own_sensors(
     assert [sensors[0] for _, sensors, g in runs if g is None][: len(names)] == names  # each sensor in turn
     fault, sensors, _ = next(r for r in runs if r[0] == "flip:y" and r[2] == "B")
     got = run_sensor_fault(fault, sensors, "B", tall, duration_s=30.0)
+    centroid = run_case(centroid_case("B"), 30.0, MonitorConfig()).health
     assert got.named_after_s is not None and got.named_after_s <= 5.0 and got.wrong_sensors == 0
     assert (got.state, got.location) == ("faulty", "B")
-    assert got.centroid_health is not None and abs(got.health - got.centroid_health) <= 0.015
+    assert centroid is not None and abs(got.health - centroid) <= 0.015
 
 
 def test_evaluate_refuses_a_bad_layout_in_one_line(tmp_path):

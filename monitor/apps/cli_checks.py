@@ -79,13 +79,13 @@ def _layout(args: argparse.Namespace) -> tuple[Any, str]:
     ``sensitivity_error`` unless told."""
     from dataclasses import replace
 
-    from .evaluate_accel import without_faults
+    from .evaluate_accel import CALIBRATED, without_faults
     from .sim_args import load_layout
 
     layout = without_faults(load_layout(args.accel))
     err = args.sensitivity_error
     if err is None:
-        err = 0.003 if args.accel == "corners" else layout.sensitivity_error
+        err = CALIBRATED if args.accel == "corners" else layout.sensitivity_error
     name = "four corner accelerometers" if args.accel == "corners" else f"{len(layout.sensors)} accelerometers " \
         f"({args.accel})"
     return replace(layout, sensitivity_error=err), name

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..constants import AlertKind, State
 from ..physics.accelerometers import Layout, default_layout
-from ..physics.scenario import Scenario
+from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from ..physics.simulator import simulate
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
@@ -40,10 +40,12 @@ from ..records import Alert
 from .argtypes import cores
 from .evaluate import Case, Outcome, grid, run_case
 
-__all__ = ["evaluate_accel", "SENSOR_FAULTS", "sensor_faults", "run_sensor_fault", "format_accel",
-           "compare_as_built", "format_compare", "without_faults"]
+__all__ = ["evaluate_accel", "SENSOR_FAULTS", "sensor_faults", "run_sensor_fault", "centroid_case", "format_accel",
+           "compare_as_built", "format_compare", "without_faults", "CALIBRATED"]
 
 ONSET_S = 15.0
+CALIBRATED = 0.003  # the corners' sensitivity error unless told: calibrated sensors
+B_HEALTH = 0.65  # the spring fault of the screens with one
 SENSOR_FAULTS = ("dead", "flip:x", "flip:y", "swap:xy", "gain:0.7", "loose", "drift:0.3", "missing")
 
 
@@ -88,26 +90,26 @@ def run_sensor_fault(fault: str, sensors: tuple[str, ...], group: str | None, la
                      config: MonitorConfig | None = None, duration_s: float = 60.0, seed: int = 0) -> SensorFaultRun:
     """One screen whose sensors ``sensors`` of ``layout`` (default: the four corners, calibrated) get ``fault``
     at ``ONSET_S``."""
-    base = layout or default_layout(sensitivity_error=0.003)
+    base = layout or default_layout(sensitivity_error=CALIBRATED)
     faulty = replace(base, sensors=tuple(replace(s, fault=fault, fault_onset_s=ONSET_S) if s.name in sensors else s
                                          for s in base.sensors))
-    sc = Scenario(screen_id="ev", duration_s=duration_s, fault_group=group, fault_health=0.65 if group else 1.0,
+    sc = Scenario(screen_id="ev", duration_s=duration_s, fault_group=group, fault_health=B_HEALTH if group else 1.0,
                   seed=seed, accel=faulty)
     p = Pipeline(config)
     alerts = [o for b in simulate(p.model, sc) for o in p.update(b) if isinstance(o, Alert) and o.active]
     named = [a for a in alerts if a.kind == AlertKind.SENSOR_FAULT and a.location in sensors]
     wrong = {a.location for a in alerts if a.kind == AlertKind.SENSOR_FAULT and a.location not in sensors}
     s, latest = p.summary("ev"), p.snapshot("ev").latest
-    centroid = None
-    if group is not None:
-        c = Pipeline(config)
-        for b in simulate(c.model, replace(sc, accel=None)):
-            c.update(b)
-        centroid = c.summary("ev")["health"]
     return SensorFaultRun(fault, "+".join(sensors), group, named[0].time - sc.t0 - ONSET_S if named else None,
                           len(wrong), sum(a.kind == AlertKind.SPRING_FAULT for a in alerts), s["state"],
-                          s["location"], latest.reason if latest is not None and latest.state == State.UNKNOWN else "", s["health"],
-                          centroid)
+                          s["location"], latest.reason if latest is not None and latest.state == State.UNKNOWN else "",
+                          s["health"])
+
+
+def centroid_case(group: str, seed: int = 0) -> Case:
+    """The screen of :func:`run_sensor_fault` with a spring fault, as a grid case: what the centroid path reads
+    of it (:func:`~monitor.apps.evaluate.run_case`) is the same for every sensor fault, so it runs once."""
+    return Case(group, B_HEALTH, 1.0, 1.0, 1.0, DEFAULT_NOISE_UM, seed)
 
 
 def _mean(v: Iterable[float]) -> float:
@@ -122,16 +124,18 @@ def evaluate_accel(quick: bool = False, layout: Layout | None = None, duration_s
     calibrated to ±0.3 %; its own sensor faults left out) in ``jobs`` processes; scored. ``name`` says
     what the layout is, in the report."""
     cases, cfg = grid(quick), config or MonitorConfig()
-    lay = without_faults(layout or default_layout(sensitivity_error=0.003))
+    lay = without_faults(layout or default_layout(sensitivity_error=CALIBRATED))
     with ProcessPoolExecutor(jobs or cores()) as ex:
         futures: list[Future[Any]] = [ex.submit(_pair, c, duration_s, cfg, lay) for c in cases]
         futures += [ex.submit(run_sensor_fault, f, s, g, lay, cfg) for f, s, g in sensor_faults(lay)]
+        futures.append(ex.submit(run_case, centroid_case("B"), 60.0, cfg))  # run_sensor_fault's duration
         done: list[Any] = []
         for i, fut in enumerate(futures):
             done.append(fut.result())
             if progress is not None:
                 progress(i + 1, len(futures))
-    pairs, runs = done[: len(cases)], done[len(cases):]
+    pairs, runs, ref = done[: len(cases)], done[len(cases):-1], done[-1]
+    runs = [replace(r, centroid_health=ref.health) if r.group == "B" else r for r in runs]
     return {"grid": {"cases": len(cases), "sensitivity_error": lay.sensitivity_error, "quick": quick,
                      "layout": name, "sensors": len(lay.sensors)},
             "paths": _score_pairs(pairs), "sensor_faults": [r.__dict__ for r in runs]}
