@@ -182,15 +182,21 @@ def format_accel(result: dict[str, Any]) -> str:
 
 
 def compare_as_built(centroid: list[Any], accel: list[Any]) -> dict[str, Any]:
-    """The same commissioned as-built cases on both paths (:func:`~monitor.apps.evaluate_asbuilt.run_screen`)."""
+    """The same commissioned as-built cases on both paths (:func:`~monitor.apps.evaluate_asbuilt.run_screen`):
+    how far apart the paths read, and how far each reads from the truth (the case's health)."""
     pairs = [(c, a) for c, a in zip(centroid, accel) if c.case.group is not None]
     rows = []
     for h in sorted({c.case.health for c, _ in pairs}):
-        d = [100 * abs((a.health or 1.0) - (c.health or 1.0)) for c, a in pairs if c.case.health == h]
+        sel = [(c, a) for c, a in pairs if c.case.health == h]
+        d = [100 * abs((a.health or 1.0) - (c.health or 1.0)) for c, a in sel]
         rows.append({"health": h, "cases": len(d), "diff_mean_pp": _mean(d), "diff_max_pp": max(d),
-                     "within_1pp": _mean(x <= 1.0 for x in d)})
+                     "within_1pp": _mean(x <= 1.0 for x in d),
+                     "accel_mae_pp": _mean(100 * abs((a.health or 1.0) - h) for _, a in sel),
+                     "centroid_mae_pp": _mean(100 * abs((c.health or 1.0) - h) for c, _ in sel)})
     healthy = [a for a in accel if a.case.group is None]
     return {"rows": rows, "same_location": _mean(a.location == c.location and a.state == c.state for c, a in pairs),
+            "accel_location": _mean(a.state == "faulty" and a.location == a.case.group for _, a in pairs),
+            "centroid_location": _mean(c.state == "faulty" and c.location == c.case.group for c, _ in pairs),
             "healthy_alerts": sum(a.alerts for a in healthy), "healthy_screens": len(healthy),
             "commissioned": sum(a.commissioned for a in healthy)}
 
@@ -198,9 +204,13 @@ def compare_as_built(centroid: list[Any], accel: list[Any]) -> dict[str, Any]:
 def format_compare(result: dict[str, Any], err: float, name: str = "four corner accelerometers") -> str:
     lines = [f"accelerometer path ({name}, sensitivities within ±{100 * err:g} % per axis, commissioned) "
              "beside the centroid path, same cases:",
-             f"  same verdict: {result['same_location']:.1%}; healthy screens: {result['healthy_alerts']} spring "
+             f"  same verdict: {result['same_location']:.1%}; location right: accel {result['accel_location']:.1%}, "
+             f"centroid {result['centroid_location']:.1%}; healthy screens: {result['healthy_alerts']} spring "
              f"alerts on {result['healthy_screens']} ({result['commissioned']} commissioned)",
-             f"  {'health':>7} {'cases':>5}  {'mean diff':>9} {'worst':>7} {'within 1 pp':>11}"]
+             f"  {'':13}  {'accel vs centroid path':^31}  {'health MAE to the truth':^23}",
+             f"  {'health':>7} {'cases':>5}  {'mean diff':>9} {'worst':>7} {'within 1 pp':>11}  "
+             f"{'accel':>11} {'centroid':>11}"]
     lines += [f"  {r['health']:7.2f} {r['cases']:5d}  {r['diff_mean_pp']:7.2f}pp {r['diff_max_pp']:5.2f}pp "
-              f"{r['within_1pp']:11.1%}" for r in result["rows"]]
+              f"{r['within_1pp']:11.1%}  {r['accel_mae_pp']:9.2f}pp {r['centroid_mae_pp']:9.2f}pp"
+              for r in result["rows"]]
     return "\n".join(lines)
