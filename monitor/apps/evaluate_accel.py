@@ -39,6 +39,7 @@ from ..pipeline.core import Pipeline
 from ..records import Alert
 from .argtypes import cores
 from .evaluate import Case, Outcome, grid, run_case
+from .evaluate_asbuilt import error_pp, located
 
 __all__ = ["evaluate_accel", "SENSOR_FAULTS", "sensor_faults", "run_sensor_fault", "centroid_case", "format_accel",
            "compare_as_built", "format_compare", "without_faults", "CALIBRATED"]
@@ -191,12 +192,12 @@ def compare_as_built(centroid: list[Any], accel: list[Any]) -> dict[str, Any]:
         d = [100 * abs((a.health or 1.0) - (c.health or 1.0)) for c, a in sel]
         rows.append({"health": h, "cases": len(d), "diff_mean_pp": _mean(d), "diff_max_pp": max(d),
                      "within_1pp": _mean(x <= 1.0 for x in d),
-                     "accel_mae_pp": _mean(100 * abs((a.health or 1.0) - h) for _, a in sel),
-                     "centroid_mae_pp": _mean(100 * abs((c.health or 1.0) - h) for c, _ in sel)})
+                     "accel_mae_pp": _mean(error_pp(a) for _, a in sel),
+                     "centroid_mae_pp": _mean(error_pp(c) for c, _ in sel)})
     healthy = [a for a in accel if a.case.group is None]
     return {"rows": rows, "same_location": _mean(a.location == c.location and a.state == c.state for c, a in pairs),
-            "accel_location": _mean(a.state == "faulty" and a.location == a.case.group for _, a in pairs),
-            "centroid_location": _mean(c.state == "faulty" and c.location == c.case.group for c, _ in pairs),
+            "accel_location": _mean(located(a) for _, a in pairs),
+            "centroid_location": _mean(located(c) for c, _ in pairs),
             "healthy_alerts": sum(a.alerts for a in healthy), "healthy_screens": len(healthy),
             "commissioned": sum(a.commissioned for a in healthy)}
 

@@ -31,7 +31,8 @@ from ..pipeline.core import Pipeline
 from ..records import Alert, Features, Output
 from .argtypes import cores
 
-__all__ = ["AsBuiltCase", "AsBuiltOutcome", "run_screen", "evaluate_as_built", "score_as_built", "format_as_built"]
+__all__ = ["AsBuiltCase", "AsBuiltOutcome", "run_screen", "evaluate_as_built", "score_as_built", "format_as_built",
+           "located", "error_pp"]
 
 HEALTHS = (0.3, 0.5, 0.7, 0.85, 0.9)
 LOADS = (0.9, 1.1)
@@ -137,12 +138,14 @@ def _mean(values: Iterable[float]) -> float:
     return float(np.mean(v)) if v else math.nan
 
 
-def _located(o: AsBuiltOutcome, nominal: bool = False) -> bool:
+def located(o: AsBuiltOutcome, nominal: bool = False) -> bool:
+    """Judged faulty at the true group (``nominal``: by the pipeline that knows only the nominal model)."""
     state, loc = (o.nominal_state, o.nominal_location) if nominal else (o.state, o.location)
     return state == State.FAULTY and loc == o.case.group
 
 
-def _err_pp(o: AsBuiltOutcome, nominal: bool = False) -> float:
+def error_pp(o: AsBuiltOutcome, nominal: bool = False) -> float:
+    """|health read − true health| in percentage points (no health read: 1.0)."""
     return 100 * abs(((o.nominal_health if nominal else o.health) or 1.0) - o.case.health)
 
 
@@ -150,10 +153,10 @@ def score_as_built(outcomes: list[AsBuiltOutcome]) -> dict[str, Any]:
     """Per-health rows and overall figures for the commissioned and the nominal estimator."""
     faulty = [o for o in outcomes if o.case.group is not None]
     healthy = [o for o in outcomes if o.case.group is None]
-    rows = [{"health": h, "cases": len(sel), "location_accuracy": _mean(_located(o) for o in sel),
-             "health_mae_pp": _mean(_err_pp(o) for o in sel), "health_max_pp": max(_err_pp(o) for o in sel),
-             "nominal_location_accuracy": _mean(_located(o, True) for o in sel),
-             "nominal_health_mae_pp": _mean(_err_pp(o, True) for o in sel)}
+    rows = [{"health": h, "cases": len(sel), "location_accuracy": _mean(located(o) for o in sel),
+             "health_mae_pp": _mean(error_pp(o) for o in sel), "health_max_pp": max(error_pp(o) for o in sel),
+             "nominal_location_accuracy": _mean(located(o, True) for o in sel),
+             "nominal_health_mae_pp": _mean(error_pp(o, True) for o in sel)}
             for h in sorted({o.case.health for o in faulty}) for sel in [[o for o in faulty if o.case.health == h]]]
     judged = [o for o in faulty if o.case.health <= 0.85]
     delays = [o.first_alert_s for o in faulty if o.case.health <= 0.8]
@@ -161,19 +164,19 @@ def score_as_built(outcomes: list[AsBuiltOutcome]) -> dict[str, Any]:
     overall = {
         "faulty_cases": len(faulty), "healthy_screens": len(healthy),
         "commissioned": sum(o.commissioned for o in healthy),
-        "location_accuracy_to_085": _mean(_located(o) for o in judged),
-        "health_mae_pp": _mean(_err_pp(o) for o in faulty), "health_max_pp": max(map(_err_pp, faulty), default=0.0),
+        "location_accuracy_to_085": _mean(located(o) for o in judged),
+        "health_mae_pp": _mean(error_pp(o) for o in faulty), "health_max_pp": max(map(error_pp, faulty), default=0.0),
         "healthy_screen_hours": sum(o.screen_s for o in healthy) / 3600,
         "healthy_alerts": sum(o.alerts for o in healthy), "healthy_faulty_hops": sum(o.faulty_hops for o in healthy),
         "alerted_within_60s_to_080": _mean(d is not None and d <= 60 for d in delays),
         "median_delay_s": float(np.median(found)) if found else math.nan, "max_delay_s": max(found, default=math.nan),
-        "nominal_location_accuracy_to_085": _mean(_located(o, True) for o in judged),
-        "nominal_health_mae_pp": _mean(_err_pp(o, True) for o in faulty),
+        "nominal_location_accuracy_to_085": _mean(located(o, True) for o in judged),
+        "nominal_health_mae_pp": _mean(error_pp(o, True) for o in faulty),
         "nominal_healthy_faulty": sum(o.nominal_state == State.FAULTY for o in healthy),
     }
     misses = [{"seed": o.case.seed, "load": o.case.load, "group": o.case.group, "health": o.case.health,
                "state": o.state, "location": o.location, "health_est": o.health}
-              for o in judged if not _located(o) or _err_pp(o) > 3.0]
+              for o in judged if not located(o) or error_pp(o) > 3.0]
     return {"rows": rows, "overall": overall, "misses": misses}
 
 
