@@ -16,8 +16,9 @@ Every error a user can cause is a :class:`MonitorError`. Layers, bottom up:
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from .lazy import exports
 
 if TYPE_CHECKING:
     from .errors import MonitorError
@@ -39,8 +40,4 @@ _WHERE = {"Pipeline": ".pipeline.core", "MonitorConfig": ".pipeline.config", "Sc
           "parse_block": ".io.contract", "Recorder": ".io.recorder", "RotatingRecorder": ".io.rotating",
           "RecordingReader": ".io.reader", "replay": ".io.replay", "MonitorError": ".errors"}
 
-
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(_WHERE[name], __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = exports(__name__, _WHERE)

@@ -14,7 +14,6 @@ from monitor.apps.outputs import check_folder, check_inputs, check_output, write
 from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
 from monitor.apps.dashboard_cli import add_http_option, open_dashboard
 from monitor.errors import MonitorError
-from monitor.pipeline.config import MonitorConfig
 
 from .dashboard import fan_out, serve_until_interrupted
 
@@ -74,6 +73,8 @@ def commission_parser() -> argparse.ArgumentParser:
 
 
 def run_commission(args: argparse.Namespace) -> int:
+    from monitor.pipeline.config import MonitorConfig
+
     from .commission import commission
     from .replay import terminal_progress
 
@@ -106,6 +107,8 @@ def check_plots(directory: str, force: bool) -> None:
 
 
 def run_replay(args: argparse.Namespace) -> int:
+    from monitor.pipeline.config import MonitorConfig
+
     from .replay import replay, terminal_progress
     from .report import json_lines, nothing_usable, text_report, warnings_of
 
@@ -158,6 +161,8 @@ def run_replay(args: argparse.Namespace) -> int:
 
 
 def run_tune(args: argparse.Namespace) -> int:
+    from monitor.pipeline.config import MonitorConfig
+
     from .replay import terminal_progress
     from .tune import CannotTune, format_tuning, json_safe, load, plot_tradeoff, recording_paths, tune
 

@@ -12,10 +12,10 @@ import threading
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Protocol
 
-from monitor.io.replay import OnBlock, OnOutputs
 from monitor.records import CentroidBlock, Output
 
 if TYPE_CHECKING:
+    from monitor.io.replay import OnBlock, OnOutputs
     from monitor.live.dashboard import DashboardServer
 
 __all__ = ["fan_out", "serve_until_interrupted"]

@@ -15,6 +15,9 @@ from monitor.live.transport import free_port, loopback, zenoh_config
 from .scaleout_helpers import Proc, kill_leftovers
 from .zenoh_helpers import wait_until
 
+# solo (run alone, after the others: README, Tests): liveliness leases and snapshot timeouts, by the wall clock
+pytestmark = pytest.mark.solo
+
 
 @pytest.fixture(autouse=True)
 def _no_leftovers():

@@ -10,11 +10,13 @@ ROOT = Path(__file__).parent.parent
 # the layer of each part of the project, bottom first; a module may import its own part or a lower layer
 RANK = {
     "monitor.constants": 0, "monitor.errors": 0, "monitor.user_files": 0, "monitor.records": 0, "monitor.launch": 0,
+    "monitor.lazy": 0,
     "monitor.physics": 1, "monitor.dsp": 2, "monitor.diagnosis": 3, "monitor.pipeline": 4, "monitor.io": 5,
     "monitor.live": 6, "monitor.apps": 7, "replay": 8,
     "monitor": 7.5, "monitor.__main__": 7.5,  # the package's face: the public API, ``python -m monitor``
 }
-BASE = {"monitor.constants", "monitor.errors", "monitor.user_files", "monitor.records", "monitor.launch"}  # one part: the base layer
+BASE = {"monitor.constants", "monitor.errors", "monitor.user_files", "monitor.records", "monitor.launch",
+        "monitor.lazy"}  # one part: the base layer
 
 
 def part(module: str) -> str:

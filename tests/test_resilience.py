@@ -25,6 +25,11 @@ from monitor.physics.simulator import simulate, simulate_fleet
 from .resilience_helpers import blocks_of, fill, small_disk, status  # noqa: F401 (a fixture)
 from .zenoh_helpers import Collector, client, daemon, wait_until
 
+# solo (run alone, after the others: README, Tests): a signalled daemon finishes its file within 5 s, delivery
+# resumes within 5 s, by the wall clock
+pytestmark = pytest.mark.solo
+
+
 MODEL = ScreenModel()
 T0 = 1765000000.0
 

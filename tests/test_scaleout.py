@@ -26,6 +26,11 @@ from monitor.pipeline.config import MonitorConfig
 from .scaleout_helpers import kill_leftovers, monitor_daemon, router, statuses
 from .zenoh_helpers import Collector, wait_until
 
+# solo (run alone, after the others: README, Tests): a standby takes over within 5 s and a stalled active is
+# dropped within its lease, by the wall clock
+pytestmark = pytest.mark.solo
+
+
 MODEL = ScreenModel()
 T0 = 1765000000.0
 HOP_S = MonitorConfig().pipeline.hop_s

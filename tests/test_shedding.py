@@ -8,6 +8,7 @@ import sys
 import time
 from dataclasses import replace
 
+import pytest
 import zenoh
 
 from monitor.io.codec import encode
@@ -18,6 +19,10 @@ from monitor.physics.simulator import simulate
 from monitor.records import CentroidBlock
 
 from .zenoh_helpers import Collector, live_monitor, load_publisher, wait_until
+
+# solo (run alone, after the others: README, Tests): the live load tests overload the daemon on purpose, and how
+# many screens it keeps depends on the CPU it gets
+pytestmark = pytest.mark.solo
 
 # The live load tests' pace. At 20x this machine's worker took about ten of the 60 screens on an ordinary day,
 # and five on a day it ran at half speed, when these tests failed (the kept screens starved); at 10x it is

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import time
 
+import pytest
 import zenoh
 
 from monitor.live.overload import Overload
@@ -13,6 +14,9 @@ from monitor.live.shedding import ShedSettings, rank
 from monitor.pipeline.config import MonitorConfig, PipelineSettings
 
 from .zenoh_helpers import Collector, live_monitor, load_publisher, wait_until
+
+# solo (run alone, after the others: README, Tests): an overloaded daemon, as in test_shedding.py
+pytestmark = pytest.mark.solo
 
 
 def test_a_screen_commissioning_on_request_is_kept_at_every_turn_until_its_commissioning_ends():

@@ -1,5 +1,8 @@
 """Layer 7, the applications: the ``monitor`` command line, demo, evaluate, bench, paper report, simulate."""
 
-from .cli import main
+from ..lazy import exports
 
-__all__ = ["main"]
+# each name, and the module it is imported from when first used
+_WHERE = {"main": ".cli"}
+__all__ = list(_WHERE)
+__getattr__ = exports(__name__, _WHERE)

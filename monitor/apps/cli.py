@@ -11,11 +11,10 @@ import json
 import sys
 import time
 from dataclasses import replace
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 from ..io.codec import ENCODINGS
 from ..io.contract import DEFAULT_PREFIX
-from ..physics.model import ScreenModel
 from ..physics.params import load_params
 from ..physics.scenario import DEFAULT_NOISE_UM, Scenario
 from .argtypes import LOG_LEVELS, MAX_MB, Parser, integer, key_segment, number, path, screen_id, screens_expr
@@ -31,10 +30,15 @@ from .status import add_status
 from .cli_common import add_zenoh_options, open_session, run_main, session_from_args, setup_logging
 from .cli_views import add_view_options, open_views
 
+if TYPE_CHECKING:
+    from ..physics.model import ScreenModel
+
 __all__ = ["main", "build_parser"]
 
 
 def _model(args: argparse.Namespace) -> ScreenModel:
+    from ..physics.model import ScreenModel
+
     return ScreenModel(load_params(args.screen_params)) if getattr(args, "screen_params", None) else ScreenModel()
 
 

@@ -1,12 +1,12 @@
 """Layer 3, diagnosis: the paper's method, the model-based estimator, the decision, baselines, alerts."""
 
-from .alerts import AlertSettings, SpringFaultTracker
-from .baseline import Baseline
-from .calibration import Calibration
-from .commissioning import Commissioning
-from .decision import Decision, DecisionSettings, decide, steady_reason
-from .estimator import Estimate, GroupFit, ModelEstimator
-from .paper_method import eq13, locate
+from ..lazy import exports
 
-__all__ = ["AlertSettings", "SpringFaultTracker", "Baseline", "Calibration", "Commissioning", "Decision", "DecisionSettings",
-           "decide", "steady_reason", "Estimate", "GroupFit", "ModelEstimator", "eq13", "locate"]
+# each name, and the module it is imported from when first used
+_WHERE = {"AlertSettings": ".alerts", "SpringFaultTracker": ".alerts", "Baseline": ".baseline",
+          "Calibration": ".calibration", "Commissioning": ".commissioning", "Decision": ".decision",
+          "DecisionSettings": ".decision", "decide": ".decision", "steady_reason": ".decision",
+          "Estimate": ".estimator", "GroupFit": ".estimator", "ModelEstimator": ".estimator",
+          "eq13": ".paper_method", "locate": ".paper_method"}
+__all__ = list(_WHERE)
+__getattr__ = exports(__name__, _WHERE)

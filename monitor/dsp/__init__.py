@@ -1,7 +1,9 @@
 """Layer 2, signal processing: the Kalman resonator, demodulation into segments, the rolling window."""
 
-from .demod import Demodulator, SegmentEnd
-from .kalman import Resonator
-from .window import Rolling, Segment, WindowAmplitudes, amplitudes
+from ..lazy import exports
 
-__all__ = ["Resonator", "Demodulator", "SegmentEnd", "Segment", "Rolling", "WindowAmplitudes", "amplitudes"]
+# each name, and the module it is imported from when first used
+_WHERE = {"Resonator": ".kalman", "Demodulator": ".demod", "SegmentEnd": ".demod", "Segment": ".window",
+          "Rolling": ".window", "WindowAmplitudes": ".window", "amplitudes": ".window"}
+__all__ = list(_WHERE)
+__getattr__ = exports(__name__, _WHERE)

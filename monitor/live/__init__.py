@@ -1,9 +1,9 @@
 """Layer 6, live over Zenoh: session configuration, paced publishing, the monitor daemon."""
 
-from .daemon import Counters, DaemonOptions, Monitor
-from .publisher import PacedPublisher, stream
-from .serve import serve
-from .transport import free_port, loopback, zenoh_config
+from ..lazy import exports
 
-__all__ = ["Monitor", "DaemonOptions", "Counters", "serve", "PacedPublisher", "stream", "zenoh_config",
-           "free_port", "loopback"]
+# each name, and the module it is imported from when first used
+_WHERE = {"Monitor": ".daemon", "DaemonOptions": ".daemon", "Counters": ".daemon", "PacedPublisher": ".publisher",
+          "stream": ".publisher", "zenoh_config": ".transport", "free_port": ".transport", "loopback": ".transport"}
+__all__ = list(_WHERE)
+__getattr__ = exports(__name__, _WHERE)

@@ -1,12 +1,12 @@
 """Layer 1, the physics: screen parameters, the 6-DOF model, Newmark-β, scenarios, the simulator."""
 
-from .fleet import parse_fleet, scenario_from
-from .model import ScreenModel, dynamic_stiffness, ellipse_slope, peak_to_peak
-from .newmark import State, Stepper
-from .params import ScreenParams, load_params
-from .scenario import DEFAULT_NOISE_UM, Scenario
-from .simulator import simulate, simulate_fleet
+from ..lazy import exports
 
-__all__ = ["ScreenParams", "load_params", "ScreenModel", "dynamic_stiffness", "ellipse_slope", "peak_to_peak",
-           "State", "Stepper", "Scenario", "DEFAULT_NOISE_UM", "simulate", "simulate_fleet", "parse_fleet",
-           "scenario_from"]
+# each name, and the module it is imported from when first used
+_WHERE = {"ScreenParams": ".params", "load_params": ".params", "ScreenModel": ".model",
+          "dynamic_stiffness": ".model", "ellipse_slope": ".model", "peak_to_peak": ".model", "State": ".newmark",
+          "Stepper": ".newmark", "Scenario": ".scenario", "DEFAULT_NOISE_UM": ".scenario",
+          "simulate": ".simulator", "simulate_fleet": ".simulator", "parse_fleet": ".fleet",
+          "scenario_from": ".fleet"}
+__all__ = list(_WHERE)
+__getattr__ = exports(__name__, _WHERE)

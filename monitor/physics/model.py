@@ -27,7 +27,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..constants import GROUPS
 from ..errors import ModelError
@@ -152,6 +151,8 @@ class ScreenModel:
         return np.sqrt(np.clip(lam, 0, None)) / (2 * math.pi), phi
 
     def _calibrate_delta(self) -> float:
+        from scipy.optimize import brentq  # here, not at the top: the command line loads this module
+
         target = math.radians(self.params.theta_z_pp_deg) / 2
 
         def err(delta: float) -> float:

@@ -1,11 +1,11 @@
 """Layer 4, the pipeline: settings, the per-screen stages, :class:`Pipeline`, snapshots, one-line texts."""
 
-from ..records import Alert, Features, Output
-from .config import MonitorConfig, PipelineSettings
-from .core import MAX_SCREENS, Pipeline
-from .snapshot import ScreenSnapshot
-from .stage import BaselineStore, Stage
-from .text import format_alert, format_summary
+from ..lazy import exports
 
-__all__ = ["Pipeline", "MonitorConfig", "PipelineSettings", "ScreenSnapshot", "Stage", "BaselineStore",
-           "Features", "Alert", "Output", "format_alert", "format_summary", "MAX_SCREENS"]
+# each name, and the module it is imported from when first used
+_WHERE = {"Pipeline": ".core", "MonitorConfig": ".config", "PipelineSettings": ".config",
+          "ScreenSnapshot": ".snapshot", "Stage": ".stage", "BaselineStore": ".stage", "Features": "..records",
+          "Alert": "..records", "Output": "..records", "format_alert": ".text", "format_summary": ".text",
+          "MAX_SCREENS": ".core"}
+__all__ = list(_WHERE)
+__getattr__ = exports(__name__, _WHERE)
