@@ -22,6 +22,9 @@ def launch(load: Callable[[], Callable[[], int]]) -> None:
         code = load()()
     except KeyboardInterrupt:  # outside run_main: while importing or parsing
         print("interrupted", file=sys.stderr, flush=True)
+        code = 130
+    if code == 130:  # interrupted (here, or in run_main, maybe inside a command's own import)
         sys.stdout.flush()
+        sys.stderr.flush()
         os._exit(130)  # not sys.exit: an interrupt caught inside an import makes CPython re-raise SIGINT at exit
     sys.exit(code)
