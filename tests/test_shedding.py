@@ -256,12 +256,13 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
 
 def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ranks_to_be_shed(tmp_path):
     """Over real Zenoh: 60 screens at 10x real time, several times what the worker can analyse, the shed
-    screens taking turns of 2 s (40 s of sample time). Every screen gets features after the cut, the shed
-    set moves, the faulty screen (ranked among the first shed) is alerted at its group B in a turn and kept
+    screens taking turns of 4 s (40 s of sample time). Every screen gets features in a round after the cut,
+    the shed set moves, the faulty screen (ranked among the first shed) is alerted at its group B in a turn and kept
     from then on; each not_monitored is raised once, and no sensor_stale while the blocks come."""
-    seconds, speed, n = 600.0, LOAD_SPEED, 60
+    seconds, speed, n = 900.0, LOAD_SPEED, 60
     assert rank("load00000") > 0.9
-    settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=2.0)
+    # a turn of 40 s of sample time: a window (10 s) and hops to spare, should a block or two be dropped in it
+    settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=4.0)
     with live_monitor(tmp_path / "rec", shed=settings) as (mon, s):
         c = Collector(s)
         pub = load_publisher(mon.endpoint, n, seconds, speed)
@@ -274,9 +275,15 @@ def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ra
     assert keep < 0.5 and len({k for k in shed_sets if k}) > 3, [len(k) for k in shed_sets]
     assert any(a["kind"] == "overload" and a["active"] for a in c.alerts)
     times = [f["time"] for f in c.features]
-    late = min(times) + 0.4 * (max(times) - min(times))  # well after the cuts, longer than a round
+    # every screen has had its turn once the phase has gone round, in turn_s / keep s of the wall clock
+    # (Shedder.turn): speed times that of sample time. The slower the machine, the smaller keep and the longer a
+    # round, so the part of the run looked at is 1.5 rounds long where the run allows (it was its last 60 %)
+    span, round_s = max(times) - min(times), speed * settings.turn_s / keep
+    late = min(times) + max(0.1 * span, min(0.4 * span, span - 1.5 * round_s))  # the cuts: in the first seconds
+    assert max(times) - late > round_s, f"a round of the turns ({round_s:.0f} s at keep {keep:.3f}) outlasts the run"
     after = {f["screen_id"] for f in c.features if f["time"] > late}
-    assert after == {f"load{i:05d}" for i in range(n)}, sorted(set(f"load{i:05d}" for i in range(n)) - after)
+    missing = sorted(set(f"load{i:05d}" for i in range(n)) - after)
+    assert not missing, (f"keep {keep:.3f}, a round {round_s:.0f} s, from {late:.0f} s to {max(times):.0f} s", missing)
     faults = [a for a in c.alerts if a["kind"] == "spring_fault" and a["active"]]
     assert {(a["screen_id"], a["location"]) for a in faults} == {("load00000", "B")}
     raised = [a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and a["active"]]
