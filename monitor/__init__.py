@@ -32,12 +32,10 @@ if TYPE_CHECKING:
     from .pipeline.snapshot import ScreenSnapshot
     from .records import Alert, CentroidBlock, Features, Output
 
-__all__ = ["Pipeline", "MonitorConfig", "ScreenSnapshot", "CentroidBlock", "Features", "Alert", "Output",
-           "parse_block", "Recorder", "RotatingRecorder", "RecordingReader", "replay", "MonitorError"]
 
 _WHERE = {"Pipeline": ".pipeline.core", "MonitorConfig": ".pipeline.config", "ScreenSnapshot": ".pipeline.snapshot",
           "CentroidBlock": ".records", "Features": ".records", "Alert": ".records", "Output": ".records",
           "parse_block": ".io.contract", "Recorder": ".io.recorder", "RotatingRecorder": ".io.rotating",
           "RecordingReader": ".io.reader", "replay": ".io.replay", "MonitorError": ".errors"}
-
+__all__ = list(_WHERE)
 __getattr__ = exports(__name__, _WHERE)

@@ -10,7 +10,9 @@ import os
 import sys
 from collections.abc import Callable
 
-__all__ = ["launch"]
+__all__ = ["launch", "EXIT_INTERRUPTED"]
+
+EXIT_INTERRUPTED = 130  # Ctrl-C
 
 
 def launch(load: Callable[[], Callable[[], int]]) -> None:
@@ -22,9 +24,10 @@ def launch(load: Callable[[], Callable[[], int]]) -> None:
         code = load()()
     except KeyboardInterrupt:  # outside run_main: while importing or parsing
         print("interrupted", file=sys.stderr, flush=True)
-        code = 130
-    if code == 130:  # interrupted (here, or in run_main, maybe inside a command's own import)
+        code = EXIT_INTERRUPTED
+    if code == EXIT_INTERRUPTED:  # interrupted (here, or in run_main, maybe inside a command's own import)
         sys.stdout.flush()
         sys.stderr.flush()
-        os._exit(130)  # not sys.exit: an interrupt caught inside an import makes CPython re-raise SIGINT at exit
+        # not sys.exit: an interrupt caught inside an import makes CPython re-raise SIGINT at exit
+        os._exit(EXIT_INTERRUPTED)
     sys.exit(code)

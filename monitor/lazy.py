@@ -1,7 +1,6 @@
 """A package's names imported on first use (PEP 562), so that importing one module of a layer does not
 import the whole layer: ``python -m monitor run --duration -1`` refuses its option before scipy loads.
 
->>> import sys
 >>> getattr_ = exports("monitor", {"MonitorError": ".errors"})
 >>> getattr_("MonitorError").__name__
 'MonitorError'

@@ -6,7 +6,7 @@ the screen model's steady six-DOF phasor (``ScreenModel.harmonic``). Each sensor
 axis, white noise and a small rigid second and third harmonic of the exciter; faults are applied to
 one sensor's readings from an onset. Blocks are contract dicts, written to MCAP with ``mcap``'s
 own writer on ``screens/<id>/accel`` (json, by orjson: the same numbers as ``json`` writes, seven
-times faster; schema ``vibscreen.AccelBlock``); ``hostile_blocks`` makes
+times faster under cProfile; schema ``vibscreen.AccelBlock``); ``hostile_blocks`` makes
 blocks the contract forbids out of a good one, each with the refusal the README names for it.
 
 >>> layout = [Sensor("a", (1.0, 0.0, 1.0)), Sensor("b", (-1.0, 0.0, 1.0)), Sensor("c", (0.0, 0.5, -1.0))]

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import MonitorError
+from ..launch import EXIT_INTERRUPTED
 from .argtypes import path as path_type
 
 if TYPE_CHECKING:
@@ -23,10 +24,9 @@ if TYPE_CHECKING:
     from ..live.security import Security
 
 __all__ = ["add_zenoh_options", "session_from_args", "security_from_args", "open_session", "setup_logging",
-           "run_main", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+           "run_main", "EXIT_USAGE"]
 
 EXIT_USAGE = 2  # bad input, settings or files
-EXIT_INTERRUPTED = 130  # Ctrl-C
 
 
 def add_zenoh_options(p: argparse.ArgumentParser, serve: bool = False, mode: bool = True) -> None:
