@@ -89,8 +89,8 @@ def test_a_flood_of_large_messages_is_bounded_in_bytes_and_later_messages_still_
     slow = _Slow()
     with _feed_and_client(slow, max_bytes=4 << 20) as (feed, other):
         big = json.dumps(_features("flood", reason="x" * 500_000))  # 0.5 MB of features, 200 of them
-        for _ in range(200):
-            other.put("screens/flood/features", big)
+        for _ in range(200):  # blocking: on a loaded machine Zenoh's own default (drop) lost 191 of them in CI
+            other.put("screens/flood/features", big, congestion_control=zenoh.CongestionControl.BLOCK)
             assert feed._queue.bytes <= 4 << 20  # never more than the bound held
         assert wait_until(lambda: feed.dropped > 0, 10)
         other.put("screens/ok/features", json.dumps(_features("ok")))  # another key still has room
