@@ -18,15 +18,16 @@ from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.records import CentroidBlock
 
-from .zenoh_helpers import Collector, live_monitor, load_publisher, wait_until
+from .zenoh_helpers import Collector, live_monitor, load_publisher, overloading_screens, wait_until
 
 # solo (run alone, after the others: README, Tests): the live load tests overload the daemon on purpose, and how
 # many screens it keeps depends on the CPU it gets
 pytestmark = pytest.mark.solo
 
-# The live load tests' pace. At 20x this machine's worker took about ten of the 60 screens on an ordinary day,
-# and five on a day it ran at half speed, when these tests failed (the kept screens starved); at 10x it is
-# about three times overloaded on a fast day and six on a slow one, and the tests hold on both.
+# The live load tests' pace, and their load: as many screens (at least 60) as offer three times what the
+# worker analyses, measured before each test (overloading_screens). A fixed load did not hold: 60 screens at 20x
+# starved the kept ones on a day the machine ran at half speed (five kept), and at 10x it was not overloaded at
+# all on a fast day (keep 1.0, nothing dropped).
 LOAD_SPEED = 10.0
 
 
@@ -203,12 +204,13 @@ def test_blocks_the_daemon_drops_on_a_full_queue_are_a_gap_but_never_sensor_stal
 
 
 def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_whole(tmp_path):
-    """Over real Zenoh: 60 screens at 10x real time, several times what the worker can analyse; a fixed
+    """Over real Zenoh: screens at 10x real time, three times what the worker can analyse; a fixed
     subset (``--shed-turn-s 0``). The daemon sheds screens (their status says so, each raises not_monitored,
     the monitor raises overload), never those of --never-shed; the kept screens get their features on every
     hop of the run's last part, the shed ones none; no sensor_stale while the blocks come; when the load
     ends every screen is taken back and the alerts clear."""
-    seconds, speed, n = 300.0, LOAD_SPEED, 60
+    seconds, speed = 300.0, LOAD_SPEED
+    n = overloading_screens(tmp_path / "capacity", speed)
     settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=0.0)  # no screen taken back while the load lasts
     never = {f"load0005{i}" for i in range(10)}
     with live_monitor(tmp_path / "rec", shed=settings, never_shed="load0005$*") as (mon, s):
@@ -255,11 +257,12 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
 
 
 def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ranks_to_be_shed(tmp_path):
-    """Over real Zenoh: 60 screens at 10x real time, several times what the worker can analyse, the shed
+    """Over real Zenoh: screens at 10x real time, three times what the worker can analyse, the shed
     screens taking turns of 4 s (40 s of sample time). Every screen gets features in a round after the cut,
     the shed set moves, the faulty screen (ranked among the first shed) is alerted at its group B in a turn and kept
     from then on; each not_monitored is raised once, and no sensor_stale while the blocks come."""
-    seconds, speed, n = 900.0, LOAD_SPEED, 60
+    seconds, speed = 900.0, LOAD_SPEED
+    n = overloading_screens(tmp_path / "capacity", speed)
     assert rank("load00000") > 0.9
     # a turn of 40 s of sample time: a window (10 s) and hops to spare, should a block or two be dropped in it
     settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=4.0)
@@ -292,12 +295,13 @@ def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ra
 
 
 def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(tmp_path):
-    """Over real Zenoh: 60 screens at 10x real time, and a controller that never cuts. The full queue drops
-    blocks by the screens' shedding rank, so the lowest-ranked gets its features on every hop of the run's last
-    part, the ten ranked lowest far more than the ten ranked highest, and those lose most of theirs (dropped
-    alike, every screen lost some blocks in each window, so none got its features: 4 of 55 hops at 1,000
-    screens, README)."""
-    seconds, speed, n = 300.0, LOAD_SPEED, 60
+    """Over real Zenoh: screens at 10x real time, three times what the worker can analyse, and a controller
+    that never cuts. The full queue drops blocks by the screens' shedding rank, so the lowest-ranked gets its
+    features on every hop of the run's last part, the ten ranked lowest far more than the ten ranked highest,
+    and those lose most of theirs (dropped alike, every screen lost some blocks in each window, so none got its
+    features: 4 of 55 hops at 1,000 screens, README)."""
+    seconds, speed = 300.0, LOAD_SPEED
+    n = overloading_screens(tmp_path / "capacity", speed)
     ids = sorted((f"load{i:05d}" for i in range(n)), key=rank)
     with live_monitor(tmp_path / "rec", shed=ShedSettings(sustain=10**9)) as (mon, s):
         c = Collector(s)

@@ -13,7 +13,7 @@ from monitor.live.overload import Overload
 from monitor.live.shedding import ShedSettings, rank
 from monitor.pipeline.config import MonitorConfig, PipelineSettings
 
-from .zenoh_helpers import Collector, live_monitor, load_publisher, wait_until
+from .zenoh_helpers import Collector, live_monitor, load_publisher, overloading_screens, wait_until
 
 # solo (run alone, after the others: README, Tests): an overloaded daemon, as in test_shedding.py
 pytestmark = pytest.mark.solo
@@ -48,12 +48,14 @@ def _commission(s: zenoh.Session, sid: str) -> dict:
 
 
 def test_an_overloaded_daemon_keeps_a_screen_commissioning_until_it_is_commissioned_then_sheds_it(tmp_path):
-    """Over real Zenoh: 60 screens at 20x real time, a fixed subset (``--shed-turn-s 0``), and a commissioning
-    of 200 s of steady running (10 s of the run) asked for the healthy screen ranked to be shed first. While
+    """Over real Zenoh: screens at 20x real time, three times what the worker can analyse, a fixed subset
+    (``--shed-turn-s 0``), and a commissioning of 200 s of steady running (10 s of the run) asked for the
+    healthy screen ranked to be shed first. While
     the daemon is overloaded it is never shed as it commissions (its status says so under
     ``monitor.shedding.commissioning``), and its commissioning finishes; then it is released, and shed as
     its rank says (before: shed at the cut, it never finished)."""
-    seconds, speed, n = 300.0, 20.0, 60
+    seconds, speed = 300.0, 20.0
+    n = overloading_screens(tmp_path / "capacity", speed)
     sid = max((f"load{i:05d}" for i in range(1, n)), key=rank)  # load00000 is the faulty one
     cfg = MonitorConfig(pipeline=PipelineSettings(commissioning_s=200.0))
     settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=0.0)  # no screen taken back while the load lasts

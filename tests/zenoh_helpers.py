@@ -31,6 +31,23 @@ def load_publisher(endpoint: str, screens: int, seconds: float, speed: float) ->
                              str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
 
 
+def overloading_screens(record_dir, speed: float, overload: float = 3.0, least: int = 60) -> int:
+    """How many load screens at ``speed``x real time (10 blocks/s each) offer ``overload`` times what an in-process
+    daemon analyses on this machine now (at least ``least``): its capacity measured first, as the blocks per
+    second it takes and analyses of a burst of 12,000 (60 screens, 20 s), shedding off. The machine's speed
+    varied fivefold from day to day (2,000 to beyond 6,000 blocks/s), so a load fixed in blocks per second
+    overloaded it twelvefold on one day and not at all on another."""
+    with live_monitor(record_dir, shed=None) as (mon, _):
+        pub = load_publisher(mon.endpoint, 60, 20.0, 10_000.0)
+        assert wait_until(lambda: mon.counters.received > 0, 60)
+        start, first = time.monotonic(), mon.counters.received
+        assert pub.wait(60) == 0 and mon.wait_idle(60)
+        capacity = (mon.counters.received - first) / (time.monotonic() - start)
+    screens = max(least, round(overload * capacity / (10.0 * speed)))
+    print(f"\ncapacity {capacity:.0f} blocks/s: {screens} screens at {speed:g}x offer {overload:g}x that")
+    return screens
+
+
 def wait_for_peer(session: zenoh.Session, timeout: float = 10.0) -> None:
     end = time.monotonic() + timeout
     while not list(session.info.peers_zid()):
