@@ -22,6 +22,7 @@ class FitRequest:
     omega: float  # rad/s
     prior: Estimate | None = None  # the previous window's fit
     cal: Calibration | None = None  # the screen's commissioning
+    cov: np.ndarray | None = None  # (6, 6) errors correlated across the channels (an accelerometer layout's)
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,7 @@ from ..physics.model import ScreenModel, dynamic_stiffness, group_stiffness
 from .calibration import Calibration, Transferred
 from .estimate import DOF, Estimate, FitRequest, GroupFit
 from .gauss_newton import H_MIN, MU_RANGE, GaussNewton, Linearised, Response, chi2_best_scale
+from .whitened import Whitened, whitener
 
 __all__ = ["ModelEstimator", "Estimate", "GroupFit", "FitRequest", "DOF", "H_MIN", "MU_RANGE"]
 
@@ -73,15 +74,16 @@ class ModelEstimator:
 
     def _refine(self, z: np.ndarray, w: np.ndarray, groups: Sequence[int] | np.ndarray, h: Sequence[float],
                 mu: Sequence[float], free_h: Sequence[bool] | np.ndarray, omega: float, iterations: int,
-                cal: Calibration | None = None) -> Refined:
+                cal: Calibration | None = None, white: np.ndarray | None = None) -> Refined:
         """Gauss-Newton on (h, μ, Re c, Im c) for several hypotheses at once (batched solves).
 
         ``groups``, ``h``, ``mu``, ``free_h``: one entry per hypothesis; a hypothesis with
         ``free_h`` False keeps h fixed (the healthy screen, h = 1). Returns arrays of χ², h,
-        μ, c and the parameter covariances (n, 4, 4).
+        μ, c and the parameter covariances (n, 4, 4). ``white``: ``z`` is whitened by it (the model is too).
         """
         rows = (len(groups), 6)
-        return _iterate(GaussNewton(self.response(np.asarray(groups), omega, cal), np.broadcast_to(z, rows),
+        resp = self.response(np.asarray(groups), omega, cal)
+        return _iterate(GaussNewton(resp if white is None else Whitened(resp, white), np.broadcast_to(z, rows),
                                     np.broadcast_to(w, rows), np.array(h, float), np.array(mu, float),
                                     np.asarray(free_h, bool), MU_RANGE if cal is None else cal.mu_range), iterations)
 
@@ -89,7 +91,7 @@ class ModelEstimator:
         """:meth:`fit` of each request (None: the fit failed, ``LinAlgError``), the same numbers. The windows
         of nominal screens that have a previous fit (the common case: one step each) iterate together."""
         out: list[Estimate | None] = [None] * len(requests)
-        together = [i for i, r in enumerate(requests) if r.prior is not None and r.cal is None]
+        together = [i for i, r in enumerate(requests) if r.prior is not None and r.cal is None and r.cov is None]
         if len(together) > 1:
             try:
                 for i, est in zip(together, self._tracked([requests[i] for i in together])):
@@ -99,7 +101,7 @@ class ModelEstimator:
         for i, r in enumerate(requests):
             if out[i] is None:
                 try:
-                    out[i] = self.fit(r.z, r.var, r.omega, r.prior, r.cal)
+                    out[i] = self.fit(r.z, r.var, r.omega, r.prior, r.cal, r.cov)
                 except np.linalg.LinAlgError:
                     pass
         return out
@@ -139,8 +141,10 @@ class ModelEstimator:
         return Linearised(d0, dd_h, np.repeat(dd_mu[None], len(groups), axis=0), rhs)
 
     def fit(self, z: np.ndarray, var: np.ndarray, omega: float, prior: Estimate | None = None,
-            cal: Calibration | None = None) -> Estimate:
-        """Fit one window: Z (6 complex), var (6, E|noise|²), ω (rad/s).
+            cal: Calibration | None = None, cov: np.ndarray | None = None) -> Estimate:
+        """Fit one window: Z (6 complex), var (6, E|noise|²), ω (rad/s); ``cov`` (6, 6): errors correlated
+        across the channels besides (an accelerometer layout's sensitivity tolerance), fitted by generalised
+        least squares (:mod:`~monitor.diagnosis.whitened`).
 
         Every group is fitted (its χ² is kept in ``Estimate.groups``): A and D, or B and
         C, differ mainly in θz, which load also moves, so a pair can be close in one
@@ -148,22 +152,26 @@ class ModelEstimator:
         window's estimate, only sets the starting points. ``cal``: the screen's
         commissioning (None: the nominal model).
         """
-        w = 1.0 / np.maximum(var, 1e-300)
-        starts, mu_start_h, iterations = self._starts(z, w, omega, prior, cal)
-        chi, h, mu, c, cov = self._refine(
+        white = None if cov is None else whitener(var, cov)
+        z, w = (z, 1.0 / np.maximum(var, 1e-300)) if white is None else (white @ z, np.ones(6))
+        starts, mu_start_h, iterations = self._starts(z, w, omega, prior, cal, white)
+        chi, h, mu, c, pcov = self._refine(
             z, w, HYPOTHESES, [1.0] + [s[0] for s in starts], [mu_start_h] + [s[1] for s in starts],
-            FREE, omega, iterations, cal)
-        return _estimate(chi, h, mu, c, cov, float(2.0 * np.sum(np.abs(z) ** 2 * w)))
+            FREE, omega, iterations, cal, white)
+        return _estimate(chi, h, mu, c, pcov, float(2.0 * np.sum(np.abs(z) ** 2 * w)))
 
-    def _starts(self, z: np.ndarray, w: np.ndarray, omega: float, prior: Estimate | None,
-                cal: Calibration | None) -> tuple[list[tuple[float, float]], float, int]:
-        """Starting (h, μ) per group, the healthy hypothesis' μ and the iteration budget."""
+    def _starts(self, z: np.ndarray, w: np.ndarray, omega: float, prior: Estimate | None, cal: Calibration | None,
+                white: np.ndarray | None = None) -> tuple[list[tuple[float, float]], float, int]:
+        """Starting (h, μ) per group, the healthy hypothesis' μ and the iteration budget (``white``: as
+        :meth:`_refine`)."""
         if prior is None:  # coarse start: healthy μ, then every group over health in one batched solve
             mu0 = 1.0 if cal is None else cal.mu_ref
-            _, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [mu0], [False], omega, 20, cal)
+            _, _, mu_h, _, _ = self._refine(z, w, [0], [1.0], [mu0], [False], omega, 20, cal, white)
             hs = np.linspace(H_MIN, 1.0, 20)
-            starts = [(float(hs[int(np.argmin(self.chi2(z, w, self.responses(g, hs, mu_h[0], omega, cal))[0]))]),
-                      float(mu_h[0])) for g in range(4)]
+            seen = [self.responses(g, hs, mu_h[0], omega, cal) for g in range(4)]
+            if white is not None:
+                seen = [g @ white.T for g in seen]
+            starts = [(float(hs[int(np.argmin(self.chi2(z, w, g)[0]))]), float(mu_h[0])) for g in seen]
             return starts, float(mu_h[0]), 20
         # the previous, overlapping window's fit: a few steps suffice to track it
         return [(f.health, f.mass_factor) for f in prior.groups], prior.mass_factor_healthy, 1

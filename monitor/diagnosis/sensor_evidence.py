@@ -38,17 +38,18 @@ class SensorSettings:
     min_motion: float = 0.5  # m/s² RMS: a screen moving less (stopped) is not judged
     step_disagreement: float = 0.01  # relative RMS miss beyond a sensor's usual one that names it (three verdicts in a row)
     usual_s: float = 300.0  # s over which a sensor's usual miss is averaged (sensor_usual.py)
+    sensitivity_tolerance: float = 0.0  # ± relative per axis after [mounting]: the fit allows for it (0: off)
 
     def __post_init__(self) -> None:
         for name in ("highpass_hz", "judge_s", "max_disagreement", "agree_again", "settle_s", "min_motion",
-                     "step_disagreement", "usual_s"):
+                     "step_disagreement", "usual_s", "sensitivity_tolerance"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ConfigError(f"[sensors] {name} must be a finite number >= 0, got {v!r}")
         if not (0 < self.highpass_hz <= 5.0 and self.judge_s > 0 and 0 < self.agree_again <= self.max_disagreement
-                and 0 < self.step_disagreement and self.usual_s >= self.judge_s):
-            raise ConfigError("[sensors] need 0 < highpass_hz <= 5, judge_s > 0, "
-                              "0 < agree_again <= max_disagreement, step_disagreement > 0, usual_s >= judge_s")
+                and 0 < self.step_disagreement and self.usual_s >= self.judge_s and self.sensitivity_tolerance <= 0.2):
+            raise ConfigError("[sensors] need 0 < highpass_hz <= 5, judge_s > 0, 0 < agree_again <= max_disagreement, "
+                              "step_disagreement > 0, usual_s >= judge_s, sensitivity_tolerance <= 0.2")
         if isinstance(self.agree_intervals, bool) or not isinstance(self.agree_intervals, int) or \
                 self.agree_intervals < 1:
             raise ConfigError(f"[sensors] agree_intervals must be an integer >= 1, got {self.agree_intervals!r}")

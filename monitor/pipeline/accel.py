@@ -28,6 +28,8 @@ from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
 from ..diagnosis.sensor_clipping import pinned
 from ..dsp.fusion import Cleaned, Disagreement, Fusion
+from ..dsp.fusion_error import sensitivity_covariance
+from ..dsp.mounting import IDENTITY, Mounting
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
@@ -175,6 +177,20 @@ class AccelFrontEnd:
     def known(self) -> set[str]:
         """Every sensor name this screen keeps state for: good, or left out and not yet forgotten."""
         return self.judge.good | set(self.judge.bad)
+
+    def covariance(self, z: np.ndarray) -> np.ndarray | None:
+        """(6, 6): the error ``[sensors] sensitivity_tolerance`` makes in the fused motion ``z`` (6,) complex
+        of the good sensors as they are now (:func:`~monitor.dsp.fusion_error.sensitivity_covariance`); None
+        when the tolerance is 0 or they cannot observe six motions. The fit allows for it until the screen is
+        commissioned: commissioning learns the motion as these sensors see it, their errors in it."""
+        tol, geometry = self.cfg.sensors.sensitivity_tolerance, self.fusion.geometry
+        use = tuple(sorted(n for n in self.judge.good if n in geometry.positions))
+        f = geometry.matrix(use) if tol and use else None
+        if f is None:
+            return None
+        turned = [self.mountings.get(n, Mounting()).rotation for n in use]
+        rotations = None if all(r == IDENTITY for r in turned) else np.array(turned, float)
+        return sensitivity_covariance(f, geometry.design(use), rotations, z, tol)
 
     @property
     def ratios(self) -> dict[str, float]:

@@ -54,13 +54,15 @@ class Diagnoser:
     def get(self) -> Estimate | None:
         return self.estimate
 
-    def request(self, amp: WindowAmplitudes, cal: Calibration | None = None) -> FitRequest | Diagnosis:
+    def request(self, amp: WindowAmplitudes, cal: Calibration | None = None,
+                cov: np.ndarray | None = None) -> FitRequest | Diagnosis:
         """The window's fit to make (from the last window's; ``cal``: the screen's commissioning, None: the
-        nominal model), or its verdict when it is not fitted (not steady running)."""
+        nominal model; ``cov``: the errors its sensor layout adds, :class:`FitRequest`), or its verdict when it
+        is not fitted (not steady running)."""
         why = steady_reason(amp, self.drive_hz, self.settings)
         if why:
             return Diagnosis(unknown(why))
-        return FitRequest(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal)
+        return FitRequest(amp.z, amp.var, 2 * math.pi * amp.frequency_hz, self.estimate, cal, cov)
 
     def judge(self, est: Estimate | None) -> Diagnosis:
         """The verdict on the requested fit (None: it failed)."""

@@ -1,5 +1,4 @@
-"""All stages of one screen, in order: sequencer → demodulator → hop clock → diagnoser → features,
-summary, alerts and the baseline.
+"""One screen's stages in order: sequencer → demodulator → hop clock → diagnoser → features, summary, alerts, baseline.
 
 Per block the :class:`~monitor.pipeline.sequencer.Sequencer` admits it (or
 raises), the :class:`~monitor.dsp.demod.Demodulator` turns it into segments
@@ -206,8 +205,9 @@ class ScreenPipeline:
         return alerts
 
     def hop_request(self) -> FitRequest | Diagnosis:
-        """The fit the oldest pending hop's window needs (or its verdict: not fitted)."""
-        return self.diagnoser.request(self.pending[0].amp, self.baseline.calibration)
+        """The fit the oldest pending hop's window needs (or its verdict: not fitted; ``AccelFrontEnd.covariance``)."""
+        amp, cal = self.pending[0].amp, self.baseline.calibration
+        return self.diagnoser.request(amp, cal, self.front.covariance(amp.z) if self.front and cal is None else None)
 
     def hop_judged(self, diag: Diagnosis) -> None:
         """The oldest pending hop, judged: its features and alerts join its block's outputs."""

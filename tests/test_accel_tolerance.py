@@ -1,0 +1,90 @@
+"""``[sensors] sensitivity_tolerance``: the fit allows for what calibrated sensors' residual sensitivity errors do
+to the fused motion (generalised least squares), through real MCAP recordings and replay."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from monitor.diagnosis.estimator import FitRequest, ModelEstimator
+from monitor.errors import ConfigError
+from monitor.physics.model import ScreenModel
+from monitor.physics.rigid_body import design, fusion_matrix
+from monitor.dsp.fusion_error import sensitivity_covariance
+from monitor.pipeline.config import MonitorConfig
+
+CORNERS = """sensitivity_error = 0.003
+[[sensor]]
+name = "feed-left"
+position = [2.2, 0.2, 1.5]
+[[sensor]]
+name = "feed-right"
+position = [2.2, 0.2, -1.5]
+[[sensor]]
+name = "discharge-left"
+position = [-2.2, 0.2, 1.5]
+[[sensor]]
+name = "discharge-right"
+position = [-2.2, 0.2, -1.5]
+"""
+
+
+def _replayed(path, config=None) -> dict:
+    given = ["--config", str(config)] if config else []
+    argv = [sys.executable, "-m", "replay", str(path), "--json", "--quiet", *given]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    (summary,) = [r for r in map(json.loads, done.stdout.splitlines()) if r["type"] == "summary"]
+    return summary
+
+
+@pytest.mark.parametrize("fault", ["C:0.9", "C:0.5"])
+def test_calibrated_corners_read_as_the_centroid_does_once_the_fit_allows_for_their_tolerance(tmp_path, fault):
+    """The same screen (seed 3) recorded on both paths: four corner sensors within ±0.3 % per axis, and the
+    centroid. Without the setting their errors make a rocking the fit takes for the springs' (the mild fault
+    read healthy, the deep one 2.5 pp off); with it the accelerometers read the centroid path's verdict within
+    1 pp."""
+    layout, cfg = tmp_path / "corners.toml", tmp_path / "monitor.toml"
+    layout.write_text(CORNERS)
+    cfg.write_text("[sensors]\nsensitivity_tolerance = 0.003\n")
+    paths = {}
+    for name, extra in (("centroid", []), ("accel", ["--accel", str(layout)])):
+        paths[name] = tmp_path / f"{name}.mcap"
+        done = subprocess.run([sys.executable, "-m", "monitor", "simulate", "--fault", fault, "--seed", "3",
+                               "--duration", "24", "--t0", "1765000000", "--out", str(paths[name]), *extra],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+    centroid, plain, allowed = (_replayed(paths["centroid"]), _replayed(paths["accel"]),
+                                _replayed(paths["accel"], cfg))
+    group = fault.split(":")[0]
+    assert (centroid["state"], centroid["location"]) == (allowed["state"], allowed["location"]) == ("faulty", group)
+    assert abs(allowed["health"] - centroid["health"]) <= 0.01
+    assert plain["state"] != "faulty" or abs(plain["health"] - centroid["health"]) > 0.015
+
+
+def test_the_fit_with_a_zero_covariance_is_the_plain_fit_and_a_request_carries_it():
+    """Generalised least squares with nothing correlated is the weighted fit, to rounding; ``fit_many`` passes a
+    request's covariance on (a request with one is fitted alone, the same numbers)."""
+    m = ScreenModel()
+    est = ModelEstimator(m)
+    z = 0.9 * np.exp(0.3j) * m.harmonic({"C": 0.6}, 1.1)
+    var = (1e-3 * np.abs(z)) ** 2 + 1e-16
+    plain = est.fit(z, var, m.params.omega_rad_s)
+    white = est.fit(z, var, m.params.omega_rad_s, cov=np.zeros((6, 6)))
+    assert abs(white.health - plain.health) < 1e-9 and abs(white.mass_factor - plain.mass_factor) < 1e-9
+    r = np.array([[2.2, 0.2, 1.5], [2.2, 0.2, -1.5], [-2.2, 0.2, 1.5], [-2.2, 0.2, -1.5]])
+    cov = sensitivity_covariance(fusion_matrix(r), design(r), None, z, 0.003)
+    one = est.fit(z, var, m.params.omega_rad_s, cov=cov)
+    (many,) = est.fit_many([FitRequest(z, var, m.params.omega_rad_s, None, None, cov)])
+    assert many is not None and many.health == one.health and one.group == "C"
+    assert abs(one.health - 0.6) < 1e-3  # the exact motion: any weighting finds it
+
+
+def test_a_tolerance_out_of_range_is_refused_naming_it():
+    with pytest.raises(ConfigError, match="sensitivity_tolerance"):
+        MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = 0.5\n")
+    with pytest.raises(ConfigError, match="sensitivity_tolerance"):
+        MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = -0.01\n")
+    assert MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = 0.02\n").sensors.sensitivity_tolerance == 0.02
