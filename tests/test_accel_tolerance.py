@@ -10,25 +10,15 @@ import pytest
 
 from monitor.diagnosis.estimator import FitRequest, ModelEstimator
 from monitor.errors import ConfigError
+from monitor.physics.accelerometers import default_layout
 from monitor.physics.model import ScreenModel
 from monitor.physics.rigid_body import design, fusion_matrix
 from monitor.dsp.fusion_error import sensitivity_covariance
 from monitor.pipeline.config import MonitorConfig
 
-CORNERS = """sensitivity_error = 0.003
-[[sensor]]
-name = "feed-left"
-position = [2.2, 0.2, 1.5]
-[[sensor]]
-name = "feed-right"
-position = [2.2, 0.2, -1.5]
-[[sensor]]
-name = "discharge-left"
-position = [-2.2, 0.2, 1.5]
-[[sensor]]
-name = "discharge-right"
-position = [-2.2, 0.2, -1.5]
-"""
+CORNER_POSITIONS = np.array([s.position for s in default_layout().sensors])
+CORNERS = "sensitivity_error = 0.003\n" + "".join(  # the four corners as a layout file, calibrated to ±0.3 %
+    f'[[sensor]]\nname = "{s.name}"\nposition = {list(s.position)}\n' for s in default_layout().sensors)
 
 
 def _replayed(path, config=None) -> dict:
@@ -74,8 +64,8 @@ def test_the_fit_with_a_zero_covariance_is_the_plain_fit_and_a_request_carries_i
     plain = est.fit(z, var, m.params.omega_rad_s)
     white = est.fit(z, var, m.params.omega_rad_s, cov=np.zeros((6, 6)))
     assert abs(white.health - plain.health) < 1e-9 and abs(white.mass_factor - plain.mass_factor) < 1e-9
-    r = np.array([[2.2, 0.2, 1.5], [2.2, 0.2, -1.5], [-2.2, 0.2, 1.5], [-2.2, 0.2, -1.5]])
-    cov = sensitivity_covariance(fusion_matrix(r), design(r), None, z, 0.003)
+    r = CORNER_POSITIONS
+    cov = sensitivity_covariance(fusion_matrix(r), design(r), np.tile(np.eye(3), (4, 1, 1)), z, 0.003)
     one = est.fit(z, var, m.params.omega_rad_s, cov=cov)
     (many,) = est.fit_many([FitRequest(z, var, m.params.omega_rad_s, None, None, cov)])
     assert many is not None and many.health == one.health and one.group == "C"

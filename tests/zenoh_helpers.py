@@ -9,6 +9,7 @@ import sys
 import threading
 import time
 from contextlib import contextmanager
+from pathlib import Path
 
 import zenoh
 
@@ -31,7 +32,7 @@ def load_publisher(endpoint: str, screens: int, seconds: float, speed: float) ->
                              str(seconds), "json", str(speed)], stdout=subprocess.PIPE, text=True)
 
 
-def overloading_screens(record_dir, speed: float, overload: float = 3.0, least: int = 60) -> int:
+def overloading_screens(record_dir: Path, speed: float, overload: float = 3.0, least: int = 60) -> int:
     """How many load screens at ``speed``x real time (10 blocks/s each) offer ``overload`` times what an in-process
     daemon analyses on this machine now (at least ``least``): its capacity measured first, as the blocks per
     second it takes and analyses of a burst of 12,000 (60 screens, 20 s), shedding off. The machine's speed

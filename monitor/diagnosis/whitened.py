@@ -14,7 +14,7 @@ runs unchanged.
 >>> w = whitener(var, cov)
 >>> bool(np.allclose(w @ (np.diag(var) + cov) @ w.conj().T, np.eye(2)))
 True
->>> bool(np.allclose(whitener(var, None), np.diag(1 / np.sqrt(var))))
+>>> bool(np.allclose(whitener(var, np.zeros((2, 2))), np.diag(1 / np.sqrt(var))))   # nothing correlated: 1/σ
 True
 """
 
@@ -29,12 +29,9 @@ from .gauss_newton import Response, Solved
 __all__ = ["Whitened", "whitener"]
 
 
-def whitener(var: np.ndarray, cov: np.ndarray | None) -> np.ndarray:
+def whitener(var: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """(6, 6) ``W`` with W (diag(var) + cov) Wᴴ = I; raises ``LinAlgError`` when that is not positive definite."""
-    c = np.diag(np.maximum(np.asarray(var, float), 1e-300))
-    if cov is not None:
-        c = c + cov
-    return np.linalg.inv(np.linalg.cholesky(c))
+    return np.linalg.inv(np.linalg.cholesky(np.diag(np.maximum(np.asarray(var, float), 1e-300)) + cov))
 
 
 @dataclass(frozen=True)

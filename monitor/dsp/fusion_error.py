@@ -18,12 +18,13 @@ mounting, ``a_i = D_i z`` its motion), so the fused motion's covariance is
 >>> from monitor.physics.rigid_body import design, fusion_matrix
 >>> r = np.array([[2.2, 0.2, 1.5], [2.2, 0.2, -1.5], [-2.2, 0.2, 1.5], [-2.2, 0.2, -1.5]])
 >>> z = np.array([2e-3, 1.8e-3j, 0.0, 1e-6, 1e-6, 1.4e-5], complex)   # m and rad
->>> c = sensitivity_covariance(fusion_matrix(r), design(r), None, z, 0.003)
+>>> aligned = np.tile(np.eye(3), (4, 1, 1))                               # sensor axes = screen axes
+>>> c = sensitivity_covariance(fusion_matrix(r), design(r), aligned, z, 0.003)
 >>> bool(np.allclose(c, c.T)), bool(np.linalg.eigvalsh(c).min() >= -1e-30)
 (True, True)
 >>> round(float(np.sqrt(c[0, 0]) / abs(z[0])), 5)   # x: about the mean of four sensors' errors, each 0.003/√3 of it
 0.00087
->>> bool(np.all(sensitivity_covariance(fusion_matrix(r), design(r), None, z, 0.0) == 0))
+>>> bool(np.all(sensitivity_covariance(fusion_matrix(r), design(r), aligned, z, 0.0) == 0))
 True
 """
 
@@ -34,22 +35,14 @@ import numpy as np
 __all__ = ["sensitivity_covariance"]
 
 
-def sensitivity_covariance(fusion: np.ndarray, design: np.ndarray, rotations: np.ndarray | None, z: np.ndarray,
+def sensitivity_covariance(fusion: np.ndarray, design: np.ndarray, rotations: np.ndarray, z: np.ndarray,
                            tolerance: float) -> np.ndarray:
     """(6, 6) real symmetric: the covariance E[Δz Δz̄ᵀ] of the fused motion ``z`` (6,) complex (m, rad) that
     sensitivity errors within ±``tolerance`` (relative, per sensor axis) make, for sensors with fusion matrix
     ``fusion`` (6, 3N), design matrix ``design`` (3N, 6) and mountings ``rotations`` (N, 3, 3), sensor axes to
-    the screen's (None: all aligned)."""
+    the screen's."""
     a = (design @ z).reshape(-1, 3)  # each sensor's motion, screen axes
-    n = len(a)
-    own = np.abs(a if rotations is None else np.einsum("nji,nj->ni", rotations, a)) ** 2  # along its axes
-    var = tolerance**2 / 3.0 * own
-    if rotations is None:
-        blocks = np.zeros((n, 3, 3))
-        blocks[:, range(3), range(3)] = var
-    else:
-        blocks = np.einsum("nij,nj,nkj->nik", rotations, var, rotations)
-    spread = np.zeros((3 * n, 3 * n))
-    for i in range(n):
-        spread[3 * i:3 * i + 3, 3 * i:3 * i + 3] = blocks[i]
-    return fusion @ spread @ fusion.T
+    own = np.abs(np.einsum("nji,nj->ni", rotations, a)) ** 2  # |Rᵢᵀ aᵢ|²: along the sensor's own axes
+    blocks = np.einsum("nij,nj,nkj->nik", rotations, tolerance**2 / 3.0 * own, rotations)  # per sensor, screen axes
+    f = fusion.reshape(6, -1, 3)  # the columns of each sensor's three readings
+    return np.einsum("ani,nij,bnj->ab", f, blocks, f)

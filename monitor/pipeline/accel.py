@@ -27,9 +27,8 @@ import numpy as np
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
 from ..diagnosis.sensor_clipping import pinned
-from ..dsp.fusion import Cleaned, Disagreement, Fusion
+from ..dsp.fusion import NO_MOUNTING, Cleaned, Disagreement, Fusion
 from ..dsp.fusion_error import sensitivity_covariance
-from ..dsp.mounting import IDENTITY, Mounting
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
@@ -184,12 +183,13 @@ class AccelFrontEnd:
         when the tolerance is 0 or they cannot observe six motions. The fit allows for it until the screen is
         commissioned: commissioning learns the motion as these sensors see it, their errors in it."""
         tol, geometry = self.cfg.sensors.sensitivity_tolerance, self.fusion.geometry
+        if not tol:
+            return None
         use = tuple(sorted(n for n in self.judge.good if n in geometry.positions))
-        f = geometry.matrix(use) if tol and use else None
+        f = geometry.matrix(use) if use else None
         if f is None:
             return None
-        turned = [self.mountings.get(n, Mounting()).rotation for n in use]
-        rotations = None if all(r == IDENTITY for r in turned) else np.array(turned, float)
+        rotations = np.array([self.mountings.get(n, NO_MOUNTING).rotation for n in use], float)
         return sensitivity_covariance(f, geometry.design(use), rotations, z, tol)
 
     @property
