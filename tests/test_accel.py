@@ -20,7 +20,7 @@ from monitor.physics.simulator import simulate
 from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.core import Pipeline
 
-from .zenoh_helpers import Collector, live_monitor
+from .zenoh_helpers import Collector, live_monitor, settle
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -44,7 +44,7 @@ def test_live_accelerometers_faulty_screen_and_sensor_faults_named_recorded_and_
     with live_monitor(tmp_path / "rec") as (mon, s):
         got = Collector(s)
         sent = stream(s, MODEL, screens, speed=0)
-        assert mon.wait_idle(120)
+        assert settle(mon, sent, 120)
         # the dead sensor is named 2 s after its onset (two verdicts), then a window: a hop every 2 s from 17 s
         assert got.wait(lambda c: sum(f["screen_id"] == "dead" for f in c.features) >= 9)
     spring = [a for a in got.alerts if a["kind"] == "spring_fault" and a["active"]]

@@ -10,7 +10,7 @@ import zenoh
 from monitor.live.transport import free_port, loopback, zenoh_config
 from monitor.pipeline.config import MonitorConfig
 
-from .zenoh_helpers import live_monitor, wait_for_peer, wait_until
+from .zenoh_helpers import live_monitor, settle, wait_for_peer, wait_until
 
 
 def test_simulate_publishes_a_fleet_over_zenoh(tmp_path):
@@ -48,8 +48,7 @@ def test_status_queries_and_stale_sensor(tmp_path):
     cfg = MonitorConfig(alerts=AlertSettings(stale_after_s=1.5))
     alerts = []
     with live_monitor(None, cfg, alerts.append) as (mon, s):
-        stream(s, ScreenModel(), [Scenario(screen_id="q", duration_s=12, seed=1)], speed=0)
-        mon.wait_idle(30)
+        assert settle(mon, stream(s, ScreenModel(), [Scenario(screen_id="q", duration_s=12, seed=1)], speed=0), 30)
         replies = list(s.get("screens/q/status", timeout=5))
         time.sleep(3.5)  # the sensor is now silent
     status = json.loads(replies[0].ok.payload.to_bytes())

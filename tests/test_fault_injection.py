@@ -22,7 +22,7 @@ from monitor.pipeline.config import MonitorConfig
 from monitor.pipeline.sequencer import RESYNC_BLOCKS
 from monitor.records import Alert, CentroidBlock, Features
 
-from .zenoh_helpers import Collector, live_monitor, wait_until
+from .zenoh_helpers import Collector, live_monitor, settle, wait_until
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -99,7 +99,7 @@ def test_ten_thousand_malformed_payloads_change_nothing_and_memory_stays_bounded
             if i == 99:  # after the first 20 MB payload: Zenoh's buffers have grown to size
                 assert mon.wait_idle(60)
                 rss_warm = _rss_mb()
-        assert wait_until(lambda: mon.counters.received >= len(blocks) + n_bad + n_huge, 60) and mon.wait_idle(60)
+        assert settle(mon, len(blocks) + n_bad + n_huge)
         assert got.wait(lambda c: len(c.features) >= len(ref_features), 30)
         rss1 = _rss_mb()
         rejected = dict(mon.pipeline.rejected)
@@ -130,7 +130,7 @@ def test_t0_and_seq_at_the_contract_edges(tmp_path):
         for b in blocks:
             b.seq += 2**40  # beyond MCAP's uint32 sequence field
             pub.put(encode_block(b))
-        assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= 2, 20)
+        assert settle(mon, 3 + len(blocks)) and got.wait(lambda c: len(c.features) >= 2, 20)
         rejected = dict(mon.pipeline.rejected)
         pub.undeclare()
     assert rejected == {"bad_t0": 2, "bad_seq": 1}
@@ -155,7 +155,7 @@ def test_far_future_spoofed_blocks_do_not_push_a_screens_timeline(tmp_path):
             if i % 10 == 0:  # a spoofer: one block a second, two days ahead
                 spoof = CentroidBlock("s1", b.seq + 1, now + 2 * 86400 + i, 1000.0, b.data)
                 pub.put(encode_block(spoof))
-        assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= len(ref_features), 20)
+        assert settle(mon, len(blocks) + len(range(0, len(blocks), 10))) and got.wait(lambda c: len(c.features) >= len(ref_features), 20)
         rejected = dict(mon.pipeline.rejected)
         pub.undeclare()
     assert rejected == {"future_t0": len(range(0, len(blocks), 10))}
@@ -175,7 +175,7 @@ def test_a_backlog_raises_no_false_sensor_stale(tmp_path):
         with mon._lock:  # the worker stalls for 2.5 s (as on a long fit or a slow disk): a backlog
             time.sleep(2.5)
         real.join()
-        assert mon.wait_idle(30)
+        assert settle(mon, 80, 30)
     assert mon.pipeline.snapshot("s1").blocks == 80
     assert [a for a in alerts if a.kind == "sensor_stale" and a.time < T0 + 8] == []
 
@@ -186,9 +186,9 @@ def test_publisher_restart_resync_replays_as_it_ran_live(tmp_path):
     first = Scenario(screen_id="r", duration_s=30, fault_group="A", fault_health=0.6, seed=24, t0=T0)
     again = Scenario(screen_id="r", duration_s=30, fault_group="A", fault_health=0.6, seed=25, t0=T0 + 12)
     with live_monitor(tmp_path) as (mon, s):
-        stream(s, MODEL, [first], speed=0)
-        stream(s, MODEL, [again], speed=0)  # seq from 0, t0 18 s behind the accepted data
-        assert mon.wait_idle(60)
+        sent = stream(s, MODEL, [first], speed=0)
+        sent += stream(s, MODEL, [again], speed=0)  # seq from 0, t0 18 s behind the accepted data
+        assert settle(mon, sent)
         live_rejected = dict(mon.pipeline.rejected)
     files = mon.recorder.files
     msgs = [m for f in files for m in RecordingReader(f)]
@@ -210,13 +210,11 @@ def test_three_thousand_ids_then_a_real_screen_after_eviction(tmp_path):
             s.put(f"screens/id{i}/centroid", json.dumps({"screen_id": f"id{i}", "seq": 0, "t0": T0, "fs": 1000.0,
                                                         **tiny}).encode(), congestion_control=BLOCK)
         s.put("screens/real/centroid", _block_json(screen_id="real", seq=0, t0=T0 - 100), congestion_control=BLOCK)
-        # an empty queue is not enough: puts may still be on their way over loopback
-        assert wait_until(lambda: mon.counters.received >= 3001, 60) and mon.wait_idle(60)
+        assert settle(mon, 3001)
         refused = mon.pipeline.rejected["too_many_screens"]
         full, early, took = len(mon.pipeline.screen_ids), mon.pipeline.evicted, time.monotonic() - start
         assert wait_until(lambda: mon.pipeline.evicted >= 2000, 10)  # idle 4 s: forgotten
-        stream(s, MODEL, [sc], speed=0)
-        assert mon.wait_idle(60)
+        assert settle(mon, 3001 + stream(s, MODEL, [sc], speed=0))
     print(f"3000 ids in {took:.1f} s")
     # the cap refuses new ids only, and counts them (on a slow machine the first ids may already have
     # been evicted, idle for 4 s, before the last arrived: their slots went to later ids)

@@ -19,7 +19,7 @@ from monitor.pipeline.core import Pipeline
 from monitor.errors import InvalidBlock
 from monitor.records import AccelBlock, Features
 
-from .zenoh_helpers import Collector, live_monitor, wait_until
+from .zenoh_helpers import Collector, live_monitor, settle, wait_until
 
 BLOCK = CongestionControl.BLOCK
 MODEL = ScreenModel()
@@ -55,7 +55,7 @@ def test_a_unit_renaming_its_sensors_is_refused_live_and_another_screen_goes_on(
             s.put("screens/ok/centroid", encode_block(b), congestion_control=BLOCK)
             s.put("screens/ren/accel", encode_accel_block(hostile), congestion_control=BLOCK)
         assert got.wait(lambda c: len([f for f in c.features if f["screen_id"] == "ok"]) >= len(offline), 30)
-        assert mon.wait_idle(30)
+        assert settle(mon, 2 * len(good), 30)
         (ren,) = mon.status(["ren"])
         raised = {a["location"] for a in got.alerts if a["screen_id"] == "ren" and a["active"]}
         ok_features = [f for f in got.features if f["screen_id"] == "ok"]
@@ -76,7 +76,7 @@ def test_a_renamed_sensor_once_forgotten_leaves_no_trace_in_the_features(tmp_pat
         for b in blocks:
             pub.put(encode_accel_block(b))
         assert got.wait(lambda c: any(a["location"] == "feed-left" and not a["active"] for a in c.alerts), 60)
-        assert mon.wait_idle(30)
+        assert settle(mon, len(blocks), 30)
         last = got.features[-1]
         pub.undeclare()
     assert sorted(last["sensors"]) == ["discharge-left", "discharge-right", "feed-right", "fl-new"]
@@ -109,7 +109,7 @@ def test_blocks_on_the_monitors_own_id_are_refused_and_never_make_a_screen(tmp_p
         for b in blocks:
             s.put("screens/_monitor/centroid", encode_block(b), congestion_control=BLOCK)
             s.put("screens/ok/centroid", encode_block(replace(b, screen_id="ok")), congestion_control=BLOCK)
-        assert got.wait(lambda c: len(c.features) >= 1, 30) and mon.wait_idle(30)
+        assert settle(mon, 2 * len(blocks), 30) and got.wait(lambda c: len(c.features) >= 1, 30)
         replies = [r.ok for r in s.get("screens/_monitor/status", timeout=5.0)]
         rejected, screens = dict(mon.pipeline.rejected), mon.pipeline.screen_ids
         features = list(got.features)

@@ -11,7 +11,7 @@ from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 
-from .zenoh_helpers import Collector, client, daemon, live_monitor, wait_until
+from .zenoh_helpers import Collector, client, daemon, live_monitor, settle, wait_until
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -54,8 +54,7 @@ def test_step_fault_alert_fires_within_20_s_and_clears_after_repair(tmp_path):
                   clear_s=70, seed=3, t0=T0)
     alerts = []
     with live_monitor(tmp_path, on_alert=alerts.append) as (mon, s):
-        stream(s, MODEL, [sc], speed=0)
-        assert mon.wait_idle(60)
+        assert settle(mon, stream(s, MODEL, [sc], speed=0))
     spring = [a for a in alerts if a.kind == "spring_fault"]
     first = spring[0]
     assert first.active and first.location == "B"
@@ -68,8 +67,7 @@ def test_bad_blocks_are_counted_and_do_not_change_results(tmp_path):
     good = Scenario(screen_id="s1", duration_s=25, fault_group="C", fault_health=0.6, seed=4, t0=T0)
     with live_monitor(tmp_path / "a") as (mon, s):
         got = Collector(s)
-        stream(s, MODEL, [good], speed=0)
-        assert mon.wait_idle(60) and got.wait(lambda c: len(c.features) >= 7)
+        assert settle(mon, stream(s, MODEL, [good], speed=0)) and got.wait(lambda c: len(c.features) >= 7)
         reference = list(got.features)
 
     bad = [b"not json", b'{"screen_id": "s1"}', b"[1, 2]",
@@ -129,8 +127,7 @@ def test_views_hear_every_block_and_output_and_a_broken_one_is_only_counted(tmp_
     sc = Scenario(screen_id="s1", duration_s=25, fault_group="B", fault_health=0.6, seed=5, t0=T0)
     good, broken, alerts = _Sink(), _Sink(fail=True), []
     with live_monitor(tmp_path, on_alert=alerts.append, sinks=[broken, good]) as (mon, s):
-        stream(s, MODEL, [sc], speed=0)
-        assert mon.wait_idle(60)
+        assert settle(mon, stream(s, MODEL, [sc], speed=0))
         status = mon.status()
     assert good.blocks == broken.blocks == 250 and good.closed and broken.closed
     assert [o for o in good.outputs if getattr(o, "kind", None) == "spring_fault"] == alerts and alerts

@@ -28,7 +28,7 @@ from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate, simulate_fleet
 from monitor.records import AccelBlock
 
-from .zenoh_helpers import Collector, live_monitor, wait_until
+from .zenoh_helpers import Collector, live_monitor, settle, wait_until
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -152,7 +152,7 @@ def test_a_daemon_takes_a_json_and_a_protobuf_screen_at_once(tmp_path):
             for b in simulate_fleet(MODEL, scenarios):
                 enc = "protobuf" if b.screen_id == "p" else "json"
                 out.put(key("screens", b.screen_id, "centroid"), b.t_end, encode(b, enc), enc)
-        assert mon.wait_idle(60)
+        assert settle(mon, out.delivery)
         assert got.wait(lambda c: len(c.features) == mon.counters.published["features"] > 0, 20)
         rejected = dict(mon.pipeline.rejected)
         features = {sid: [f for f in got.features if f["screen_id"] == sid] for sid in ("j", "p")}

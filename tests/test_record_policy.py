@@ -21,7 +21,7 @@ from monitor.physics.simulator import simulate
 from monitor.records import Alert
 from replay.report import warnings_of
 
-from .zenoh_helpers import Collector, client, daemon, live_monitor, wait_until
+from .zenoh_helpers import Collector, client, daemon, live_monitor, settle, wait_until
 
 MODEL = ScreenModel()
 T0 = 1765000000.0
@@ -126,7 +126,7 @@ def live_raw(tmp_path, **options) -> tuple[list, int, dict]:
         sent = stream(s, MODEL, screens, speed=0)
         late = next(iter(simulate(MODEL, screens[1])))  # seq 0 again, long after: out of order
         s.put(f"screens/cen/{leaf_of(late)}", encode(late))
-        assert mon.wait_idle(60) and wait_until(lambda: mon.pipeline.rejected["out_of_order"] == 1)
+        assert settle(mon, sent + 1) and mon.pipeline.rejected["out_of_order"] == 1
         status = mon.status(["cen"])[0]["monitor"]
     readers = [RecordingReader(f) for f in sorted(tmp_path.glob("*.mcap"))]
     return [(m.topic, m.log_time_ns, m.data) for r in readers for m in r], sent, {

@@ -20,7 +20,7 @@ from monitor.physics.scenario import Scenario
 from replay.cli import main as replay_main
 from replay.replay import replay
 
-from .zenoh_helpers import client, daemon, live_monitor, wait_until
+from .zenoh_helpers import client, daemon, live_monitor, settle, wait_until
 
 RECORDINGS = sorted((Path(__file__).parent.parent / "recordings").glob("*.mcap"))
 MODEL = ScreenModel()
@@ -76,8 +76,7 @@ def test_replay_of_a_daemon_recording_reproduces_its_features_and_alerts(tmp_pat
     sc = [Scenario(screen_id="a", duration_s=50, fault_group="D", fault_health=0.6, onset_s=15, seed=7, t0=T0),
           Scenario(screen_id="b", duration_s=50, load_drift=0.1, seed=8, t0=T0)]
     with live_monitor(tmp_path) as (mon, s):
-        stream(s, MODEL, sc, speed=0)
-        assert mon.wait_idle(60)
+        assert settle(mon, stream(s, MODEL, sc, speed=0))
     files = mon.recorder.files
     live = [m for f in files for m in RecordingReader(f)]
     live_features = [json.loads(m.data) for m in live if m.topic.endswith("/features")]

@@ -177,7 +177,7 @@ def test_daemon_restarted_under_a_running_publisher_delivery_resumes_within_5_s(
 
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnhandledThreadExceptionWarning")  # the injected death
 def test_worker_that_dies_is_restarted_and_errors_are_counted(tmp_path):
-    from .zenoh_helpers import live_monitor
+    from .zenoh_helpers import live_monitor, settle
 
     sc = Scenario(screen_id="w", duration_s=20, seed=3, t0=T0)
     with live_monitor(tmp_path) as (mon, s):
@@ -194,8 +194,7 @@ def test_worker_that_dies_is_restarted_and_errors_are_counted(tmp_path):
         mon._tick = faulty_tick
         assert wait_until(lambda: mon.counters.worker_restarts == 1, 10)
         got = Collector(s)
-        stream(s, MODEL, [sc], speed=0)
-        assert mon.wait_idle(30) and got.wait(lambda c: len(c.features) >= 5, 20)
+        assert settle(mon, stream(s, MODEL, [sc], speed=0), 30) and got.wait(lambda c: len(c.features) >= 5, 20)
         (st,) = status(s, "w")
         assert wait_until(lambda: len(calls) >= 3, 5)  # it ticks again
     assert st["monitor"]["worker_restarts"] == 1 and st["monitor"]["worker_errors"] == 1

@@ -25,6 +25,14 @@ def wait_until(predicate, timeout: float = 10.0) -> bool:
     return True
 
 
+def settle(mon, sent: int, timeout: float = 60.0) -> bool:
+    """Whether the in-process daemon ``mon`` took all ``sent`` payloads (or dropped them on a full queue) and
+    analysed them, within ``timeout``: an empty queue is not enough, the last puts may still be on their way
+    over loopback (a CI run read the recording while the last 30 of 160 blocks were)."""
+    counted = lambda: mon.counters.received + mon.counters.dropped_queue_full >= sent  # noqa: E731
+    return wait_until(counted, timeout) and mon.wait_idle(timeout)
+
+
 def load_publisher(endpoint: str, screens: int, seconds: float, speed: float) -> subprocess.Popen:
     """``monitor.apps.load_publisher``: ``screens`` JSON screens for ``seconds`` of data at ``speed``x real time
     into ``endpoint`` (its standard output, the blocks it sent, piped)."""
