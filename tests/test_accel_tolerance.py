@@ -78,3 +78,39 @@ def test_a_tolerance_out_of_range_is_refused_naming_it():
     with pytest.raises(ConfigError, match="sensitivity_tolerance"):
         MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = -0.01\n")
     assert MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = 0.02\n").sensors.sensitivity_tolerance == 0.02
+
+
+@pytest.mark.parametrize("wrong", ['fault = "flip:z"', "euler_deg = [1.0, 0.0, 0.0]"])
+def test_sensors_out_of_their_tolerance_get_the_plain_fit(tmp_path, wrong):
+    """A Z axis flipped on a feed-end corner (not named by the sensor check), or a corner sensor turned 1° on
+    its mounting and not told: the good sensors miss one rigid motion by far more than ±0.3 % allows, so the
+    fit does not lean on them as if they were within it. Before the tolerance check the flip made B at 65 %
+    read healthy."""
+    layout, cfg, rec = tmp_path / "corners.toml", tmp_path / "monitor.toml", tmp_path / "accel.mcap"
+    layout.write_text(CORNERS.replace('position = [2.2, 0.2, 1.5]\n', f'position = [2.2, 0.2, 1.5]\n{wrong}\n'))
+    cfg.write_text("[sensors]\nsensitivity_tolerance = 0.003\n")
+    done = subprocess.run([sys.executable, "-m", "monitor", "simulate", "--fault", "B:0.65", "--seed", "3",
+                           "--duration", "24", "--t0", "1765000000", "--out", str(rec), "--accel", str(layout)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    plain, allowed = _replayed(rec), _replayed(rec, cfg)
+    assert (allowed["state"], allowed["location"]) == (plain["state"], plain["location"]) == ("faulty", "B")
+    assert abs(allowed["health"] - plain["health"]) < 0.002
+
+
+def test_a_screens_status_says_whether_the_fit_allows_for_the_tolerance():
+    """Within ±0.3 % told 0.003 the fit allows for it; at ±2 % it does not; the setting off, the field is null."""
+    from monitor.physics.scenario import Scenario
+    from monitor.physics.simulator import simulate
+    from monitor.pipeline.core import Pipeline
+
+    told = MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = 0.003\n")
+    said = {}
+    for name, err, cfg in (("calibrated", 0.003, told), ("uncalibrated", 0.02, told), ("off", 0.003, None)):
+        p = Pipeline(cfg)
+        sc = Scenario(screen_id=name, duration_s=6, seed=1, accel=default_layout(sensitivity_error=err))
+        for b in simulate(p.model, sc):
+            p.update(b)
+        said[name] = p.status(name)["sensitivity_tolerance"]
+    assert said["calibrated"].startswith("within it") and said["uncalibrated"].startswith("out of it")
+    assert said["off"] is None

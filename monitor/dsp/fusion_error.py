@@ -26,13 +26,33 @@ mounting, ``a_i = D_i z`` its motion), so the fused motion's covariance is
 0.00087
 >>> bool(np.all(sensitivity_covariance(fusion_matrix(r), design(r), aligned, z, 0.0) == 0))
 True
+
+Whether the sensors are within the tolerance at all (the fit may allow for it only then): a block of four
+corner sensors off by 0.3 % each on a screen that rocks as a faulty one does (0.1–0.2 m/s² along Z at the
+corners), then with one's Z axis flipped:
+
+>>> rocking = z + np.array([0, 0, 0, 1e-5, 1e-5j, 0])
+>>> t = np.arange(100) / 1000.0
+>>> x = np.real(np.outer(design(r) @ rocking, np.exp(2j * np.pi * 16 * t))) * -(2 * np.pi * 16) ** 2   # m/s²
+>>> off = 1 + 0.003 * np.array([1, -1, 1, -1, 1, 1, -1, 1, -1, -1, -1, 1])[:, None]
+>>> from monitor.dsp.geometry import Geometry
+>>> g, names = Geometry(), ("a", "b", "c", "d")
+>>> _ = g.learn(names, r)
+>>> miss = g.miss_basis(names, g.matrix(names))
+>>> fit = misfit(x * off, miss, aligned, 0.003)
+>>> flipped = np.where(np.arange(12)[:, None] == 2, -1.0, 1.0)   # the first sensor's Z
+>>> bad = misfit(x * off * flipped, miss, aligned, 0.003)
+>>> round(fit, 1), round(bad)   # within: about 3N - 6 = 6, never above 36 but for the noise
+(20.6, 5242)
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sensitivity_covariance"]
+__all__ = ["sensitivity_covariance", "misfit", "NOISE_IN_BAND"]
+
+NOISE_IN_BAND = 0.003  # m/s² RMS per axis: a good sensor's noise in the rigid band (0.02 m/s² at 1 kHz, 16 Hz speed)
 
 
 def sensitivity_covariance(fusion: np.ndarray, design: np.ndarray, rotations: np.ndarray, z: np.ndarray,
@@ -43,6 +63,31 @@ def sensitivity_covariance(fusion: np.ndarray, design: np.ndarray, rotations: np
     the screen's."""
     a = (design @ z).reshape(-1, 3)  # each sensor's motion, screen axes
     own = np.abs(np.einsum("nji,nj->ni", rotations, a)) ** 2  # |Rᵢᵀ aᵢ|²: along the sensor's own axes
-    blocks = np.einsum("nij,nj,nkj->nik", rotations, tolerance**2 / 3.0 * own, rotations)  # per sensor, screen axes
     f = fusion.reshape(6, -1, 3)  # the columns of each sensor's three readings
-    return np.einsum("ani,nij,bnj->ab", f, blocks, f)
+    return np.einsum("ani,nij,bnj->ab", f, _error_blocks(rotations, own, tolerance), f)
+
+
+def misfit(x: np.ndarray, miss: np.ndarray, rotations: np.ndarray, tolerance: float,
+           noise: float = NOISE_IN_BAND) -> float | None:
+    """How far the stacked readings ``x`` (3N, n) m/s² (screen axes, in the rigid band) of sensors with mountings
+    ``rotations`` (as above) are from one rigid motion, against what sensitivity errors within ±``tolerance``
+    and ``noise`` (m/s² RMS per axis) would make: χ² per sample of the miss ``missᵀ x`` (``miss``: (3N, 3N − 6),
+    :meth:`~monitor.dsp.geometry.Geometry.miss_basis`), whitened by its covariance. Within the tolerance it
+    is about its degrees of freedom, 3N − 6 (never above 3 · 3N but for the noise); a flipped or miswired
+    axis, a sensor turned on its mounting, or sensitivities well beyond the tolerance make it far larger.
+    None: no redundancy (3N − 6 = 0)."""
+    q = miss
+    if not q.shape[1]:
+        return None
+    n = len(rotations)
+    own = np.mean(np.einsum("nji,njt->nit", rotations, x.reshape(n, 3, -1)) ** 2, axis=2)
+    qs = q.reshape(n, 3, -1)
+    cov = np.einsum("nia,nij,njb->ab", qs, _error_blocks(rotations, own, tolerance), qs) + noise**2 * np.eye(q.shape[1])
+    y = q.T @ x
+    return float(np.sum(y * np.linalg.solve(cov, y)) / x.shape[1])
+
+
+def _error_blocks(rotations: np.ndarray, own: np.ndarray, tolerance: float) -> np.ndarray:
+    """(N, 3, 3): each sensor's error covariance in the screen's axes, from its motion's mean square ``own``
+    (N, 3) along its own axes, for errors uniform within ±``tolerance``."""
+    return np.einsum("nij,nj,nkj->nik", rotations, tolerance**2 / 3.0 * own, rotations)

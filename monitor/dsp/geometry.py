@@ -30,6 +30,7 @@ class Geometry:
         self._matrices: dict[tuple[str, ...], np.ndarray | None] = {}
         self._designs: dict[tuple[str, ...], np.ndarray] = {}
         self._levers: dict[tuple[str, ...], tuple[float, float]] = {}
+        self._misses: dict[tuple[str, ...], np.ndarray] = {}
 
     def learn(self, names: tuple[str, ...], positions: np.ndarray) -> list[str]:
         """Take the block's positions (N, 3) m; returns the sensors new or moved (their matrices are new)."""
@@ -77,6 +78,15 @@ class Geometry:
             got = self._levers[use] = (float(np.sqrt(np.mean(pos[:, 0] ** 2))), float(np.sqrt(np.mean(pos[:, 2] ** 2))))
         return got
 
+    def miss_basis(self, use: tuple[str, ...], fusion: np.ndarray) -> np.ndarray:
+        """(3N, 3N − 6) orthonormal: the readings of sensors ``use`` (fusion matrix ``fusion``) that no rigid
+        motion makes; its transpose takes stacked readings to their miss of one rigid motion."""
+        q = self._misses.get(use)
+        if q is None:
+            w, v = np.linalg.eigh(np.eye(3 * len(use)) - self.design(use) @ fusion)  # a projection: 0s and 1s
+            q = self._misses[use] = v[:, w > 0.5]
+        return q
+
     def _forget(self) -> None:
-        for cache in (self._matrices, self._designs, self._levers):
+        for cache in (self._matrices, self._designs, self._levers, self._misses):
             cache.clear()

@@ -27,8 +27,9 @@ import numpy as np
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
 from ..diagnosis.sensor_clipping import pinned
+from ..diagnosis.tolerance_check import ToleranceCheck
 from ..dsp.fusion import NO_MOUNTING, Cleaned, Disagreement, Fusion
-from ..dsp.fusion_error import sensitivity_covariance
+from ..dsp.fusion_error import misfit, sensitivity_covariance
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .config import MonitorConfig
@@ -37,6 +38,7 @@ __all__ = ["AccelFrontEnd", "Fronted"]
 
 MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
 HOLD_VERDICTS = 4  # verdicts' worth of blocks in doubt held (the check names a sensor in three, after its onset's)
+TOLERANCE_VERDICTS = 2  # verdicts' worth of blocks whose median tells whether the good sensors are within tolerance
 
 
 class Fronted:
@@ -68,6 +70,7 @@ class AccelFrontEnd:
         self._back: dict[str, float] = {}  # sensors back in the blocks within the high-pass's settling: since when
         self._held: list[CentroidBlock] = []  # blocks in doubt, held back from the analysis
         self._doubted = False  # in doubt for longer than the blocks held: the screen is unknown meanwhile
+        self.tolerance = ToleranceCheck(TOLERANCE_VERDICTS * cfg.sensors.judge_s)  # are the good ones within it?
 
     def restart(self, fs: float) -> None:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
@@ -78,6 +81,7 @@ class AccelFrontEnd:
         self.judge.reset()
         self._names = set()  # every filter starts afresh: each sensor settles again
         self._held, self._doubted = [], False  # the analysis restarts too
+        self.tolerance.reset()
 
     def admit(self, names: tuple[str, ...], positions: np.ndarray) -> None:
         """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past
@@ -101,6 +105,8 @@ class AccelFrontEnd:
         disp = self.fusion.fuse(cleaned.readings, self.judge.good)
         fused = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         settling = self._settling(b)
+        if self.cfg.sensors.sensitivity_tolerance and not settling & self.judge.good:
+            self._check_tolerance(b.t_end, cleaned.rigid)
         doubt = self._doubt(ev, b.n) if fused is not None and not changes and not settling & self.judge.good else ""
         # a sensor left out for disagreeing spoilt the window; a change of the good set, the blocks held
         restart = any(not c.good and c.reason != NO_DATA for c in changes) or bool(changes and self._held)
@@ -180,17 +186,31 @@ class AccelFrontEnd:
     def covariance(self, z: np.ndarray) -> np.ndarray | None:
         """(6, 6): the error ``[sensors] sensitivity_tolerance`` makes in the fused motion ``z`` (6,) complex
         of the good sensors as they are now (:func:`~monitor.dsp.fusion_error.sensitivity_covariance`); None
-        when the tolerance is 0 or they cannot observe six motions. The fit allows for it until the screen is
-        commissioned: commissioning learns the motion as these sensors see it, their errors in it."""
-        tol, geometry = self.cfg.sensors.sensitivity_tolerance, self.fusion.geometry
-        if not tol:
+        when the tolerance is 0, the good sensors are not within it (:mod:`~monitor.diagnosis.tolerance_check`)
+        or cannot observe six motions. The fit allows for it until the screen is commissioned: commissioning
+        learns the motion as these sensors see it, their errors in it."""
+        tol, geometry, use = self.cfg.sensors.sensitivity_tolerance, self.fusion.geometry, self.tolerance.good
+        if not tol or not self.tolerance.within or use != tuple(sorted(self.judge.good)):
             return None
-        use = tuple(sorted(n for n in self.judge.good if n in geometry.positions))
+        f = geometry.matrix(use)
+        return None if f is None else sensitivity_covariance(f, geometry.design(use), self._rotations(use), z, tol)
+
+    def _check_tolerance(self, t_end: float, rigid: dict[str, np.ndarray]) -> None:
+        """The tolerance check's word on this block's good sensors (in the rigid band)."""
+        geometry = self.fusion.geometry
+        use = tuple(sorted(n for n in self.judge.good if n in rigid and n in geometry.positions))
         f = geometry.matrix(use) if use else None
-        if f is None:
-            return None
-        rotations = np.array([self.mountings.get(n, NO_MOUNTING).rotation for n in use], float)
-        return sensitivity_covariance(f, geometry.design(use), rotations, z, tol)
+        chi2 = None if f is None else misfit(np.concatenate([rigid[n] for n in use]), geometry.miss_basis(use, f),
+                                             self._rotations(use), self.cfg.sensors.sensitivity_tolerance)
+        self.tolerance.update(t_end, chi2, 3 * len(use) - 6, use)
+
+    def tolerance_state(self) -> str:
+        """Whether the fit allows for ``[sensors] sensitivity_tolerance``, and why ("": the setting is off)."""
+        return self.tolerance.describe() if self.cfg.sensors.sensitivity_tolerance else ""
+
+    def _rotations(self, use: tuple[str, ...]) -> np.ndarray:
+        """(N, 3, 3): the mountings of sensors ``use``, their axes to the screen's."""
+        return np.array([self.mountings.get(n, NO_MOUNTING).rotation for n in use], float)
 
     @property
     def ratios(self) -> dict[str, float]:

@@ -229,5 +229,6 @@ class Pipeline:
                 "latest": s.latest.to_dict() if s.latest else None,
                 "active_alerts": [a.to_dict() for a in s.active_alerts],
                 "blocks": s.blocks, "samples": s.samples, "gaps": s.gaps, "rejected": dict(s.rejected),
-                "stale": s.stale, "baseline": s.baseline.to_dict(), "learning_baseline": s.learning_baseline}
+                "stale": s.stale, "baseline": s.baseline.to_dict(), "learning_baseline": s.learning_baseline,
+                "sensitivity_tolerance": s.tolerance or None}
 

@@ -30,3 +30,4 @@ class ScreenSnapshot:
     learning_baseline: bool  # commissioning is under way
     learning_aborted: str  # why commissioning stopped without a baseline ("" if it did not)
     alerts_raised: int  # alerts raised so far (not counting level changes and clears)
+    tolerance: str = ""  # accelerometers with [sensors] sensitivity_tolerance: whether the fit allows for it, why
