@@ -238,9 +238,8 @@ class ScreenPipeline:
         self.diagnoser.reset()
 
     def snapshot(self) -> ScreenSnapshot:
-        seq = self.sequencer
+        seq, learner = self.sequencer, self.learner
         t_last = None if self.t_ref is None else self.t_ref + self.demod.k / self.demod.fs
-        learner = self.learner
         return ScreenSnapshot(
             screen_id=self.screen_id, fs=seq.fs, blocks=seq.blocks, samples=seq.samples, gaps=seq.gaps,
             rejected=dict(seq.rejected), stale=seq.stale, t_first=seq.t_first, t_last=t_last,
