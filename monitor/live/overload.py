@@ -231,4 +231,5 @@ def _remember(d: dict[Any, Any], k: Any, v: Any) -> None:
 def shed_status(screen_id: str) -> dict[str, Any]:
     """The status reply of a shed screen none of whose blocks was analysed (the pipeline has no state of it)."""
     return {"screen_id": screen_id, "summary": None, "latest": None, "active_alerts": [], "blocks": 0, "samples": 0,
-            "gaps": 0, "rejected": {}, "stale": False, "baseline": None, "learning_baseline": False}
+            "gaps": 0, "rejected": {}, "stale": False, "baseline": None, "learning_baseline": False,
+            "sensitivity_tolerance": None}
