@@ -1,9 +1,11 @@
-"""``[sensors] sensitivity_tolerance``: the fit allows for what calibrated sensors' residual sensitivity errors do
-to the fused motion (generalised least squares), through real MCAP recordings and replay."""
+"""``[sensors] sensitivity_tolerance`` (0.003 by default): the fit allows for what calibrated sensors' residual
+sensitivity errors do to the fused motion (generalised least squares) where they are within it, through real MCAP
+recordings and replay."""
 
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +17,8 @@ from monitor.physics.model import ScreenModel
 from monitor.physics.rigid_body import design, fusion_matrix
 from monitor.dsp.fusion_error import sensitivity_covariance
 from monitor.pipeline.config import MonitorConfig
+
+OFF = Path(__file__).resolve().parents[1] / "examples" / "tolerance-off.toml"
 
 CORNER_POSITIONS = np.array([s.position for s in default_layout().sensors])
 CORNERS = "sensitivity_error = 0.003\n" + "".join(  # the four corners as a layout file, calibrated to ±0.3 %
@@ -33,12 +37,11 @@ def _replayed(path, config=None) -> dict:
 @pytest.mark.parametrize("fault", ["C:0.9", "C:0.5"])
 def test_calibrated_corners_read_as_the_centroid_does_once_the_fit_allows_for_their_tolerance(tmp_path, fault):
     """The same screen (seed 3) recorded on both paths: four corner sensors within ±0.3 % per axis, and the
-    centroid. Without the setting their errors make a rocking the fit takes for the springs' (the mild fault
-    read healthy, the deep one 2.5 pp off); with it the accelerometers read the centroid path's verdict within
+    centroid. With the setting 0 their errors make a rocking the fit takes for the springs' (the mild fault read
+    healthy, the deep one 2.5 pp off); by default the accelerometers read the centroid path's verdict within
     1 pp."""
-    layout, cfg = tmp_path / "corners.toml", tmp_path / "monitor.toml"
+    layout = tmp_path / "corners.toml"
     layout.write_text(CORNERS)
-    cfg.write_text("[sensors]\nsensitivity_tolerance = 0.003\n")
     paths = {}
     for name, extra in (("centroid", []), ("accel", ["--accel", str(layout)])):
         paths[name] = tmp_path / f"{name}.mcap"
@@ -46,8 +49,7 @@ def test_calibrated_corners_read_as_the_centroid_does_once_the_fit_allows_for_th
                                "--duration", "24", "--t0", "1765000000", "--out", str(paths[name]), *extra],
                               capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, done.stderr
-    centroid, plain, allowed = (_replayed(paths["centroid"]), _replayed(paths["accel"]),
-                                _replayed(paths["accel"], cfg))
+    centroid, plain, allowed = _replayed(paths["centroid"]), _replayed(paths["accel"], OFF), _replayed(paths["accel"])
     group = fault.split(":")[0]
     assert (centroid["state"], centroid["location"]) == (allowed["state"], allowed["location"]) == ("faulty", group)
     assert abs(allowed["health"] - centroid["health"]) <= 0.01
@@ -78,6 +80,7 @@ def test_a_tolerance_out_of_range_is_refused_naming_it():
     with pytest.raises(ConfigError, match="sensitivity_tolerance"):
         MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = -0.01\n")
     assert MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = 0.02\n").sensors.sensitivity_tolerance == 0.02
+    assert MonitorConfig().sensors.sensitivity_tolerance == 0.003  # calibrated sensors, by default
 
 
 @pytest.mark.parametrize("wrong", ['fault = "flip:z"', "euler_deg = [1.0, 0.0, 0.0]"])
@@ -86,27 +89,27 @@ def test_sensors_out_of_their_tolerance_get_the_plain_fit(tmp_path, wrong):
     its mounting and not told: the good sensors miss one rigid motion by far more than ±0.3 % allows, so the
     fit does not lean on them as if they were within it. Before the tolerance check the flip made B at 65 %
     read healthy."""
-    layout, cfg, rec = tmp_path / "corners.toml", tmp_path / "monitor.toml", tmp_path / "accel.mcap"
+    layout, rec = tmp_path / "corners.toml", tmp_path / "accel.mcap"
     layout.write_text(CORNERS.replace('position = [2.2, 0.2, 1.5]\n', f'position = [2.2, 0.2, 1.5]\n{wrong}\n'))
-    cfg.write_text("[sensors]\nsensitivity_tolerance = 0.003\n")
     done = subprocess.run([sys.executable, "-m", "monitor", "simulate", "--fault", "B:0.65", "--seed", "3",
                            "--duration", "24", "--t0", "1765000000", "--out", str(rec), "--accel", str(layout)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    plain, allowed = _replayed(rec), _replayed(rec, cfg)
+    plain, allowed = _replayed(rec, OFF), _replayed(rec)
     assert (allowed["state"], allowed["location"]) == (plain["state"], plain["location"]) == ("faulty", "B")
     assert abs(allowed["health"] - plain["health"]) < 0.002
 
 
 def test_a_screens_status_says_whether_the_fit_allows_for_the_tolerance():
-    """Within ±0.3 % told 0.003 the fit allows for it; at ±2 % it does not; the setting off, the field is null."""
+    """Within ±0.3 % (the default 0.003) the fit allows for it; at ±2 % it does not; the setting 0, the field is
+    null."""
     from monitor.physics.scenario import Scenario
     from monitor.physics.simulator import simulate
     from monitor.pipeline.core import Pipeline
 
-    told = MonitorConfig.from_toml("[sensors]\nsensitivity_tolerance = 0.003\n")
+    off = MonitorConfig.from_toml(OFF.read_text())
     said = {}
-    for name, err, cfg in (("calibrated", 0.003, told), ("uncalibrated", 0.02, told), ("off", 0.003, None)):
+    for name, err, cfg in (("calibrated", 0.003, None), ("uncalibrated", 0.02, None), ("off", 0.003, off)):
         p = Pipeline(cfg)
         sc = Scenario(screen_id=name, duration_s=6, seed=1, accel=default_layout(sensitivity_error=err))
         for b in simulate(p.model, sc):

@@ -75,7 +75,7 @@ def test_bench_prints_figures():
     assert "protobuf vs json:" in out and "x faster by wall time" in out
     assert "batched (50 a screen)" in out and "the same outputs" in out and "filterpy KalmanFilter" in out
     assert "4 accelerometers (12 channels)" in out and "6 accelerometers (18 channels)" in out
-    assert "4, sensitivity_tolerance set" in out and "x without it" in out
+    assert "4, sensitivity_tolerance = 0" in out and "the default costs" in out
     assert "x the centroid blocks'" in out and "daemon on accelerometers: 2 screens x 5 s" in out
 
 

@@ -38,7 +38,7 @@ class SensorSettings:
     min_motion: float = 0.5  # m/s² RMS: a screen moving less (stopped) is not judged
     step_disagreement: float = 0.01  # relative RMS miss beyond a sensor's usual one that names it (three verdicts in a row)
     usual_s: float = 300.0  # s over which a sensor's usual miss is averaged (sensor_usual.py)
-    sensitivity_tolerance: float = 0.0  # ± relative per axis after [mounting]: the fit allows for it (0: off)
+    sensitivity_tolerance: float = 0.003  # ± relative per axis after [mounting]; within it, the fit allows for it (0: off)
 
     def __post_init__(self) -> None:
         for name in ("highpass_hz", "judge_s", "max_disagreement", "agree_again", "settle_s", "min_motion",
