@@ -101,19 +101,27 @@ def test_sensors_out_of_their_tolerance_get_the_plain_fit(tmp_path, wrong):
 
 
 def test_a_screens_status_says_whether_the_fit_allows_for_the_tolerance():
-    """Within ±0.3 % (the default 0.003) the fit allows for it; at ±2 % it does not; the setting 0, the field is
-    null."""
+    """Within ±0.3 % (the default 0.003) the fit allows for it; at ±2 %, or with a Z axis flipped on a corner of a
+    faulty screen, it does not; blocks of 0.7 s or 1.5 s are judged as 0.1 s ones are; with the setting 0 the
+    field is null."""
+    from dataclasses import replace
+
     from monitor.physics.scenario import Scenario
     from monitor.physics.simulator import simulate
     from monitor.pipeline.core import Pipeline
 
-    off = MonitorConfig.from_toml(OFF.read_text())
+    cal = default_layout(sensitivity_error=0.003)
+    flipped = replace(cal, sensors=(replace(cal.sensors[0], fault="flip:z"), *cal.sensors[1:]))
+    cases = {"calibrated": (cal, {}, None), "uncalibrated": (default_layout(sensitivity_error=0.02), {}, None),
+             "flipped": (flipped, {"fault_group": "B", "fault_health": 0.65}, None),
+             "long": (cal, {"block": 700}, None), "longer": (cal, {"block": 1500}, None),
+             "off": (cal, {}, MonitorConfig.from_toml(OFF.read_text()))}
     said = {}
-    for name, err, cfg in (("calibrated", 0.003, None), ("uncalibrated", 0.02, None), ("off", 0.003, off)):
+    for name, (layout, extra, cfg) in cases.items():
         p = Pipeline(cfg)
-        sc = Scenario(screen_id=name, duration_s=6, seed=1, accel=default_layout(sensitivity_error=err))
-        for b in simulate(p.model, sc):
+        for b in simulate(p.model, Scenario(screen_id=name, duration_s=9, seed=1, accel=layout, **extra)):
             p.update(b)
         said[name] = p.status(name)["sensitivity_tolerance"]
-    assert said["calibrated"].startswith("within it") and said["uncalibrated"].startswith("out of it")
+    assert all(said[k].startswith("within it") for k in ("calibrated", "long", "longer")), said
+    assert said["uncalibrated"].startswith("out of it") and said["flipped"].startswith("out of it"), said
     assert said["off"] is None

@@ -102,6 +102,8 @@ class Fusion:
         self._cycle = max(1, round(fs / drive_hz))  # samples in one cycle of the design speed
         rigid_hz = [k * drive_hz for k in RIGID_BAND]
         self._rigid_sos = butter(4, rigid_hz, "bandpass", fs=fs, output="sos") if rigid_hz[1] <= 0.4 * fs else None
+        # the share of white noise's RMS that the rigid band keeps
+        self.rigid_share = 1.0 if self._rigid_sos is None else math.sqrt((rigid_hz[1] - rigid_hz[0]) / (fs / 2))
         self._rigid_state: dict[str, np.ndarray] = {}
 
     def reset(self) -> None:

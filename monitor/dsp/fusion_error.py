@@ -38,11 +38,10 @@ corners), then with one's Z axis flipped:
 >>> from monitor.dsp.geometry import Geometry
 >>> g, names = Geometry(), ("a", "b", "c", "d")
 >>> _ = g.learn(names, r)
->>> miss = g.miss_basis(names, g.matrix(names))
->>> fit = misfit(x * off, miss, aligned, 0.003)
+>>> fit = misfit(x * off, g.miss_basis(names), aligned, 0.003, noise=0.003)
 >>> flipped = np.where(np.arange(12)[:, None] == 2, -1.0, 1.0)   # the first sensor's Z
->>> bad = misfit(x * off * flipped, miss, aligned, 0.003)
->>> round(fit, 1), round(bad)   # within: about 3N - 6 = 6, never above 36 but for the noise
+>>> bad = misfit(x * off * flipped, g.miss_basis(names), aligned, 0.003, noise=0.003)
+>>> round(fit, 1), round(bad)   # all errors at ±t: about 3 × (3N − 6), never above 9N = 36 but for the noise
 (20.6, 5242)
 """
 
@@ -50,9 +49,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sensitivity_covariance", "misfit", "NOISE_IN_BAND"]
+__all__ = ["sensitivity_covariance", "misfit", "SENSOR_NOISE"]
 
-NOISE_IN_BAND = 0.003  # m/s² RMS per axis: a good sensor's noise in the rigid band (0.02 m/s² at 1 kHz, 16 Hz speed)
+SENSOR_NOISE = 0.02  # m/s² RMS per axis over the whole band: a good sensor's white noise (0.003 in the rigid band
+# at 1 kHz and a 16 Hz speed: Fusion.rigid_share)
 
 
 def sensitivity_covariance(fusion: np.ndarray, design: np.ndarray, rotations: np.ndarray, z: np.ndarray,
@@ -67,19 +67,14 @@ def sensitivity_covariance(fusion: np.ndarray, design: np.ndarray, rotations: np
     return np.einsum("ani,nij,bnj->ab", f, _error_blocks(rotations, own, tolerance), f)
 
 
-def misfit(x: np.ndarray, miss: np.ndarray, rotations: np.ndarray, tolerance: float,
-           noise: float = NOISE_IN_BAND) -> float | None:
+def misfit(x: np.ndarray, miss: np.ndarray, rotations: np.ndarray, tolerance: float, noise: float) -> float:
     """How far the stacked readings ``x`` (3N, n) m/s² (screen axes, in the rigid band) of sensors with mountings
     ``rotations`` (as above) are from one rigid motion, against what sensitivity errors within ±``tolerance``
     and ``noise`` (m/s² RMS per axis) would make: χ² per sample of the miss ``missᵀ x`` (``miss``: (3N, 3N − 6),
     :meth:`~monitor.dsp.geometry.Geometry.miss_basis`), whitened by its covariance. Within the tolerance it
     is about its degrees of freedom, 3N − 6 (never above 3 · 3N but for the noise); a flipped or miswired
-    axis, a sensor turned on its mounting, or sensitivities well beyond the tolerance make it far larger.
-    None: no redundancy (3N − 6 = 0)."""
-    q = miss
-    if not q.shape[1]:
-        return None
-    n = len(rotations)
+    axis, a sensor turned on its mounting, or sensitivities well beyond the tolerance make it far larger."""
+    q, n = miss, len(rotations)
     own = np.mean(np.einsum("nji,njt->nit", rotations, x.reshape(n, 3, -1)) ** 2, axis=2)
     qs = q.reshape(n, 3, -1)
     cov = np.einsum("nia,nij,njb->ab", qs, _error_blocks(rotations, own, tolerance), qs) + noise**2 * np.eye(q.shape[1])

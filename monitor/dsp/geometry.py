@@ -78,12 +78,14 @@ class Geometry:
             got = self._levers[use] = (float(np.sqrt(np.mean(pos[:, 0] ** 2))), float(np.sqrt(np.mean(pos[:, 2] ** 2))))
         return got
 
-    def miss_basis(self, use: tuple[str, ...], fusion: np.ndarray) -> np.ndarray:
-        """(3N, 3N − 6) orthonormal: the readings of sensors ``use`` (fusion matrix ``fusion``) that no rigid
+    def miss_basis(self, use: tuple[str, ...]) -> np.ndarray:
+        """(3N, 3N − 6) orthonormal: the readings of sensors ``use`` (which observe six motions) that no rigid
         motion makes; its transpose takes stacked readings to their miss of one rigid motion."""
         q = self._misses.get(use)
         if q is None:
-            w, v = np.linalg.eigh(np.eye(3 * len(use)) - self.design(use) @ fusion)  # a projection: 0s and 1s
+            f = self.matrix(use)
+            assert f is not None, "miss_basis of sensors that cannot observe six motions"
+            w, v = np.linalg.eigh(np.eye(3 * len(use)) - self.design(use) @ f)  # a projection: 0s and 1s
             q = self._misses[use] = v[:, w > 0.5]
         return q
 

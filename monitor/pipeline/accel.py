@@ -27,18 +27,16 @@ import numpy as np
 from ..constants import AlertKind, Level
 from ..diagnosis.sensor_check import FORGET_S, FORGOTTEN, NO_DATA, Change, Evidence, SensorJudge
 from ..diagnosis.sensor_clipping import pinned
-from ..diagnosis.tolerance_check import ToleranceCheck
-from ..dsp.fusion import NO_MOUNTING, Cleaned, Disagreement, Fusion
-from ..dsp.fusion_error import misfit, sensitivity_covariance
+from ..dsp.fusion import Cleaned, Disagreement, Fusion
 from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
+from .allowance import SPAN_VERDICTS, Allowance
 from .config import MonitorConfig
 
 __all__ = ["AccelFrontEnd", "Fronted"]
 
 MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
 HOLD_VERDICTS = 4  # verdicts' worth of blocks in doubt held (the check names a sensor in three, after its onset's)
-TOLERANCE_VERDICTS = 2  # verdicts' worth of blocks whose median tells whether the good sensors are within tolerance
 
 
 class Fronted:
@@ -70,7 +68,7 @@ class AccelFrontEnd:
         self._back: dict[str, float] = {}  # sensors back in the blocks within the high-pass's settling: since when
         self._held: list[CentroidBlock] = []  # blocks in doubt, held back from the analysis
         self._doubted = False  # in doubt for longer than the blocks held: the screen is unknown meanwhile
-        self.tolerance = ToleranceCheck(TOLERANCE_VERDICTS * cfg.sensors.judge_s)  # are the good ones within it?
+        self.allowance = Allowance(cfg.sensors.sensitivity_tolerance, SPAN_VERDICTS * cfg.sensors.judge_s, self.mountings)
 
     def restart(self, fs: float) -> None:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
@@ -81,7 +79,7 @@ class AccelFrontEnd:
         self.judge.reset()
         self._names = set()  # every filter starts afresh: each sensor settles again
         self._held, self._doubted = [], False  # the analysis restarts too
-        self.tolerance.reset()
+        self.allowance.check.reset()
 
     def admit(self, names: tuple[str, ...], positions: np.ndarray) -> None:
         """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past
@@ -105,8 +103,8 @@ class AccelFrontEnd:
         disp = self.fusion.fuse(cleaned.readings, self.judge.good)
         fused = None if disp is None else CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, disp)
         settling = self._settling(b)
-        if self.cfg.sensors.sensitivity_tolerance and not settling & self.judge.good:
-            self._check_tolerance(b.t_end, cleaned.rigid)
+        self.allowance.observe(self.fusion, self.judge.good, b.t0, b.t_end, cleaned.rigid,
+                               not settling & self.judge.good and self._moving(ev, b.n))
         doubt = self._doubt(ev, b.n) if fused is not None and not changes and not settling & self.judge.good else ""
         # a sensor left out for disagreeing spoilt the window; a change of the good set, the blocks held
         restart = any(not c.good and c.reason != NO_DATA for c in changes) or bool(changes and self._held)
@@ -147,10 +145,14 @@ class AccelFrontEnd:
         not, or hardly move in the band judged: below ``min_motion``, as the check judges nothing). A screen
         stopped after running fitted to 85 % (noise), and read "not diagnosed until the sensor check tells
         which sensor is wrong" for as long as it stood."""
-        good = self.judge.good & set(ev.predicted)
-        if ev.full is None or ev.full.own < self.cfg.sensors.min_motion ** 2 * n * max(len(good), 1):
+        if ev.full is None or not self._moving(ev, n):
             return ""
         return self.judge.usual.doubt(ev.full.ratio, {k: d.ratio for k, d in ev.predicted.items() if k in self.judge.good})
+
+    def _moving(self, ev: Evidence, n: int) -> bool:
+        """Whether the good sensors of this block of ``n`` samples move in the band judged (``min_motion``)."""
+        good = self.judge.good & set(ev.predicted)
+        return ev.full is not None and ev.full.own >= self.cfg.sensors.min_motion ** 2 * n * max(len(good), 1)
 
     def _evidence(self, cleaned: Cleaned, at_rail: dict[str, int]) -> Evidence:
         """The block's evidence on the sensors: how far they are from one rigid motion in the rigid band
@@ -184,33 +186,10 @@ class AccelFrontEnd:
         return self.judge.good | set(self.judge.bad)
 
     def covariance(self, z: np.ndarray) -> np.ndarray | None:
-        """(6, 6): the error ``[sensors] sensitivity_tolerance`` makes in the fused motion ``z`` (6,) complex
-        of the good sensors as they are now (:func:`~monitor.dsp.fusion_error.sensitivity_covariance`); None
-        when the tolerance is 0, the good sensors are not within it (:mod:`~monitor.diagnosis.tolerance_check`)
-        or cannot observe six motions. The fit allows for it until the screen is commissioned: commissioning
-        learns the motion as these sensors see it, their errors in it."""
-        tol, geometry, use = self.cfg.sensors.sensitivity_tolerance, self.fusion.geometry, self.tolerance.good
-        if not tol or not self.tolerance.within or use != tuple(sorted(self.judge.good)):
-            return None
-        f = geometry.matrix(use)
-        return None if f is None else sensitivity_covariance(f, geometry.design(use), self._rotations(use), z, tol)
-
-    def _check_tolerance(self, t_end: float, rigid: dict[str, np.ndarray]) -> None:
-        """The tolerance check's word on this block's good sensors (in the rigid band)."""
-        geometry = self.fusion.geometry
-        use = tuple(sorted(n for n in self.judge.good if n in rigid and n in geometry.positions))
-        f = geometry.matrix(use) if use else None
-        chi2 = None if f is None else misfit(np.concatenate([rigid[n] for n in use]), geometry.miss_basis(use, f),
-                                             self._rotations(use), self.cfg.sensors.sensitivity_tolerance)
-        self.tolerance.update(t_end, chi2, 3 * len(use) - 6, use)
-
-    def tolerance_state(self) -> str:
-        """Whether the fit allows for ``[sensors] sensitivity_tolerance``, and why ("": the setting is off)."""
-        return self.tolerance.describe() if self.cfg.sensors.sensitivity_tolerance else ""
-
-    def _rotations(self, use: tuple[str, ...]) -> np.ndarray:
-        """(N, 3, 3): the mountings of sensors ``use``, their axes to the screen's."""
-        return np.array([self.mountings.get(n, NO_MOUNTING).rotation for n in use], float)
+        """(6, 6): the error ``[sensors] sensitivity_tolerance`` makes in the window's fused motion ``z`` (6,)
+        complex, or None: the plain fit (:mod:`~monitor.pipeline.allowance`). Asked only until the screen is
+        commissioned: commissioning learns the motion as these sensors see it, their errors in it."""
+        return self.allowance.covariance(self.fusion, self.judge.good, z)
 
     @property
     def ratios(self) -> dict[str, float]:

@@ -247,4 +247,4 @@ class ScreenPipeline:
             learning_baseline=learner is not None and not learner.refused,
             learning_aborted=learner.refused if learner is not None else "",
             alerts_raised=self.tracker.raised + seq.stale_raised + (self.front.raised if self.front else 0),
-            tolerance=self.front.tolerance_state() if self.front else "")
+            tolerance=self.front.allowance.state() if self.front else "")
