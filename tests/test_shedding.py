@@ -18,7 +18,7 @@ from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.records import CentroidBlock
 
-from .zenoh_helpers import Collector, live_monitor, load_publisher, overloading_screens, wait_until
+from .zenoh_helpers import Collector, live_monitor, load_publisher, overloading_screens, quiesce, wait_until
 
 # solo (run alone, after the others: README, Tests): the live load tests overload the daemon on purpose, and how
 # many screens it keeps depends on the CPU it gets
@@ -221,7 +221,7 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
             time.sleep(0.5)
             seen = mon.status() or seen
         assert pub.returncode == 0 and int(pub.stdout.read()) == n * seconds * 10
-        assert mon.wait_idle(60)
+        assert quiesce(mon, c)
         shed = {st["screen_id"] for st in seen if st["shed"]}
         keep = seen[0]["monitor"]["shedding"]["keep"]
         assert shed and len(shed) < n and keep < 1.0
@@ -273,7 +273,7 @@ def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ra
         while pub.poll() is None:
             time.sleep(0.5)
             shed_sets.append(frozenset(st["screen_id"] for st in mon.status() if st["shed"]))
-        assert pub.returncode == 0 and mon.wait_idle(60)
+        assert pub.returncode == 0 and quiesce(mon, c)
         keep = mon.overload.shedder.keep
     assert keep < 0.5 and len({k for k in shed_sets if k}) > 3, [len(k) for k in shed_sets]
     assert any(a["kind"] == "overload" and a["active"] for a in c.alerts)
@@ -308,7 +308,7 @@ def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(
         pub = subprocess.run([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
                               str(seconds), "json", str(speed)], capture_output=True, text=True, timeout=300)
         assert pub.returncode == 0, pub.stderr
-        assert mon.wait_idle(60)
+        assert quiesce(mon, c)
         dropped, shed = mon.counters.dropped_queue_full, mon.overload.shedder.keep
     assert dropped > 0 and shed == 1.0 and not [a for a in c.alerts if a["kind"] == "not_monitored"]
     times = [f["time"] for f in c.features]

@@ -33,6 +33,24 @@ def settle(mon, sent: int, timeout: float = 60.0) -> bool:
     return wait_until(counted, timeout) and mon.wait_idle(timeout)
 
 
+def quiesce(mon, collector: "Collector", quiet_s: float = 2.0, timeout: float = 60.0) -> bool:
+    """Whether, within ``timeout``, the in-process daemon ``mon`` is idle and neither it received a payload nor
+    ``collector`` a message for ``quiet_s``: what a test must wait for when it cannot count what was put (load
+    publishers whose blocks the daemon sheds or drops), before it counts what came out (the last blocks and
+    features may still be on their way over loopback)."""
+    end = time.monotonic() + timeout
+
+    def seen() -> tuple[int, int, int]:
+        return mon.counters.received, len(collector.features), len(collector.alerts)
+
+    while time.monotonic() < end:
+        before = seen()
+        time.sleep(quiet_s)
+        if mon.wait_idle(max(0.0, end - time.monotonic())) and seen() == before:
+            return True
+    return False
+
+
 def load_publisher(endpoint: str, screens: int, seconds: float, speed: float) -> subprocess.Popen:
     """``monitor.apps.load_publisher``: ``screens`` JSON screens for ``seconds`` of data at ``speed``x real time
     into ``endpoint`` (its standard output, the blocks it sent, piped)."""
