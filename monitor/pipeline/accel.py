@@ -79,7 +79,7 @@ class AccelFrontEnd:
         self.judge.reset()
         self._names = set()  # every filter starts afresh: each sensor settles again
         self._held, self._doubted = [], False  # the analysis restarts too
-        self.allowance.check.reset()
+        self.allowance.reset()
 
     def admit(self, names: tuple[str, ...], positions: np.ndarray) -> None:
         """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past

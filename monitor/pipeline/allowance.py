@@ -31,6 +31,11 @@ class Allowance:
 
     def __init__(self, tolerance: float, span_s: float, mountings: Mapping[str, Mounting]):
         self.tolerance, self.mountings, self.check = tolerance, mountings, ToleranceCheck(span_s)
+        self._turned: dict[tuple[str, ...], np.ndarray] = {}  # per good set: its mountings (fixed per screen)
+
+    def reset(self) -> None:
+        """A restart: the check starts afresh."""
+        self.check.reset()
 
     def observe(self, fusion: Fusion, good: Set[str], t0: float, t_end: float, rigid: Mapping[str, np.ndarray],
                 judged: bool) -> None:
@@ -58,5 +63,8 @@ class Allowance:
         return self.check.describe() if self.tolerance else ""
 
     def _rotations(self, use: tuple[str, ...]) -> np.ndarray:
-        """(N, 3, 3): the mountings of sensors ``use``, their axes to the screen's."""
-        return np.array([self.mountings.get(n, NO_MOUNTING).rotation for n in use], float)
+        """(N, 3, 3): the mountings of sensors ``use``, their axes to the screen's (worked out once per set)."""
+        r = self._turned.get(use)
+        if r is None:
+            r = self._turned[use] = np.array([self.mountings.get(n, NO_MOUNTING).rotation for n in use], float)
+        return r
