@@ -91,7 +91,7 @@ def test_two_workers_split_the_fleet_answer_once_each_and_record_what_replay_rep
     raised = {(a["screen_id"], a["location"]) for a in got.alerts if a["kind"] == "spring_fault" and a["active"]}
     assert raised == {("w-00", "B")}
     # each worker recorded its own screens; the two files replayed reproduce what was published
-    files = sorted(tmp_path.glob("*.mcap"))
+    files = sorted(tmp_path.glob("*.mcap"), key=lambda f: f.name.rsplit("-", 1)[-1])  # by worker, not start time
     assert [f.name.rsplit("-", 1)[-1] for f in files] == ["w1of2.mcap", "w2of2.mcap"]
     blocks = [{m.topic.split("/")[1] for m in RecordingReader(f) if m.topic.endswith("/centroid")} for f in files]
     assert blocks[0].isdisjoint(blocks[1]) and blocks[0] | blocks[1] == set(ids)
