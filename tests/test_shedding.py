@@ -3,6 +3,7 @@ stable subset), and says which screens it sheds; the blocks it loses itself are 
 
 from __future__ import annotations
 
+import queue
 import subprocess
 import sys
 import time
@@ -12,13 +13,16 @@ import pytest
 import zenoh
 
 from monitor.io.codec import encode
+from monitor.pipeline.config import MonitorConfig
 from monitor.live.shedding import Load, Shedder, ShedSettings, rank
+from monitor.live.subset import key_screen
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.records import CentroidBlock
 
-from .zenoh_helpers import Collector, live_monitor, load_publisher, overloading_screens, quiesce, wait_until
+from .zenoh_helpers import (Collector, hops_in, live_monitor, load_publisher, overloading_screens, quiesce, recorded_runs,
+                            wait_until)
 
 # solo (run alone, after the others: README, Tests): the live load tests overload the daemon on purpose, and how
 # many screens it keeps depends on the CPU it gets
@@ -29,6 +33,7 @@ pytestmark = pytest.mark.solo
 # starved the kept ones on a day the machine ran at half speed (five kept), and at 10x it was not overloaded at
 # all on a fast day (keep 1.0, nothing dropped).
 LOAD_SPEED = 10.0
+WINDOW_S, HOP_S = MonitorConfig().pipeline.window_s, MonitorConfig().pipeline.hop_s
 
 
 def _run(shedder: Shedder, screens: int, per_screen: float, capacity: float, ticks: int,
@@ -206,20 +211,25 @@ def test_blocks_the_daemon_drops_on_a_full_queue_are_a_gap_but_never_sensor_stal
 def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_whole(tmp_path):
     """Over real Zenoh: screens at 10x real time, three times what the worker can analyse; a fixed
     subset (``--shed-turn-s 0``). The daemon sheds screens (their status says so, each raises not_monitored,
-    the monitor raises overload), never those of --never-shed; the kept screens get their features on every
-    hop of the run's last part, the shed ones none; no sensor_stale while the blocks come; when the load
-    ends every screen is taken back and the alerts clear."""
+    the monitor raises overload), never those of --never-shed; in the run's last part its full queue drops no
+    block of nine kept screens in ten, and every kept screen gets its features on every hop the blocks it got
+    allow, the shed ones none; no sensor_stale while the blocks come; when the load ends every screen is taken
+    back and the alerts clear."""
     seconds, speed = 300.0, LOAD_SPEED
     n = overloading_screens(tmp_path / "capacity", speed)
     settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=0.0)  # no screen taken back while the load lasts
     never = {f"load0005{i}" for i in range(10)}
     with live_monitor(tmp_path / "rec", shed=settings, never_shed="load0005$*") as (mon, s):
         c = Collector(s)
+        drops = refusals(mon)
         pub = load_publisher(mon.endpoint, n, seconds, speed)
         seen: list[dict] = []
+        progress: list[tuple[float, float]] = []  # (monotonic s, the latest feature's time then)
         while pub.poll() is None:
             time.sleep(0.5)
             seen = mon.status() or seen
+            with c._lock:
+                progress.append((time.monotonic(), max((f["time"] for f in c.features[-200:]), default=0.0)))
         assert pub.returncode == 0 and int(pub.stdout.read()) == n * seconds * 10
         assert quiesce(mon, c)
         shed = {st["screen_id"] for st in seen if st["shed"]}
@@ -235,24 +245,47 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         stale = [a for a in c.alerts if a["kind"] == "sensor_stale" and a["time"] < max(times)]
         assert not stale, stale[:3]  # only the silence after the run's end
         late = min(times) + 0.6 * (max(times) - min(times))  # well after the cuts (in the first seconds)
-        due = int((max(times) - late) // 2)
         per: dict[str, int] = {}
         for f in c.features:
             if f["time"] > late:
                 per[f["screen_id"]] = per.get(f["screen_id"], 0) + 1
         kept = {f"load{i:05d}" for i in range(n)} - raised
-        # a block dropped on a full queue (a loaded machine's moment) restarts that screen's window: 5 hops. On a
-        # day this machine's speed swung by half from run to run, one kept screen lost three windows (43 of 57)
-        gap = 16
-        assert never <= kept and all(per.get(sid, 0) >= due - gap for sid in kept), (due, {k: per.get(k, 0) for k in kept})
-        assert sum(per.get(sid, 0) >= due - 1 for sid in kept) >= 0.9 * len(kept), (due, {k: per.get(k, 0) for k in kept})
         last = {f["screen_id"]: f["time"] for f in c.features}
         assert all(last.get(sid, 0.0) < max(times) - 20.0 for sid in shed)  # they stopped when shed
+        # the queue's drops from when the blocks of the last part's first windows came
+        since = next(t for t, latest in progress if latest >= late - WINDOW_S)
+        dropped_late = {key_screen(k) for k, t in drops if t >= since} & kept
+        assert never <= kept and len(dropped_late) <= 0.1 * len(kept), sorted(dropped_late)
         mon.overload.shedder.settings = replace(settings, calm_s=2.0)  # the load is gone: take them back soon
         assert wait_until(lambda: not mon.overload.alerted and mon.overload.shedder.keep == 1.0, 15)
         assert c.wait(lambda c: any(a["kind"] == "overload" and not a["active"] for a in c.alerts), 10)
         cleared = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and not a["active"]}
         assert cleared == raised
+    # What the blocks each kept screen got allow: a CPU-starved machine lost rows of blocks of every screen on the
+    # way (in Zenoh, though put with CongestionControl.BLOCK; a CI run's kept screens all had 49 of 57 hops), and a
+    # block dropped on the full queue restarts that screen's window too
+    runs = recorded_runs(tmp_path / "rec", kept)
+    allowed = {sid: hops_in(runs[sid], late, WINDOW_S, HOP_S) for sid in kept}
+    short = {sid: (per.get(sid, 0), *allowed[sid]) for sid in kept if per.get(sid, 0) < allowed[sid][0] - allowed[sid][1]}
+    assert not short, short  # (features, hops allowed, unbroken runs)
+    due = int((max(times) - late) // HOP_S)
+    assert all(allowed[sid][0] >= due // 2 for sid in kept), (due, allowed)  # and they got most of their blocks
+
+
+def refusals(mon) -> list[tuple[str, float]]:
+    """The keys (and monotonic times) of the blocks the in-process daemon ``mon``'s full queue refuses from now on."""
+    out: list[tuple[str, float]] = []
+    put = mon._queue.put_ranked
+
+    def counted(item, rank_of):
+        try:
+            put(item, rank_of)
+        except queue.Full:
+            out.append((item[0], time.monotonic()))
+            raise
+
+    mon._queue.put_ranked = counted
+    return out
 
 
 

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import zenoh
 
+from monitor.io.codec import parse
+from monitor.io.reader import RecordingReader
 from monitor.live.transport import free_port, loopback, zenoh_config
 
 
@@ -49,6 +51,37 @@ def quiesce(mon, collector: "Collector", quiet_s: float = 2.0, timeout: float = 
         if mon.wait_idle(max(0.0, end - time.monotonic())) and seen() == before:
             return True
     return False
+
+
+def recorded_runs(record_dir: Path, screen_ids: set[str], tol: float = 1e-3) -> dict[str, list[tuple[float, float]]]:
+    """Per screen of ``screen_ids``, the unbroken runs (first t0, last t_end, UNIX s) of the CentroidBlocks a
+    daemon recorded in ``record_dir`` (it records every block it takes): what it had to analyse. The blocks it never
+    got (lost on the way, dropped on a full queue) are the gaps; each restarts the screen's analysis."""
+    t0s: dict[str, list[tuple[float, float]]] = {sid: [] for sid in screen_ids}
+    for path in sorted(Path(record_dir).glob("*.mcap")):
+        for m in RecordingReader(path):
+            sid = m.topic.split("/")[-2] if m.topic.endswith("/centroid") else None
+            if sid in t0s:
+                b = parse("centroid", m.data, m.encoding)
+                t0s[sid].append((b.t0, b.t_end))
+    runs: dict[str, list[tuple[float, float]]] = {}
+    for sid, spans in t0s.items():
+        out: list[list[float]] = []
+        for a, b in sorted(spans):
+            if out and abs(a - out[-1][1]) <= tol:
+                out[-1][1] = b
+            else:
+                out.append([a, b])
+        runs[sid] = [(a, b) for a, b in out]
+    return runs
+
+
+def hops_in(runs: list[tuple[float, float]], after: float, window_s: float, hop_s: float) -> tuple[int, int]:
+    """The hops after ``after`` that unbroken ``runs`` of blocks allow (a window's worth from each run's start, then
+    one every ``hop_s`` to its end), and the number of runs that end after ``after`` (each may make one hop fewer: the
+    hops lie on a grid of their own)."""
+    due = [int((b - max(a + window_s, after)) // hop_s) for a, b in runs if b - window_s > a and b > after]
+    return sum(max(0, d) for d in due), len(due)
 
 
 def load_publisher(endpoint: str, screens: int, seconds: float, speed: float) -> subprocess.Popen:
