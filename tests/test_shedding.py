@@ -223,13 +223,7 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         c = Collector(s)
         drops = refusals(mon)
         pub = load_publisher(mon.endpoint, n, seconds, speed)
-        seen: list[dict] = []
-        progress: list[tuple[float, float]] = []  # (monotonic s, the latest feature's time then)
-        while pub.poll() is None:
-            time.sleep(0.5)
-            seen = mon.status() or seen
-            with c._lock:
-                progress.append((time.monotonic(), max((f["time"] for f in c.features[-200:]), default=0.0)))
+        seen, progress = follow(pub, mon, c)
         assert pub.returncode == 0 and int(pub.stdout.read()) == n * seconds * 10
         assert quiesce(mon, c)
         shed = {st["screen_id"] for st in seen if st["shed"]}
@@ -252,9 +246,7 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         kept = {f"load{i:05d}" for i in range(n)} - raised
         last = {f["screen_id"]: f["time"] for f in c.features}
         assert all(last.get(sid, 0.0) < max(times) - 20.0 for sid in shed)  # they stopped when shed
-        # the queue's drops from when the blocks of the last part's first windows came
-        since = next(t for t, latest in progress if latest >= late - WINDOW_S)
-        dropped_late = {key_screen(k) for k, t in drops if t >= since} & kept
+        dropped_late = dropped_after(drops, progress, late) & kept
         assert never <= kept and len(dropped_late) <= 0.1 * len(kept), sorted(dropped_late)
         mon.overload.shedder.settings = replace(settings, calm_s=2.0)  # the load is gone: take them back soon
         assert wait_until(lambda: not mon.overload.alerted and mon.overload.shedder.keep == 1.0, 15)
@@ -270,6 +262,26 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
     assert not short, short  # (features, hops allowed, unbroken runs)
     due = int((max(times) - late) // HOP_S)
     assert all(allowed[sid][0] >= due // 2 for sid in kept), (due, allowed)  # and they got most of their blocks
+
+
+def follow(pub: subprocess.Popen, mon, c: Collector) -> tuple[list[dict], list[tuple[float, float]]]:
+    """While the load publisher ``pub`` runs: the daemon's last status replies, and its progress (monotonic s, the
+    time of the latest feature ``c`` has then)."""
+    seen: list[dict] = []
+    progress: list[tuple[float, float]] = []
+    while pub.poll() is None:
+        time.sleep(0.5)
+        seen = mon.status() or seen
+        with c._lock:
+            progress.append((time.monotonic(), max((f["time"] for f in c.features[-200:]), default=0.0)))
+    return seen, progress
+
+
+def dropped_after(drops: list[tuple[str, float]], progress: list[tuple[float, float]], late: float) -> set[str]:
+    """The screens whose blocks the full queue refused (:func:`refusals`) from when the blocks of the first windows
+    whose features are timed after ``late`` came (by :func:`follow`'s progress)."""
+    since = next((t for t, latest in progress if latest >= late - WINDOW_S), float("inf"))
+    return {key_screen(k) or "" for k, t in drops if t >= since}
 
 
 def refusals(mon) -> list[tuple[str, float]]:
@@ -338,10 +350,10 @@ def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(
     ids = sorted((f"load{i:05d}" for i in range(n)), key=rank)
     with live_monitor(tmp_path / "rec", shed=ShedSettings(sustain=10**9)) as (mon, s):
         c = Collector(s)
-        pub = subprocess.run([sys.executable, "-m", "monitor.apps.load_publisher", mon.endpoint, str(n),
-                              str(seconds), "json", str(speed)], capture_output=True, text=True, timeout=300)
-        assert pub.returncode == 0, pub.stderr
-        assert quiesce(mon, c)
+        drops = refusals(mon)
+        pub = load_publisher(mon.endpoint, n, seconds, speed)
+        _, progress = follow(pub, mon, c)
+        assert pub.returncode == 0 and quiesce(mon, c)
         dropped, shed = mon.counters.dropped_queue_full, mon.overload.shedder.keep
     assert dropped > 0 and shed == 1.0 and not [a for a in c.alerts if a["kind"] == "not_monitored"]
     times = [f["time"] for f in c.features]
@@ -349,10 +361,13 @@ def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(
     due = int((max(times) - late) // 2)
     per = {sid: sum(1 for f in c.features if f["screen_id"] == sid and f["time"] > late) for sid in ids}
     # how many screens the worker takes whole depends on the machine's speed (ten on an ordinary day, three on
-    # one at half speed); whatever it is, they are the lowest-ranked: the first gets every hop, and the ten
-    # ranked lowest get far more than the ten ranked highest
+    # one at half speed); whatever it is, they are the lowest-ranked: the queue drops none of the first's blocks
+    # and it gets every hop they allow (a starved machine lost rows of blocks in Zenoh: the stable-subset test),
+    # and the ten ranked lowest get far more than the ten ranked highest
     high = [sid for sid in ids[-10:] if sid != "load00000"]  # the faulty one: kept once its fault is raised
-    assert per[ids[0]] >= due - 1, (due, [per[i] for i in ids])
+    assert ids[0] not in dropped_after(drops, progress, late)
+    allowed, unbroken = hops_in(recorded_runs(tmp_path / "rec", {ids[0]})[ids[0]], late, WINDOW_S, HOP_S)
+    assert per[ids[0]] >= allowed - unbroken and allowed >= due // 2, (due, allowed, unbroken, [per[i] for i in ids])
     assert sum(per[sid] for sid in ids[:10]) > 3 * sum(per[sid] for sid in high), (due, [per[i] for i in ids])
     assert all(per[sid] < due / 2 for sid in high), f"{due}: {[per[i] for i in ids]}"
 
