@@ -23,6 +23,7 @@ import zenoh
 
 from ..io.codec import encode, zenoh_encoding
 from ..io.protobuf_codec import CentroidBlockMessage
+from ..live.publisher import LINGER_S
 from ..live.transport import open_session, zenoh_config
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
@@ -77,6 +78,7 @@ def publish(endpoint: str, screens: int, seconds: float, prefix: str = "screens"
                 body = data[0 if i == 0 else 1 + i % DISTINCT][k]
                 pub.put(_join(encoding, _header(encoding, i, k, start + k * 0.1), body))
                 sent += 1
+        time.sleep(LINGER_S)  # closing the session drops what is still queued (a loaded daemon's last blocks)
     return sent
 
 
