@@ -14,13 +14,12 @@ import zenoh
 from monitor.io.codec import encode
 from monitor.pipeline.config import MonitorConfig
 from monitor.live.shedding import Load, Shedder, ShedSettings, rank
-from monitor.live.subset import key_screen
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.records import CentroidBlock
 
-from .zenoh_helpers import (Collector, hops_in, live_monitor, load_publisher, overloading_screens, quiesce, recorded_runs,
+from .zenoh_helpers import (Collector, hops_in, live_monitor, load_publisher, overloading_screens, quiesce, recorded,
                             wait_until)
 
 # solo (run alone, after the others: README, Tests): the live load tests overload the daemon on purpose, and how
@@ -210,19 +209,19 @@ def test_blocks_the_daemon_drops_on_a_full_queue_are_a_gap_but_never_sensor_stal
 def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_whole(tmp_path):
     """Over real Zenoh: screens at 10x real time, three times what the worker can analyse; a fixed
     subset (``--shed-turn-s 0``). The daemon sheds screens (their status says so, each raises not_monitored,
-    the monitor raises overload), never those of --never-shed; in the run's last part its full queue drops no
-    block of nine kept screens in ten, and every kept screen gets its features on every hop the blocks it got
-    allow, the shed ones none; no sensor_stale while the blocks come; when the load ends every screen is taken
-    back and the alerts clear."""
+    the monitor raises overload), never those of --never-shed; in the run's last part every kept screen gets its
+    features on every hop the blocks it got allow, nine in ten on every hop the blocks sent to it allow (its queue
+    refusing none of theirs that cost a hop), the shed ones none; no sensor_stale while the blocks come; when the
+    load ends every screen is taken back and the alerts clear."""
     seconds, speed = 300.0, LOAD_SPEED
     n = overloading_screens(tmp_path / "capacity", speed)
     settings = ShedSettings(sustain=2, calm_s=600.0, turn_s=0.0)  # no screen taken back while the load lasts
     never = {f"load0005{i}" for i in range(10)}
     with live_monitor(tmp_path / "rec", shed=settings, never_shed="load0005$*") as (mon, s):
         c = Collector(s)
-        drops = refusals(mon)
+        refused = refusals(mon)
         pub = load_publisher(mon.endpoint, n, seconds, speed)
-        seen, progress = follow(pub, mon, c)
+        seen = follow(pub, mon)
         assert pub.returncode == 0 and int(pub.stdout.read()) == n * seconds * 10
         assert quiesce(mon, c)
         shed = {st["screen_id"] for st in seen if st["shed"]}
@@ -237,62 +236,60 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         times = [f["time"] for f in c.features]
         stale = [a for a in c.alerts if a["kind"] == "sensor_stale" and a["time"] < max(times)]
         assert not stale, stale[:3]  # only the silence after the run's end
-        late = min(times) + 0.6 * (max(times) - min(times))  # well after the cuts (in the first seconds)
-        per: dict[str, int] = {}
-        for f in c.features:
-            if f["time"] > late:
-                per[f["screen_id"]] = per.get(f["screen_id"], 0) + 1
         kept = {f"load{i:05d}" for i in range(n)} - raised
         last = {f["screen_id"]: f["time"] for f in c.features}
         assert all(last.get(sid, 0.0) < max(times) - 20.0 for sid in shed)  # they stopped when shed
-        dropped_late = dropped_after(drops, progress, late) & kept
-        assert never <= kept and len(dropped_late) <= 0.1 * len(kept), sorted(dropped_late)
+        assert never <= kept and mon.counters.callback_errors == 0
         mon.overload.shedder.settings = replace(settings, calm_s=2.0)  # the load is gone: take them back soon
         assert wait_until(lambda: not mon.overload.alerted and mon.overload.shedder.keep == 1.0, 15)
         assert c.wait(lambda c: any(a["kind"] == "overload" and not a["active"] for a in c.alerts), 10)
         cleared = {a["screen_id"] for a in c.alerts if a["kind"] == "not_monitored" and not a["active"]}
         assert cleared == raised
-    # What the blocks each kept screen got allow: a CPU-starved machine lost rows of blocks of every screen on the
-    # way (in Zenoh, though put with CongestionControl.BLOCK; a CI run's kept screens all had 49 of 57 hops), and a
-    # block dropped on the full queue restarts that screen's window too
-    runs = recorded_runs(tmp_path / "rec", kept)
-    allowed = {sid: hops_in(runs[sid], late, WINDOW_S, HOP_S) for sid in kept}
-    short = {sid: (per.get(sid, 0), *allowed[sid]) for sid in kept if per.get(sid, 0) < allowed[sid][0] - allowed[sid][1]}
-    assert not short, short  # (features, hops allowed, unbroken runs)
-    due = int((max(times) - late) // HOP_S)
-    assert all(allowed[sid][0] >= due // 2 for sid in kept), (due, allowed)  # and they got most of their blocks
+    # The hops of the run's last part, from the recording (features too: Zenoh may drop a published one): every
+    # one that the blocks each kept screen got allow; and every one that those and the blocks its queue refused
+    # allow, for nine kept screens in ten (the others lose at most three windows to the queue). A CPU-starved
+    # machine lost rows of blocks of every screen on the way, in Zenoh, though put with CongestionControl.BLOCK
+    # (a CI run's kept screens all had 49 of 57 hops; README, Limits): those are no fault of the daemon's.
+    got, had, features = recorded(tmp_path / "rec", kept, refused)
+    stamps = [t for v in features.values() for t in v]
+    late = min(stamps) + 0.6 * (max(stamps) - min(stamps))  # well after the cuts (in the first seconds)
+    per = {sid: sum(t > late for t in features[sid]) for sid in kept}
+    took = {sid: hops_in(got[sid], late, WINDOW_S, HOP_S) for sid in kept}
+    offered = {sid: hops_in(had[sid], late, WINDOW_S, HOP_S) for sid in kept}
+    seen_all = {sid: (per[sid], took[sid], offered[sid]) for sid in kept}  # (features, (allowed, runs) x2)
+    assert all(per[sid] >= took[sid][0] - took[sid][1] for sid in kept), seen_all
+    assert sum(per[sid] >= offered[sid][0] - offered[sid][1] for sid in kept) >= 0.9 * len(kept), seen_all
+    assert all(per[sid] >= offered[sid][0] - 16 for sid in kept), seen_all
+    due = int((max(stamps) - late) // HOP_S)
+    assert all(took[sid][0] >= due // 2 for sid in kept), (due, seen_all)  # and most of their blocks came
 
 
-def follow(pub: subprocess.Popen, mon, c: Collector) -> tuple[list[dict], list[tuple[float, float]]]:
-    """While the load publisher ``pub`` runs: the daemon's last status replies, and its progress (monotonic s, the
-    time of the latest feature ``c`` has then)."""
+def follow(pub: subprocess.Popen, mon=None, timeout: float = 600.0) -> list[dict]:
+    """Wait for the load publisher ``pub`` (killed after ``timeout`` s); meanwhile the in-process daemon ``mon``'s
+    last status replies, asked twice a second (none asked without it)."""
     seen: list[dict] = []
-    progress: list[tuple[float, float]] = []
+    end = time.monotonic() + timeout
     while pub.poll() is None:
+        if time.monotonic() > end:
+            pub.kill()
+            raise AssertionError(f"the load publisher ran beyond {timeout:.0f} s")
         time.sleep(0.5)
-        seen = mon.status() or seen
-        with c._lock:
-            progress.append((time.monotonic(), max((f["time"] for f in c.features[-200:]), default=0.0)))
-    return seen, progress
+        seen = (mon.status() if mon is not None else []) or seen
+    return seen
 
 
-def dropped_after(drops: list[tuple[str, float]], progress: list[tuple[float, float]], late: float) -> set[str]:
-    """The screens whose blocks the full queue refused (:func:`refusals`) from when the blocks of the first windows
-    whose features are timed after ``late`` came (by :func:`follow`'s progress)."""
-    since = next((t for t, latest in progress if latest >= late - WINDOW_S), float("inf"))
-    return {key_screen(k) or "" for k, t in drops if t >= since}
-
-
-def refusals(mon) -> list[tuple[str, float]]:
-    """The keys (and monotonic times) of the blocks the in-process daemon ``mon``'s full queue refuses from now on."""
-    out: list[tuple[str, float]] = []
+def refusals(mon, screen: str = "") -> list[tuple[str, bytes, float, str]]:
+    """The queued items (key, payload, arrival, encoding) that the in-process daemon ``mon``'s full queue refuses
+    from now on (of ``screen`` only, if given: a run that never cuts refuses most blocks)."""
+    out: list[tuple[str, bytes, float, str]] = []
     put = mon._queue.put_ranked
 
     def counted(item, rank_of):
         try:
             put(item, rank_of)
         except queue.Full:
-            out.append((item[0], time.monotonic()))
+            if not screen or item[0].rsplit("/", 2)[-2] == screen:
+                out.append(item)
             raise
 
     mon._queue.put_ranked = counted
@@ -349,9 +346,9 @@ def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(
     ids = sorted((f"load{i:05d}" for i in range(n)), key=rank)
     with live_monitor(tmp_path / "rec", shed=ShedSettings(sustain=10**9)) as (mon, s):
         c = Collector(s)
-        drops = refusals(mon)
+        refused = refusals(mon, ids[0])
         pub = load_publisher(mon.endpoint, n, seconds, speed)
-        _, progress = follow(pub, mon, c)
+        follow(pub)
         assert pub.returncode == 0 and quiesce(mon, c)
         dropped, shed = mon.counters.dropped_queue_full, mon.overload.shedder.keep
     assert dropped > 0 and shed == 1.0 and not [a for a in c.alerts if a["kind"] == "not_monitored"]
@@ -360,13 +357,15 @@ def test_before_any_cut_a_full_queue_drops_the_blocks_of_the_screens_shed_first(
     due = int((max(times) - late) // 2)
     per = {sid: sum(1 for f in c.features if f["screen_id"] == sid and f["time"] > late) for sid in ids}
     # how many screens the worker takes whole depends on the machine's speed (ten on an ordinary day, three on
-    # one at half speed); whatever it is, they are the lowest-ranked: the queue drops none of the first's blocks
-    # and it gets every hop they allow (a starved machine lost rows of blocks in Zenoh: the stable-subset test),
-    # and the ten ranked lowest get far more than the ten ranked highest
+    # one at half speed); whatever it is, they are the lowest-ranked: the first gets every hop that the blocks it
+    # was sent allow, the queue refusing none (the recording: a starved machine lost rows of blocks in Zenoh, see
+    # the stable-subset test), and the ten ranked lowest get far more than the ten ranked highest
     high = [sid for sid in ids[-10:] if sid != "load00000"]  # the faulty one: kept once its fault is raised
-    assert ids[0] not in dropped_after(drops, progress, late)
-    allowed, unbroken = hops_in(recorded_runs(tmp_path / "rec", {ids[0]})[ids[0]], late, WINDOW_S, HOP_S)
-    assert per[ids[0]] >= allowed - unbroken and allowed >= due // 2, (due, allowed, unbroken, [per[i] for i in ids])
+    _, had, features = recorded(tmp_path / "rec", {ids[0]}, refused)
+    allowed, unbroken_runs = hops_in(had[ids[0]], late, WINDOW_S, HOP_S)
+    first = sum(t > late for t in features[ids[0]])
+    assert first >= allowed - unbroken_runs and allowed >= due // 2, (due, allowed, unbroken_runs, first,
+                                                                       [per[i] for i in ids])
     assert sum(per[sid] for sid in ids[:10]) > 3 * sum(per[sid] for sid in high), (due, [per[i] for i in ids])
     assert all(per[sid] < due / 2 for sid in high), f"{due}: {[per[i] for i in ids]}"
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -53,33 +54,58 @@ def quiesce(mon, collector: "Collector", quiet_s: float = 2.0, timeout: float = 
     return False
 
 
-def recorded_runs(record_dir: Path, screen_ids: set[str], tol: float = 1e-3) -> dict[str, list[tuple[float, float]]]:
-    """Per screen of ``screen_ids``, the unbroken runs (first t0, last t_end, UNIX s) of the CentroidBlocks a
-    daemon recorded in ``record_dir`` (it records every block it takes): what it had to analyse. The blocks it never
-    got (lost on the way, dropped on a full queue) are the gaps; each restarts the screen's analysis."""
-    t0s: dict[str, list[tuple[float, float]]] = {sid: [] for sid in screen_ids}
+Runs = dict[str, list[tuple[float, float]]]
+
+
+def recorded(record_dir: Path, screen_ids: set[str], also: Sequence[tuple[str, bytes, float, str]] = ()
+             ) -> tuple[Runs, Runs, dict[str, list[float]]]:
+    """Per screen of ``screen_ids``, from the MCAP recording a daemon made in ``record_dir`` (it records every block
+    it takes, and its features): the unbroken runs (first t0, last t_end, UNIX s) of its CentroidBlocks; the same
+    with the queued items ``also`` (key, payload, arrival, encoding: blocks the daemon refused, to count as sent);
+    and its features' times. The blocks neither recorded nor in ``also`` (lost on the way) are the gaps; each
+    restarts the screen's analysis."""
+    spans: dict[str, list[tuple[float, float]]] = {sid: [] for sid in screen_ids}
+    features: dict[str, list[float]] = {sid: [] for sid in screen_ids}
     for path in sorted(Path(record_dir).glob("*.mcap")):
         for m in RecordingReader(path):
-            sid = m.topic.split("/")[-2] if m.topic.endswith("/centroid") else None
-            if sid in t0s:
+            leaf, sid = m.topic.rsplit("/", 1)[-1], m.topic.rsplit("/", 2)[-2]
+            if sid in spans and leaf == "centroid":
                 b = parse("centroid", m.data, m.encoding)
-                t0s[sid].append((b.t0, b.t_end))
-    runs: dict[str, list[tuple[float, float]]] = {}
-    for sid, spans in t0s.items():
-        out: list[list[float]] = []
-        for a, b in sorted(spans):
-            if out and abs(a - out[-1][1]) <= tol:
-                out[-1][1] = b
-            else:
-                out.append([a, b])
-        runs[sid] = [(a, b) for a, b in out]
-    return runs
+                spans[sid].append((b.t0, b.t_end))
+            elif sid in features and leaf == "features":
+                features[sid].append(json.loads(m.data)["time"])
+    sent = {sid: list(v) for sid, v in spans.items()}
+    for key, payload, _, encoding in also:
+        sid = key.rsplit("/", 2)[-2]
+        if sid in sent:
+            b = parse("centroid", payload, encoding)
+            sent[sid].append((b.t0, b.t_end))
+    return ({sid: unbroken(v) for sid, v in spans.items()}, {sid: unbroken(v) for sid, v in sent.items()}, features)
+
+
+def unbroken(spans: list[tuple[float, float]], tol: float = 1e-3) -> list[tuple[float, float]]:
+    """The unbroken runs of blocks spanning ``spans`` (t0, t_end): blocks that meet or overlap join.
+
+    >>> unbroken([(0.2, 0.3), (0.0, 0.1), (0.1, 0.2), (0.5, 0.6), (0.55, 0.65)])
+    [(0.0, 0.3), (0.5, 0.65)]
+    """
+    out: list[list[float]] = []
+    for a, b in sorted(spans):
+        if out and a <= out[-1][1] + tol:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return [(a, b) for a, b in out]
 
 
 def hops_in(runs: list[tuple[float, float]], after: float, window_s: float, hop_s: float) -> tuple[int, int]:
-    """The hops after ``after`` that unbroken ``runs`` of blocks allow (a window's worth from each run's start, then
-    one every ``hop_s`` to its end), and the number of runs that end after ``after`` (each may make one hop fewer: the
-    hops lie on a grid of their own)."""
+    """The hops timed after ``after`` that unbroken ``runs`` of blocks allow at least (a window's worth from each
+    run's start, then one every ``hop_s`` to its end; the pipeline's first comes a little after a window's worth),
+    and the number of runs that end after ``after`` (a margin of one hop each for the tests).
+
+    >>> hops_in([(0.0, 30.0), (40.0, 49.0), (50.0, 70.0)], 20.0, 10.0, 2.0)
+    (10, 2)
+    """
     due = [int((b - max(a + window_s, after)) // hop_s) for a, b in runs if b - window_s > a and b > after]
     return sum(max(0, d) for d in due), len(due)
 
