@@ -64,24 +64,10 @@ class Overload:
         return False
 
     def priority(self, key: str) -> float:
-        """The shedding order of the block's screen among the kept ones, in [0, 1) (the queue refuses the
-        highest first when nearly full: :meth:`~monitor.live.ingest.ByteQueue.put_ranked`); 0 when shedding is
-        off (every screen alike), -1 for a screen never shed. Relative to ``keep``: after a cut, the kept
-        screens that the next cut would shed lose their blocks first, and so the others stay whole while the
-        queue fills faster than the backlog ages (a refusal is a drop: the next cut comes ``sustain`` s later).
-
-        >>> o = Overload(ShedSettings(), 3600.0, 60.0)
-        >>> ids = [f"s{i}" for i in range(1000)]
-        >>> o.shedder.keep = 0.2
-        >>> kept = [o.priority(f"screens/{i}/centroid") for i in ids if o.shedder.keeps(i)]
-        >>> min(kept) < 0.05, 0.95 < max(kept) < 1.0
-        (True, True)
-        """
+        """The shedding order of the block's screen (the queue refuses the highest first when nearly full:
+        :meth:`~monitor.live.ingest.ByteQueue.put_ranked`); 0 when shedding is off (every screen alike)."""
         sid = key_screen(key) if self.shedder is not None else None
-        if sid is None or self.shedder is None:
-            return 0.0
-        p = self.shedder.priority(sid)
-        return p / self.shedder.keep if p >= 0.0 and self.shedder.keep < 1.0 else p
+        return 0.0 if sid is None or self.shedder is None else self.shedder.priority(sid)
 
     def still_kept(self, items: Sequence[Item]) -> Sequence[Item]:
         """The queued ``items`` (key, payload, arrival, encoding) whose screens are still kept: a cut sheds
