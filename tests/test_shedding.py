@@ -14,13 +14,14 @@ import zenoh
 from monitor.io.codec import encode
 from monitor.pipeline.config import MonitorConfig
 from monitor.live.shedding import Load, Shedder, ShedSettings, rank
+from monitor.live.subset import key_screen
 from monitor.physics.model import ScreenModel
 from monitor.physics.scenario import Scenario
 from monitor.physics.simulator import simulate
 from monitor.records import CentroidBlock
 
-from .zenoh_helpers import (Collector, hops_in, live_monitor, load_publisher, overloading_screens, quiesce, recorded,
-                            wait_until)
+from .zenoh_helpers import (Collector, follow, hops_in, live_monitor, load_publisher, overloading_screens, quiesce,
+                            recorded, wait_until)
 
 # solo (run alone, after the others: README, Tests): the live load tests overload the daemon on purpose, and how
 # many screens it keeps depends on the CPU it gets
@@ -221,7 +222,7 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
         c = Collector(s)
         refused = refusals(mon)
         pub = load_publisher(mon.endpoint, n, seconds, speed)
-        seen = follow(pub, mon)
+        seen = next((st for st in reversed(follow(pub, mon.status)) if st), [])  # the last status replies
         assert pub.returncode == 0 and int(pub.stdout.read()) == n * seconds * 10
         assert quiesce(mon, c)
         shed = {st["screen_id"] for st in seen if st["shed"]}
@@ -256,26 +257,12 @@ def test_an_overloaded_daemon_sheds_a_stable_subset_says_so_and_keeps_the_rest_w
     per = {sid: sum(t > late for t in features[sid]) for sid in kept}
     took = {sid: hops_in(got[sid], late, WINDOW_S, HOP_S) for sid in kept}
     offered = {sid: hops_in(had[sid], late, WINDOW_S, HOP_S) for sid in kept}
-    seen_all = {sid: (per[sid], took[sid], offered[sid]) for sid in kept}  # (features, (allowed, runs) x2)
-    assert all(per[sid] >= took[sid][0] - took[sid][1] for sid in kept), seen_all
-    assert sum(per[sid] >= offered[sid][0] - offered[sid][1] for sid in kept) >= 0.9 * len(kept), seen_all
-    assert all(per[sid] >= offered[sid][0] - 16 for sid in kept), seen_all
+    figures = {sid: (per[sid], took[sid], offered[sid]) for sid in kept}  # (features, (allowed, runs) x2)
+    assert all(per[sid] >= took[sid][0] - took[sid][1] for sid in kept), figures
+    assert sum(per[sid] >= offered[sid][0] - offered[sid][1] for sid in kept) >= 0.9 * len(kept), figures
+    assert all(per[sid] >= offered[sid][0] - 16 for sid in kept), figures
     due = int((max(stamps) - late) // HOP_S)
-    assert all(took[sid][0] >= due // 2 for sid in kept), (due, seen_all)  # and most of their blocks came
-
-
-def follow(pub: subprocess.Popen, mon=None, timeout: float = 600.0) -> list[dict]:
-    """Wait for the load publisher ``pub`` (killed after ``timeout`` s); meanwhile the in-process daemon ``mon``'s
-    last status replies, asked twice a second (none asked without it)."""
-    seen: list[dict] = []
-    end = time.monotonic() + timeout
-    while pub.poll() is None:
-        if time.monotonic() > end:
-            pub.kill()
-            raise AssertionError(f"the load publisher ran beyond {timeout:.0f} s")
-        time.sleep(0.5)
-        seen = (mon.status() if mon is not None else []) or seen
-    return seen
+    assert all(took[sid][0] >= due // 2 for sid in kept), (due, figures)  # and most of their blocks came
 
 
 def refusals(mon, screen: str = "") -> list[tuple[str, bytes, float, str]]:
@@ -288,7 +275,7 @@ def refusals(mon, screen: str = "") -> list[tuple[str, bytes, float, str]]:
         try:
             put(item, rank_of)
         except queue.Full:
-            if not screen or item[0].rsplit("/", 2)[-2] == screen:
+            if not screen or key_screen(item[0]) == screen:
                 out.append(item)
             raise
 
@@ -310,10 +297,7 @@ def test_in_turns_every_screen_is_analysed_and_the_faulty_one_found_though_it_ra
     with live_monitor(tmp_path / "rec", shed=settings) as (mon, s):
         c = Collector(s)
         pub = load_publisher(mon.endpoint, n, seconds, speed)
-        shed_sets: list[frozenset[str]] = []
-        while pub.poll() is None:
-            time.sleep(0.5)
-            shed_sets.append(frozenset(st["screen_id"] for st in mon.status() if st["shed"]))
+        shed_sets = [frozenset(st["screen_id"] for st in sts if st["shed"]) for sts in follow(pub, mon.status)]
         assert pub.returncode == 0 and quiesce(mon, c)
         keep = mon.overload.shedder.keep
     assert keep < 0.5 and len({k for k in shed_sets if k}) > 3, [len(k) for k in shed_sets]

@@ -13,7 +13,7 @@ from monitor.live.overload import Overload
 from monitor.live.shedding import ShedSettings, rank
 from monitor.pipeline.config import MonitorConfig, PipelineSettings
 
-from .zenoh_helpers import Collector, live_monitor, load_publisher, overloading_screens, quiesce, wait_until
+from .zenoh_helpers import Collector, follow, live_monitor, load_publisher, overloading_screens, quiesce, wait_until
 
 # solo (run alone, after the others: README, Tests): an overloaded daemon, as in test_shedding.py
 pytestmark = pytest.mark.solo
@@ -63,10 +63,8 @@ def test_an_overloaded_daemon_keeps_a_screen_commissioning_until_it_is_commissio
         assert _commission(s, sid)["commissioning"] == "starts with its first block"
         c = Collector(s)
         pub = load_publisher(mon.endpoint, n, seconds, speed)
-        overloaded: list[dict] = []
-        while pub.poll() is None:
-            time.sleep(0.5)
-            overloaded += [st for st in mon.status([sid]) if st["monitor"]["shedding"]["keep"] < 1.0]
+        overloaded = [st for sts in follow(pub, lambda: mon.status([sid])) for st in sts
+                      if st["monitor"]["shedding"]["keep"] < 1.0]
         assert pub.returncode == 0 and quiesce(mon, c)
         learning = [st for st in overloaded if st["learning_baseline"]]
         assert learning and rank(sid) >= learning[0]["monitor"]["shedding"]["keep"]  # its rank says: shed

@@ -8,15 +8,19 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TypeVar
 
 import zenoh
 
 from monitor.io.codec import parse
 from monitor.io.reader import RecordingReader
+from monitor.live.subset import key_screen
 from monitor.live.transport import free_port, loopback, zenoh_config
+
+T = TypeVar("T")
 
 
 def wait_until(predicate, timeout: float = 10.0) -> bool:
@@ -68,7 +72,7 @@ def recorded(record_dir: Path, screen_ids: set[str], also: Sequence[tuple[str, b
     features: dict[str, list[float]] = {sid: [] for sid in screen_ids}
     for path in sorted(Path(record_dir).glob("*.mcap")):
         for m in RecordingReader(path):
-            leaf, sid = m.topic.rsplit("/", 1)[-1], m.topic.rsplit("/", 2)[-2]
+            leaf, sid = m.topic.rsplit("/", 1)[-1], key_screen(m.topic)
             if sid in spans and leaf == "centroid":
                 b = parse("centroid", m.data, m.encoding)
                 spans[sid].append((b.t0, b.t_end))
@@ -76,7 +80,7 @@ def recorded(record_dir: Path, screen_ids: set[str], also: Sequence[tuple[str, b
                 features[sid].append(json.loads(m.data)["time"])
     sent = {sid: list(v) for sid, v in spans.items()}
     for key, payload, _, encoding in also:
-        sid = key.rsplit("/", 2)[-2]
+        sid = key_screen(key)
         if sid in sent:
             b = parse("centroid", payload, encoding)
             sent[sid].append((b.t0, b.t_end))
@@ -108,6 +112,21 @@ def hops_in(runs: list[tuple[float, float]], after: float, window_s: float, hop_
     """
     due = [int((b - max(a + window_s, after)) // hop_s) for a, b in runs if b - window_s > a and b > after]
     return sum(max(0, d) for d in due), len(due)
+
+
+def follow(pub: subprocess.Popen, poll: Callable[[], T] | None = None, timeout: float = 600.0) -> list[T]:
+    """Wait for the load publisher ``pub`` (killed after ``timeout`` s, failing the test); what ``poll`` returned,
+    asked twice a second meanwhile (none asked without it)."""
+    seen: list[T] = []
+    end = time.monotonic() + timeout
+    while pub.poll() is None:
+        if time.monotonic() > end:
+            pub.kill()
+            raise AssertionError(f"the load publisher ran beyond {timeout:.0f} s")
+        time.sleep(0.5)
+        if poll is not None:
+            seen.append(poll())
+    return seen
 
 
 def load_publisher(endpoint: str, screens: int, seconds: float, speed: float) -> subprocess.Popen:
