@@ -119,6 +119,10 @@ def test_accel_path_agrees_with_the_centroid_path_on_a_fault():
      b'"ax": [0], "ay": [0], "az": [0]}]}', "bad_sensors"),
     (b'{"screen_id": "s1", "seq": 0, "t0": 1765000000.0, "fs": 1000.0, "sensors": [{"name": "a", '
      b'"position": [0, 0, 0], "ax": ["x"], "ay": [0], "az": [0]}]}', "bad_value"),
+    (b'{"screen_id": "s1", "seq": 0, "t0": 1765000000.0, "fs": 1000.0, "sensors": [{"name": "a", '
+     b'"position": [0, 0, 0], "ax": ["0.5"], "ay": [0], "az": [0]}]}', "bad_value"),
+    (b'{"screen_id": "true", "seq": 0, "t0": 1765000000.0, "fs": 1000.0, "sensors": [{"name": "a", '
+     b'"position": [0, 0, 0], "ax": [0.5], "ay": [true], "az": [0]}]}', "bad_value"),
 ])
 def test_bad_accel_blocks_are_refused_naming_what_is_wrong(payload, reason):
     with pytest.raises(InvalidBlock) as e:

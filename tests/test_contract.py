@@ -33,6 +33,9 @@ def test_a_valid_block_round_trips():
     ({"t0": "now"}, "bad_t0"), ({"fs": 0}, "bad_fs"), ({"fs": 1e9}, "bad_fs"), ({"fs": 10.0}, "bad_fs"),
     ({"x": [0.1]}, "bad_length"), ({"y": []}, "bad_length"), ({"z": [0.0] * 10001}, "bad_length"),
     ({"theta_x": "abc"}, "bad_length"), ({"theta_y": [0.1, None]}, "non_finite"), ({"theta_z": ["a", "b"]}, "bad_value"),
+    ({"x": [0.1, "0.5"]}, "bad_value"), ({"y": [0.1, True]}, "bad_value"), ({"z": [False, 0.0]}, "bad_value"),
+    ({"theta_x": [[0.1], [0.2]]}, "bad_value"), ({"theta_y": [0.1, {}]}, "bad_value"),
+    ({"theta_z": [None, "0.5"]}, "non_finite"),
 ])
 def test_invalid_blocks_name_their_reason(over, reason):
     with pytest.raises(InvalidBlock) as e:

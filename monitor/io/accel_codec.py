@@ -22,7 +22,7 @@ import numpy as np
 from ..constants import MAX_POSITION_M, valid_screen_id
 from ..errors import InvalidBlock
 from ..records import AccelBlock
-from .contract import MAX_SAMPLES, parse_header, sample_array
+from .contract import MAX_SAMPLES, may_hold_bools, parse_header, sample_array
 
 __all__ = ["parse_accel_block", "encode_accel_block", "MAX_SENSORS", "MAX_POSITION_M", "AXES"]
 
@@ -50,7 +50,7 @@ def parse_accel_block(payload: bytes | str) -> AccelBlock:
             rows.append(v)
     if len({len(r) for r in rows}) != 1:
         raise InvalidBlock("bad_length", "the sensors' arrays differ in length")
-    data = sample_array(rows, "m/s²").reshape(len(names), 3, -1)
+    data = sample_array(rows, "m/s²", may_hold_bools(payload)).reshape(len(names), 3, -1)
     return AccelBlock(sid, seq, t0, fs, tuple(names), np.array(positions), data)
 
 

@@ -13,6 +13,7 @@ monitor.errors.InvalidBlock: bad_screen_id: screen_id must be 1-64 of A-Z a-z 0-
 from __future__ import annotations
 
 from collections.abc import Sequence, Sized
+from itertools import chain
 from typing import Any, TypeGuard
 
 import numpy as np
@@ -25,7 +26,7 @@ from ..records import CentroidBlock
 __all__ = ["parse_block", "encode_block", "encode_block_f32", "key", "screen_of_key", "valid_screen_id", "InvalidBlock",
            "CentroidBlock", "SCREEN_ID", "MAX_SAMPLES", "FS_RANGE", "DEFAULT_PREFIX", "LEVELS", "T0_RANGE",
            "MAX_SEQ", "MAX_PAYLOAD_BYTES", "MAX_ABS_SAMPLE", "parse_header", "check_header", "check_lengths",
-           "check_size", "sample_array"]
+           "check_size", "sample_array", "may_hold_bools"]
 
 MAX_SAMPLES = 10_000
 T0_RANGE = (946684800.0, 4102444800.0)  # UNIX s: 2000-01-01 .. 2100-01-01, the contract's range
@@ -57,7 +58,7 @@ def parse_block(payload: bytes | str) -> CentroidBlock:
     obj, sid, seq, t0, fs = parse_header(payload)
     rows = [obj.get(ch) for ch in CHANNELS]
     check_lengths([r if isinstance(r, list) else None for r in rows])
-    return CentroidBlock(sid, seq, t0, fs, sample_array(rows, "m, rad"))
+    return CentroidBlock(sid, seq, t0, fs, sample_array(rows, "m, rad", may_hold_bools(payload)))
 
 
 def check_lengths(rows: Sequence[Sized | None]) -> None:
@@ -102,17 +103,46 @@ def check_header(sid: object, seq: object, t0: object, fs: object) -> tuple[str,
     return sid, seq, float(t0), float(fs)
 
 
-def sample_array(rows: list[Any], units: str) -> np.ndarray:
-    """Equal-length lists of samples as a float array; refuses non-numbers, non-finite and huge values."""
+def sample_array(rows: list[Any], units: str, bools: bool = False) -> np.ndarray:
+    """Equal-length lists of samples as a float array; refuses non-numbers (strings such as ``"0.5"`` too),
+    non-finite and huge values. ``bools``: the rows may hold JSON ``true``/``false`` (refused one by one; numpy
+    would take them as 1 and 0 beside numbers), which :func:`may_hold_bools` tells from the payload.
+
+    >>> sample_array([[0, 1.5], [2, 3]], "m").dtype
+    dtype('float64')
+    >>> sample_array([[0.1, "0.5"]], "m")
+    Traceback (most recent call last):
+    ...
+    monitor.errors.InvalidBlock: bad_value: arrays must hold numbers only
+    >>> sample_array([[0.1, True]], "m", bools=True)
+    Traceback (most recent call last):
+    ...
+    monitor.errors.InvalidBlock: bad_value: arrays must hold numbers only
+    """
     try:
-        data = np.array(rows, dtype=float)
-    except (TypeError, ValueError):
+        data = np.array(rows)
+        if data.dtype.kind == "O":  # a null among numbers: NaN, below
+            data = np.array(rows, dtype=float)
+    except (TypeError, ValueError):  # nested lists, objects, a string beside a null
         raise InvalidBlock("bad_value", "arrays must hold numbers only") from None
+    if data.dtype.kind not in "fiu" or data.ndim != 2 or (bools and bool in set(map(type, chain(*rows)))):
+        raise InvalidBlock("bad_value", "arrays must hold numbers only")
+    data = data.astype(float, copy=False)
     if not np.max(np.abs(data)) <= MAX_ABS_SAMPLE:  # one pass on every block; NaN and ±inf fail it too
         if not np.all(np.isfinite(data)):
             raise InvalidBlock("non_finite", "arrays must hold finite numbers")
         raise InvalidBlock("bad_value", f"samples must be within ±{MAX_ABS_SAMPLE:g} ({units})")
     return data
+
+
+def may_hold_bools(payload: bytes | str) -> bool:
+    """Whether a JSON payload may hold a ``true`` or ``false`` (a quick look at its text, for :func:`sample_array`).
+
+    >>> may_hold_bools(b'{"x": [0.1, 0.2]}'), may_hold_bools('{"x": [0.1, false]}')
+    (False, True)
+    """
+    t, f = ("true", "false") if isinstance(payload, str) else (b"true", b"false")
+    return t in payload or f in payload  # type: ignore[operator]
 
 
 def _is_number(v: object) -> TypeGuard[int | float]:
