@@ -85,6 +85,28 @@ def test_a_corrupt_chunk_is_a_warning_not_a_traceback_on_any_jobs(tmp_path):
     assert runs[0].stdout == runs[1].stdout and runs[0].stdout
 
 
+
+def test_one_flipped_bit_in_a_chunk_is_caught_by_its_crc_not_analysed(tmp_path):
+    """A single bit flipped in a compressed chunk may still decompress (to other numbers, valid blocks):
+    the chunk's CRC finds it, and the replay stops there with a warning instead of analysing them."""
+    from monitor.io.reader import RecordingReader
+    two = next(p for p in RECORDINGS if p.stem == "two-screens")
+    whole = sum(1 for _ in RecordingReader(two))
+    data = bytearray(two.read_bytes())
+    caught = 0
+    for at in range(len(data) // 5, len(data) * 4 // 5, len(data) // 9):
+        bad = bytearray(data)
+        bad[at] ^= 0x04
+        path = tmp_path / f"flip-{at}.mcap"
+        path.write_bytes(bytes(bad))
+        r = RecordingReader(path)
+        got = sum(1 for _ in r)
+        assert got <= whole
+        if not r.complete:
+            caught += 1
+            assert got < whole and r.error
+    assert caught >= 5  # every flip inside a chunk (the footer's summary records are not read)
+
 LOCKED_STORE = """
 import sys, threading
 from monitor.errors import MonitorError

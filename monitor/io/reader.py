@@ -4,7 +4,8 @@ A recording whose writer was killed has no footer and may end inside a chunk.
 :class:`RecordingReader` yields every message of every complete chunk, then
 stops and says what it could not use (``lost_bytes``, and :meth:`loss`: the
 time after which data is missing, which is true also when the lost data was never
-written); it never raises for a truncated file, nor for one whose chunk is corrupt (it stops there). A file that is not MCAP raises
+written); it never raises for a truncated file, nor for one whose chunk is corrupt (it stops there, a chunk's
+CRC checked: a flipped bit can decompress to other numbers that are still valid blocks). A file that is not MCAP raises
 :class:`RecordingError` at once.
 """
 
@@ -65,7 +66,8 @@ class RecordingReader:
         channels: dict[int, tuple[str, int, str]] = {}  # id: (topic, schema id, message encoding)
         schemas: dict[int, str] = {}
         with open(self.path, "rb") as f:
-            records = StreamReader(f, record_size_limit=1 << 30).records
+            records = StreamReader(f, validate_crcs=True, record_size_limit=1 << 30).records  # a chunk whose CRC
+            # fails ends the reading there (a flipped bit decompresses to other numbers, still valid blocks)
             try:
                 for rec in records:
                     if isinstance(rec, Message):
