@@ -102,6 +102,27 @@ def test_sampling_rate_change_restarts_the_analysis():
     assert p.snapshot("s1").fs == 500.0 and feats[-1].state == "healthy"
 
 
+
+def test_a_gateways_clock_stamps_and_measured_rate_are_not_gaps():
+    """A gateway stamping each block by its own clock (±8 ms here) and reporting a measured rate (±0.01 Hz)
+    gives the features of the exact stamps (each hop at most a block later: a hop is due at a block's end, and
+    the signal's time is its first block's stamp); a jump beyond the jitter, or a seq that skips, is a gap."""
+    ref, p = Pipeline(), Pipeline()
+    blocks = list(simulate(ref.model, Scenario(duration_s=30, fault_group="B", fault_health=0.65, seed=9)))
+    f_ref, _ = run(ref, None, blocks)
+    rng = np.random.default_rng(1)
+    stamped = [CentroidBlock(b.screen_id, b.seq, b.t0 + rng.uniform(-0.008, 0.008), b.fs + rng.uniform(-0.01, 0.01),
+                             b.data) for b in blocks]
+    feats, _ = run(p, None, stamped)
+    assert [f.time for f in feats] == pytest.approx([f.time + 0.1 for f in f_ref], abs=0.11)
+    assert [f.health for f in feats] == pytest.approx([f.health for f in f_ref], abs=0.005)
+    assert p.snapshot("s1").gaps == 0 and not p.rejected and p.summary("s1")["location"] == "B"
+    late = [CentroidBlock("s1", b.seq + (i >= 200), b.t0 + 0.03 * (i >= 100) + 0.005 * (i >= 200), b.fs, b.data)
+            for i, b in enumerate(blocks)]  # 30 ms lost before block 100; a seq skipped and 5 ms before block 200
+    q = Pipeline()
+    run(q, None, late)
+    assert q.snapshot("s1").gaps >= 2
+
 def test_learned_baseline_is_persisted_and_never_learned_from_a_faulty_screen(tmp_path):
     cfg = MonitorConfig(pipeline=PipelineSettings(baseline="learn", commissioning_s=10.0))
     store = BaselineFiles(tmp_path)

@@ -8,6 +8,12 @@ time): the timeline starts over. A gap restarts the signal; a gap of
 clears it (never timed before its raise), unless the monitor lost the blocks itself (``excused``, by
 the next block's t0: a full queue, or the screen shed). A new sampling rate restarts the analysis.
 
+A gateway that stamps blocks by its own clock, or reports a measured rate, is not a gap or a new rate:
+a block whose ``seq`` follows the last one's continues the signal if it starts within ``JITTER_S`` (at
+most a quarter of the block) of where the last one ended, other blocks within half a sample; a rate
+within ``RATE_TOLERANCE`` of the one in use is that rate (the signal's time stays the first block's t0
+plus its samples counted at that rate).
+
 >>> import numpy as np
 >>> from monitor.records import CentroidBlock
 >>> s = Sequencer("s1", 1000.0, stale_after_s=5.0)
@@ -22,6 +28,9 @@ False
 (True, [], 2, {150.0})
 >>> [(x.kind, x.active) for x in s.update(CentroidBlock("s1", 11, 140.0, 1000.0, np.zeros((6, 100)))).alerts]
 [('sensor_stale', True), ('sensor_stale', False)]
+>>> a = s.update(CentroidBlock("s1", 12, 140.1 - 0.004, 1000.002, np.zeros((6, 100))))  # 4 ms early, 2 ppm off
+>>> a.restart, a.new_rate, s.fs
+(False, False, 1000.0)
 """
 
 from __future__ import annotations
@@ -34,10 +43,12 @@ from ..constants import AlertKind, Level
 from ..errors import InvalidBlock
 from ..records import Alert, Block
 
-__all__ = ["Sequencer", "Admission", "SequenceCounts", "RESYNC_BLOCKS"]
+__all__ = ["Sequencer", "Admission", "SequenceCounts", "RESYNC_BLOCKS", "JITTER_S", "RATE_TOLERANCE"]
 
 log = logging.getLogger("monitor.pipeline")
 RESYNC_BLOCKS = 20  # this many blocks in a row from before accepted data: the sensor clock was reset
+JITTER_S = 0.02  # s: how far the block after the last (by seq) may start from where that one ended
+RATE_TOLERANCE = 1e-4  # relative: a sampling rate this close to the one in use is that rate (a crystal's 100 ppm)
 
 
 @dataclass
@@ -86,13 +97,13 @@ class Sequencer:
     def update(self, block: Block) -> Admission:
         """Admit one block; raises ``InvalidBlock`` for a repeated or out-of-order one."""
         adm = Admission()
-        tol = 0.5 / block.fs
+        tol = self._tolerance(block)
         if self.last_seq is not None and block.t0 < self.expected_t0 - tol:
             self._behind(block)
             adm.restart = True
         self.behind = 0
         if self.last_seq is not None:
-            if block.fs != self.fs:
+            if abs(block.fs - self.fs) > RATE_TOLERANCE * self.fs:
                 log.info("%s: sampling rate %g -> %g Hz, restarting its analysis", self.screen_id, self.fs, block.fs)
                 self.fs, adm.new_rate = block.fs, True
             elif block.t0 > self.expected_t0 + tol:
@@ -108,6 +119,13 @@ class Sequencer:
         self.blocks += 1
         self.samples += block.n
         return adm
+
+    def _tolerance(self, block: Block) -> float:
+        """s: how far from where the last block ended this one may start and still continue it."""
+        half = 0.5 / block.fs
+        if self.last_seq is None or block.seq != self.last_seq + 1:
+            return half
+        return max(half, min(JITTER_S, 0.25 * block.n / block.fs))
 
     def _behind(self, block: Block) -> None:
         if block.seq == self.last_seq:
