@@ -123,6 +123,7 @@ def test_a_gateways_clock_stamps_and_measured_rate_are_not_gaps():
     run(q, None, late)
     assert q.snapshot("s1").gaps >= 2
 
+
 def test_learned_baseline_is_persisted_and_never_learned_from_a_faulty_screen(tmp_path):
     cfg = MonitorConfig(pipeline=PipelineSettings(baseline="learn", commissioning_s=10.0))
     store = BaselineFiles(tmp_path)
@@ -140,6 +141,22 @@ def test_learned_baseline_is_persisted_and_never_learned_from_a_faulty_screen(tm
     assert store.load("sick") is None
     assert "faulty" in bad.snapshot("sick").learning_aborted
 
+
+
+@pytest.mark.parametrize("damage", ["", "{", '{"theta_z_pp": "x"}', "[]"])
+def test_an_unreadable_baseline_costs_only_its_screen_and_is_kept_aside(tmp_path, damage):
+    """A damaged baseline file (a power cut, a hand edit) neither stops the other screens' analysis in the
+    same batch nor is lost: it is moved aside and its screen commissions afresh, and saves a new one."""
+    cfg = MonitorConfig(pipeline=PipelineSettings(baseline="learn", commissioning_s=10.0))
+    (tmp_path / "s1.baseline.json").write_text(damage)
+    p = Pipeline(cfg, baselines=BaselineFiles(tmp_path))
+    a = list(simulate(p.model, Scenario(screen_id="s2", duration_s=30, seed=1)))
+    b = list(simulate(p.model, Scenario(screen_id="s1", duration_s=30, seed=2)))
+    got = p.update_many([x for pair in zip(a, b) for x in pair], isolate=True)
+    assert not [g for g in got if isinstance(g, InvalidBlock)] and set(p.screen_ids) == {"s1", "s2"}
+    aside = list(tmp_path.glob("s1.baseline.unreadable-*.json"))
+    assert len(aside) == 1 and aside[0].read_text() == damage
+    assert BaselineFiles(tmp_path).load("s1").source == "learned"  # commissioned afresh from these 30 s
 
 def test_noise_estimate_follows_the_sensor():
     for noise in (5.0, 20.0):
