@@ -100,3 +100,13 @@ def test_screen_file_errors_are_clear(tmp_path):
     f.write_text("[screen]\nm_box_kg = -1\n")
     with pytest.raises(ParamsError, match="m_box_kg"):
         load_params(f)
+
+
+@pytest.mark.parametrize("over", [{"omega_rad_s": 970.0}, {"omega_rad_s": 1e-6}, {"k_y_n_m": 1e300},
+                                  {"theta_z_pp_deg": 1e-300}])
+def test_parameters_no_exciter_offset_can_match_are_one_error_naming_them(over):
+    """Speed typed in rpm (970 for the paper's 101.578 rad/s), or a stiffness or θz_pp no offset δ reaches."""
+    from dataclasses import replace
+    with pytest.raises(ModelError, match="no exciter offset delta_m") as e:
+        ScreenModel(replace(ScreenParams(), **over))
+    assert "\n" not in str(e.value) and "omega_rad_s" in str(e.value)

@@ -159,6 +159,12 @@ class ScreenModel:
             self.delta_m = delta
             return abs(self.harmonic()[5]) - target
 
+        lo, hi = err(0.0), err(10.0)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo * hi <= 0.0):
+            p = self.params
+            raise ModelError(f"no exciter offset delta_m in 0..10 m gives theta_z_pp_deg = {p.theta_z_pp_deg:g} with "
+                             f"these parameters (omega_rad_s = {p.omega_rad_s:g}, in rad/s; force_n = "
+                             f"{p.force_n:g}): check them, or give delta_m")
         return float(brentq(err, 0.0, 10.0, xtol=1e-12))
 
 
