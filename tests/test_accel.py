@@ -130,6 +130,18 @@ def test_bad_accel_blocks_are_refused_naming_what_is_wrong(payload, reason):
     assert e.value.reason == reason and "\n" not in str(e.value)
 
 
+
+def test_the_contracts_largest_accel_block_is_taken():
+    """16 sensors of 10,000 samples (a unit at 10 kHz sending 1 s blocks), every double written in full."""
+    rng = np.random.default_rng(0)
+    pos = [[2.2 * (-1) ** i, 0.2 + 0.1 * i, 1.5 * (-1) ** (i // 2)] for i in range(16)]
+    sensors = [{"name": f"s{i}", "position": p, **{ax: (rng.normal(0, 20, 10_000) - 9.80665 * (ax == "ay")).tolist()
+                                                  for ax in ("ax", "ay", "az")}} for i, p in enumerate(pos)]
+    payload = json.dumps({"screen_id": "big", "seq": 0, "t0": 1765000000.0, "fs": 10000.0, "sensors": sensors}).encode()
+    assert len(payload) > 8 << 20
+    b = parse_accel_block(payload)
+    assert b.data.shape == (16, 3, 10_000) and b.names[-1] == "s15"
+
 def test_accel_block_round_trip_and_mixed_input_refused():
     b = next(iter(simulate(MODEL, Scenario(duration_s=0.2, accel=default_layout()))))
     c = parse_accel_block(encode_accel_block(b))

@@ -108,7 +108,7 @@ def test_bytes_that_are_not_the_message_and_wrong_encodings_are_refused():
     rng = np.random.default_rng(5)
     garbage = [bytes(rng.integers(0, 256, n, dtype=np.uint8)) for n in (1, 7, 300)] + [b"\xff" * 20, _pb()[:-3]]
     assert {_reason("centroid", g, "protobuf") for g in garbage} == {"bad_protobuf"}
-    assert _reason("centroid", b"\x00" * (5 << 20), "protobuf") == "too_large"
+    assert _reason("centroid", b"\x00" * (17 << 20), "protobuf") == "too_large"
     assert _reason("centroid", _json(), "protobuf") == "bad_protobuf"  # JSON sent as protobuf
     assert _reason("centroid", _pb(), "json") == "bad_json"  # and the other way round
     assert _reason("accel", _pb(), "protobuf") == "bad_encoding"  # AccelBlocks are JSON only

@@ -116,13 +116,13 @@ def test_a_payload_over_the_contract_s_size_is_refused_on_every_leaf_and_never_r
     kept = _Kept()
     with _feed_and_client(kept) as (feed, other):
         huge = b"x" * (MAX_PAYLOAD_BYTES + 1)
-        for leaf in ("centroid", "features", "alerts"):  # blocking: a loaded machine's Zenoh may drop a 4 MB put
+        for leaf in ("centroid", "features", "alerts"):  # blocking: a loaded machine's Zenoh may drop a 16 MB put
             other.put(f"screens/big/{leaf}", huge, congestion_control=zenoh.CongestionControl.BLOCK)
         other.put("screens/ok/features", json.dumps(_features("ok")), congestion_control=zenoh.CongestionControl.BLOCK)
         assert wait_until(lambda: feed.refused + kept.seen >= 4, 20)
     assert feed.refused == 3 and kept.seen == 1 and kept.blocks == 0 and feed.dropped == 0
     assert feed._queue.bytes == 0  # the markers held no payload
-    assert f"a payload of {MAX_PAYLOAD_BYTES + 1} bytes (over 4 MB), never decoded" in caplog.text  # said so, once
+    assert f"a payload of {MAX_PAYLOAD_BYTES + 1} bytes (over {MAX_PAYLOAD_BYTES >> 20} MB), never decoded" in caplog.text  # said so, once
 
 
 class _Held(_Kept):

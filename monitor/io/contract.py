@@ -31,7 +31,8 @@ __all__ = ["parse_block", "encode_block", "encode_block_f32", "key", "screen_of_
 MAX_SAMPLES = 10_000
 T0_RANGE = (946684800.0, 4102444800.0)  # UNIX s: 2000-01-01 .. 2100-01-01, the contract's range
 MAX_SEQ = 2**63  # seq < this
-MAX_PAYLOAD_BYTES = 4 << 20  # 10,000 samples x 6 channels as JSON is under 2 MB; larger is never decoded
+MAX_PAYLOAD_BYTES = 16 << 20  # the contract's largest AccelBlock (16 sensors x 3 x 10,000 samples) is about
+# 9 MB of JSON with every double in full (a CentroidBlock's under 2 MB); larger is never decoded
 MAX_ABS_SAMPLE = 1e6  # m or rad: beyond, no screen's motion (and squares would overflow downstream)
 FS_RANGE = (50.0, 100_000.0)  # Hz: below 50 Hz a 16 Hz screen cannot be analysed
 DEFAULT_PREFIX = "screens"
