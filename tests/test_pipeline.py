@@ -71,6 +71,23 @@ def test_gap_raises_and_clears_sensor_stale():
     assert p.snapshot("s1").gaps == 1
 
 
+
+@pytest.mark.parametrize("sc,scale", [
+    (Scenario(duration_s=40, fault_group="A", fault_health=0.5, seed=51), (0.97, 1, 1, 1, 1, 1)),  # x sensor 3 % low
+    (Scenario(duration_s=40, fault_group="D", fault_health=0.7, as_built=3, seed=3), (1,) * 6),  # not commissioned
+])
+def test_a_fault_hidden_in_what_the_model_cannot_explain_is_unknown_not_healthy(sc, scale):
+    """A fault the model's misfit hides (its evidence under the Birge ratio too small) must not read healthy."""
+    p = Pipeline()
+    blocks = [CentroidBlock(b.screen_id, b.seq, b.t0, b.fs, b.data * np.array(scale)[:, None])
+              for b in simulate(p.model, sc)]
+    feats, alerts = run(p, None, blocks)
+    late = feats[len(feats) // 2:]
+    assert late and not any(f.state == "healthy" for f in late)
+    hidden = [f for f in late if f.state == "unknown"]
+    assert all("too loosely to rule out a fault" in f.reason for f in hidden)
+    assert all(f.misfit > 0.01 for f in hidden) and p.summary("s1")["state"] != "healthy"
+
 def test_out_of_order_and_repeated_blocks_are_refused_without_effect():
     ref, p = Pipeline(), Pipeline()
     blocks = list(simulate(ref.model, Scenario(duration_s=16, fault_group="A", fault_health=0.5, seed=7)))

@@ -6,11 +6,15 @@ phase not advancing as a steady or slowly wandering speed would, no force), or
 no hypothesis explains the motion (more than ``max_misfit`` of it left over).
 ``healthy`` when no single-group loss is distinguishable from what the model
 cannot explain anyway (the fault hypothesis improves χ², divided by the fit's
-Birge ratio max(1, χ²/dof), by less than ``fault_evidence``; health 1.0), or when
+Birge ratio max(1, χ²/dof), by less than ``fault_evidence``; health 1.0) and the
+fit leaves at most ``max_healthy_misfit`` of the motion unexplained, or when
 the loss is shallower than ``min_fault_depth`` (health as fitted). Otherwise
 ``faulty`` at the group. Against the nominal model an as-built screen's own
-asymmetry is a misfit of about 1 %, so only gross faults stand out before
-commissioning; after it, the misfit is the noise's and faults stand out early.
+asymmetry is a misfit of 1–5 %, and so is a sensor a few per cent off: a fault
+at 65 % then hides in it (its evidence, divided by the Birge ratio, stays under
+``fault_evidence``), so such a window is ``unknown`` (unexplained: what
+commissioning learns from), not ``healthy``; only gross faults stand out before
+commissioning. After it, the misfit is the noise's and faults stand out early.
 
 >>> s = DecisionSettings()
 >>> s.fault_evidence
@@ -41,12 +45,14 @@ class DecisionSettings:
     max_phase_rms: float = 0.3  # rad
     min_force_scale: float = 0.3  # relative to nominal: below, the exciter is off
     max_misfit: float = 0.1  # fraction of the motion no hypothesis explains: not a steady response
+    max_healthy_misfit: float = 0.01  # healthy only if the fit leaves at most this unexplained (else a fault may hide)
     min_fault_depth: float = 0.08  # a fault is called only at health ≤ 1 − this
 
     def __post_init__(self) -> None:
         ranges = {"fault_evidence": (0.0, 1e9), "frequency_tolerance": (1e-4, 0.5),
                   "max_amplitude_spread": (1e-4, 10.0), "max_phase_rms": (1e-4, 10.0),
-                  "min_force_scale": (0.0, 1.0), "max_misfit": (1e-6, 1.0), "min_fault_depth": (0.0, 0.5)}
+                  "min_force_scale": (0.0, 1.0), "max_misfit": (1e-6, 1.0), "max_healthy_misfit": (1e-6, 1.0),
+                  "min_fault_depth": (0.0, 0.5)}
         for name, (lo, hi) in ranges.items():
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and lo <= v <= hi):  # NaN fails too
@@ -96,6 +102,10 @@ def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Deci
     # the evidence counts against what the model cannot explain anyway (Birge ratio, ≥ 1), and a
     # fault must be deep enough to matter: as-built asymmetry is not a fault
     if (est.chi2_healthy - fit.chi2) / est.scale < s.fault_evidence:
+        if est.misfit > s.max_healthy_misfit:  # a fault could hide in what the model leaves unexplained
+            return Decision(State.UNKNOWN, None, None, None, f"motion fits the model too loosely to rule out a fault "
+                            f"({est.misfit:.1%} unexplained: commission the screen, or check its sensors)",
+                            unexplained=True)
         return Decision(State.HEALTHY, None, None, 1.0, "")  # no loss distinguishable from noise
     if fit.health > 1.0 - s.min_fault_depth:
         return Decision(State.HEALTHY, None, None, fit.health, "")  # a loss, too shallow to matter
