@@ -11,6 +11,7 @@ import zenoh
 
 from monitor.apps.simulate import write_simulation
 from monitor.constants import BaselineSource
+from monitor.errors import ConfigError
 from monitor.io.baseline_store import BaselineFiles
 from monitor.live.publisher import stream
 from monitor.live.transport import loopback
@@ -173,3 +174,11 @@ def test_evaluate_as_built_quick_locates_every_fault_and_alerts_on_no_healthy_sc
     assert o["commissioned"] == o["healthy_screens"] == 2
     assert o["location_accuracy_to_085"] == 1.0 and o["health_max_pp"] < 3.0
     assert o["healthy_alerts"] == 0 and o["healthy_faulty_hops"] == 0 and o["alerted_within_60s_to_080"] == 1.0
+
+
+
+@pytest.mark.parametrize("seconds", ["2.0", "9.9", "-1", "0"])
+def test_a_commissioning_too_short_to_calibrate_from_is_refused_at_load(seconds):
+    """One or two windows make the calibration's regression singular (it raised in the daemon's analysis)."""
+    with pytest.raises(ConfigError, match="commissioning_s must be at least 5 hops"):
+        MonitorConfig.from_toml(f"[pipeline]\ncommissioning_s = {seconds}\n")

@@ -76,7 +76,11 @@ class Commissioning:
         if suspect:
             self.refused = suspect
             return None
-        cal, chi2 = calibrate(est, self.windows)
+        try:
+            cal, chi2 = calibrate(est, self.windows)
+        except np.linalg.LinAlgError:
+            self.refused = f"its {len(self.windows)} windows cannot be calibrated from (too few, or all alike)"
+            return None
         if not np.isfinite(chi2) or chi2 > MAX_CALIBRATED_CHI2:
             self.refused = (f"even the calibrated model leaves chi2/dof {chi2:.0f} on the commissioning "
                             f"windows (at most {MAX_CALIBRATED_CHI2:.0f}): the screen did not run steadily")

@@ -57,6 +57,7 @@ __all__ = ["MonitorConfig", "PipelineSettings", "DecisionSettings", "AlertSettin
            "ScreenParams"]
 
 MAX_WINDOW_S = 600.0  # the longest analysis window, s: beyond it a window's samples no longer fit in memory
+MIN_COMMISSIONING_HOPS = 5  # steady windows commissioning needs at the least (one or two: a singular regression)
 BANDWIDTH_RANGE_HZ = (0.01, 10.0)  # the resonator's: outside, no Kalman gain puts its -3 dB point there
 
 
@@ -74,8 +75,10 @@ class PipelineSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ConfigError(f"[pipeline] {name} must be a finite number, got {v!r}")
-        if self.commissioning_s <= 0:
-            raise ConfigError(f"[pipeline] commissioning_s must be > 0, got {self.commissioning_s!r}")
+        if not self.commissioning_s >= MIN_COMMISSIONING_HOPS * self.hop_s:  # the calibration's regression needs them
+            raise ConfigError(f"[pipeline] commissioning_s must be at least {MIN_COMMISSIONING_HOPS} hops "
+                              f"({MIN_COMMISSIONING_HOPS} x hop_s = {MIN_COMMISSIONING_HOPS * self.hop_s:g} s), "
+                              f"got {self.commissioning_s!r}")
         lo, hi = BANDWIDTH_RANGE_HZ
         if not (1.0 <= self.window_s <= MAX_WINDOW_S and 0 < self.hop_s <= self.window_s
                 and lo <= self.kalman_bandwidth_hz <= hi and 0 < self.segment_s <= self.window_s / 4):
