@@ -174,3 +174,29 @@ def test_the_report_says_when_a_screen_went_unknown_after_its_verdict(tmp_path, 
     assert replay_main([str(tmp_path / "still.mcap"), "--jobs", "1"]) == 0
     (line,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.strip().startswith("st:")]
     assert "unknown (" in line and "no motion" in line and "not enough steady running" not in line
+
+
+def _foreign(path: Path, topic: str, schema: str, sid: str = "s1") -> None:
+    """Another writer's recording: CentroidBlock JSON on ``topic`` under a schema named ``schema``."""
+    from mcap.writer import Writer
+    from monitor.io.contract import encode_block
+    from monitor.physics.simulator import simulate
+    blocks = simulate(MODEL, Scenario(screen_id=sid, duration_s=20, fault_group="B", fault_health=0.6, seed=3))
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        cid = w.register_channel(topic, "json", w.register_schema(schema, "jsonschema", b"{}"))
+        for i, b in enumerate(blocks):
+            w.add_message(cid, int(b.t0 * 1e9), encode_block(b), int(b.t0 * 1e9), i)
+        w.finish()
+
+
+def test_another_writers_schema_name_is_read_and_the_monitors_own_id_is_refused(tmp_path):
+    """The contract: replay reads any MCAP whose channels end in /centroid and carry CentroidBlocks,
+    whoever wrote it (its schema named as that writer likes); ``_monitor`` is refused as the daemon does."""
+    _foreign(tmp_path / "other.mcap", "plant/screens/s1/centroid", "CentroidBlock")
+    res = replay([tmp_path / "other.mcap"])
+    assert res.summaries()[0]["location"] == "B" and res.files[0].blocks == 200
+    _foreign(tmp_path / "own.mcap", "screens/_monitor/centroid", "vibscreen.CentroidBlock", sid="_monitor")
+    own = replay([tmp_path / "own.mcap"])
+    assert own.screen_ids == [] and own.pipeline.rejected == {"bad_screen_id": 200}

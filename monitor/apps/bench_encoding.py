@@ -30,7 +30,7 @@ from pathlib import Path
 
 from ..io.codec import ENCODINGS, block_encoding, encode, parse
 from ..io.reader import RecordingReader
-from ..io.replay import BLOCK_SCHEMAS, replay
+from ..io.replay import carries_blocks, replay
 from ..physics.model import ScreenModel
 from ..physics.scenario import Scenario
 from ..physics.simulator import simulate
@@ -75,7 +75,7 @@ def read_and_decode(path: Path) -> int:
     n = 0
     for msg in RecordingReader(path):
         leaf = msg.topic.rsplit("/", 1)[-1]
-        if msg.schema in BLOCK_SCHEMAS.get(leaf, ()):
+        if carries_blocks(leaf, msg.schema, msg.encoding):
             parse(leaf, msg.data, block_encoding(msg.encoding))
             n += 1
     return n

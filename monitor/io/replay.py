@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..constants import MONITOR_ID
 from ..errors import InvalidBlock
 from ..pipeline.batching import BATCH_BLOCKS, Batcher, Result
 from ..pipeline.config import MonitorConfig
@@ -34,12 +35,28 @@ from .feed import analysed, check_block
 from .raw_policy import POLICY_METADATA
 from .reader import RecordingReader
 
-__all__ = ["replay", "replay_share", "collect", "ReplayResult", "FileReport", "BLOCK_SCHEMAS", "Progress"]
+__all__ = ["replay", "replay_share", "collect", "ReplayResult", "FileReport", "BLOCK_SCHEMAS", "Progress",
+           "carries_blocks"]
 
 BLOCK_SCHEMAS = {  # the channels replay reads, by topic leaf, and the schemas they may carry
     "centroid": {"", "vibscreen.CentroidBlock"}, "rejected": {"", "vibscreen.CentroidBlock"},
     "accel": {"", "vibscreen.AccelBlock"}, "rejected_accel": {"", "vibscreen.AccelBlock"},
 }
+OPEN_LEAVES = {"centroid", "accel"}  # a sensor's own channels: JSON under any schema name (another writer's)
+
+
+def carries_blocks(leaf: str, schema: str, message_encoding: str) -> bool:
+    """Whether replay reads a channel of topic leaf ``leaf``: its schema one of ``BLOCK_SCHEMAS``', or any
+    for JSON on a sensor's own leaf (the payloads are checked as every block is).
+
+    >>> carries_blocks("centroid", "CentroidBlock", "json"), carries_blocks("centroid", "x.Other", "protobuf")
+    (True, False)
+    >>> carries_blocks("rejected", "x.Other", "json"), carries_blocks("features", "", "json")
+    (False, False)
+    """
+    if schema in BLOCK_SCHEMAS.get(leaf, ()):
+        return True
+    return leaf in OPEN_LEAVES and message_encoding in ("json", "")  # not cbor, ros1, ...: not JSON
 
 
 @dataclass
@@ -169,6 +186,9 @@ class _Run:
     def message(self, topic: str, payload: bytes, key_screen: str | None, leaf: str, encoding: str) -> None:
         """Parse and check one message's block and queue it (refused: counted, the screen's pending first)."""
         self.messages += 1
+        if key_screen == MONITOR_ID:  # as the daemon: the monitor's own id is never a screen's
+            self.result.pipeline.reject("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
+            return
         try:
             block = parse(leaf, payload, encoding)
             check_block(block, key_screen)
@@ -201,8 +221,8 @@ def _replay_file(run: _Run, path: Path, progress: Callable[[int, int], None] | N
     rep = run.file = FileReport(path)
     for i, msg in enumerate(reader):
         parts = msg.topic.rsplit("/", 2)
-        if msg.schema not in BLOCK_SCHEMAS.get(parts[-1], ()):
-            continue  # rejected: blocks the daemon refused as out of order (they count toward a resync)
+        if not carries_blocks(parts[-1], msg.schema, msg.encoding):
+            continue
         if len(parts) == 3:
             run.result.prefix = parts[0]
         sid = parts[-2] if len(parts) == 3 else None
