@@ -244,3 +244,33 @@ def test_a_sensor_renamed_on_the_unit_is_forgotten_and_its_alert_cleared():
     assert [(a.location, a.active) for a in out] == [("feed-left", True), ("feed-left", False)]
     assert out[1].time >= 1765000010.0 + 60.0 and "forgotten" in out[1].message  # a minute after it vanished
     assert p.snapshot("s1").active_alerts == () and "feed-left" not in p.snapshot("s1").latest.sensors
+
+
+def test_sensors_re_surveyed_are_taken_after_a_run_of_blocks_not_refused_for_ever():
+    """The contract keeps positions fixed, so a moved one is refused; but the same moved layout in 20 blocks
+    in a row is a re-survey (a unit's configuration corrected): taken, and the analysis goes on."""
+    from monitor.records import AccelBlock, Features
+    p = Pipeline()
+    blocks = list(simulate(MODEL, Scenario(duration_s=40, fault_group="B", fault_health=0.65, seed=4,
+                                           accel=default_layout())))
+    moved = [b if i < 100 else AccelBlock(b.screen_id, b.seq, b.t0, b.fs, b.names, b.positions + [0.005, 0, 0], b.data)
+             for i, b in enumerate(blocks)]
+    refused, feats = 0, []
+    for b in moved:
+        try:
+            feats += [o for o in p.update(b) if isinstance(o, Features)]
+        except InvalidBlock as exc:
+            assert exc.reason == "bad_position"
+            refused += 1
+    assert refused == 19  # then taken
+    late = [f for f in feats if f.time > blocks[140].t0]
+    assert late and late[-1].state == "faulty" and late[-1].location == "B"
+    flip = [AccelBlock(b.screen_id, b.seq, b.t0, b.fs, b.names, b.positions + [0.01 * (i % 2), 0, 0], b.data)
+            for i, b in enumerate(blocks[:60])]  # moving to and fro is never taken
+    q, refused = Pipeline(), 0
+    for b in flip:
+        try:
+            q.update(b)
+        except InvalidBlock:
+            refused += 1
+    assert refused == 30  # every moved one

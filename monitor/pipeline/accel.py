@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from itertools import combinations
 
+import logging
+
 import numpy as np
 
 from ..constants import AlertKind, Level
@@ -32,11 +34,15 @@ from ..errors import InvalidBlock
 from ..records import AccelBlock, Alert, CentroidBlock
 from .allowance import SPAN_VERDICTS, Allowance
 from .config import MonitorConfig
+from .sequencer import RESYNC_BLOCKS
 
 __all__ = ["AccelFrontEnd", "Fronted"]
 
+log = logging.getLogger("monitor.pipeline")
+
 MAX_KNOWN = 32  # sensor names one screen keeps at once: the contract's 16 and as many renamed ones not yet forgotten
 HOLD_VERDICTS = 4  # verdicts' worth of blocks in doubt held (the check names a sensor in three, after its onset's)
+RESURVEY_BLOCKS = RESYNC_BLOCKS  # this many blocks in a row with the same moved positions: the sensors were re-surveyed
 
 
 class Fronted:
@@ -69,6 +75,8 @@ class AccelFrontEnd:
         self._held: list[CentroidBlock] = []  # blocks in doubt, held back from the analysis
         self._doubted = False  # in doubt for longer than the blocks held: the screen is unknown meanwhile
         self.allowance = Allowance(cfg.sensors.sensitivity_tolerance, SPAN_VERDICTS * cfg.sensors.judge_s, self.mountings)
+        self._move_key: tuple[tuple[str, ...], bytes] | None = None  # the last refused block's moved layout
+        self._moves = 0  # blocks in a row with it
 
     def restart(self, fs: float) -> None:
         """A gap, resync or new rate: filters start afresh; verdicts stand."""
@@ -85,10 +93,19 @@ class AccelFrontEnd:
         """Refuse (``InvalidBlock``, nothing changed) a block that would bring this screen past
         ``MAX_KNOWN`` sensor names (a unit renaming its sensors block after block), or that moves a
         sensor (the contract: the same positions from block to block; a sensor forgotten after
-        ``FORGET_S`` out of the blocks, or a screen forgotten, may come back elsewhere)."""
+        ``FORGET_S`` out of the blocks, or a screen forgotten, may come back elsewhere), unless
+        ``RESURVEY_BLOCKS`` blocks in a row bring the same moved layout: re-surveyed, taken (logged)."""
         if moved := self.fusion.moved(names, positions):
-            raise InvalidBlock("bad_position", f"{self.screen_id}: sensor {moved} m: a sensor's position is the same "
-                                               "from block to block")
+            key = (names, positions.tobytes())
+            self._moves = self._moves + 1 if key == self._move_key else 1
+            self._move_key = key
+            if self._moves < RESURVEY_BLOCKS:
+                raise InvalidBlock("bad_position", f"{self.screen_id}: sensor {moved} m: a sensor's position is the "
+                                                   f"same from block to block (taken as re-surveyed after "
+                                                   f"{RESURVEY_BLOCKS} such blocks in a row)")
+            log.warning("%s: sensor %s m in %d blocks in a row: taken as re-surveyed", self.screen_id, moved,
+                        self._moves)
+        self._move_key, self._moves = None, 0
         known = self.known | set(names)
         if len(known) > MAX_KNOWN:
             raise InvalidBlock("bad_sensors", f"{self.screen_id}: {len(known)} sensor names within {FORGET_S:g} s, "
