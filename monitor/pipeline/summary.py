@@ -3,7 +3,19 @@
 The summary takes the latest judged hop's verdict and averages the health over
 the trailing hops of the same verdict whose health agrees with the latest (a
 growing fault keeps only the recent ones); the paper's location is their
-majority vote, its Eq. 13 health their mean.
+majority vote, its Eq. 13 health their mean. While a spring alert is still raised
+at a group the latest hop does not call (a fault near a threshold, one hop judged
+healthy), the summary is that group's latest faulty hops: it never says healthy
+beside an active alarm.
+
+>>> blank = dict.fromkeys(Features.__dataclass_fields__)
+>>> blank.update(screen_id="s1", time=0.0, reason="", pp={}, phasor={}, noise_rms={}, baseline="model",
+...              commissioning="", sensors={}, sensor_disagreement={})
+>>> p = SummaryPolicy("s1")
+>>> for state, loc, h in [("faulty", "D", 0.8), ("faulty", "D", 0.806), ("healthy", None, 1.0)]:
+...     p.update(Features.from_dict({**blank, "state": state, "location": loc, "health": h}))
+>>> p.summary(1)["state"], p.summary(1, held="D")["state"], p.summary(1, held="D")["health"]
+('healthy', 'faulty', 0.803)
 """
 
 from __future__ import annotations
@@ -35,26 +47,30 @@ class SummaryPolicy:
         if f.state != State.UNKNOWN:
             self.history.append(f)
 
-    def get(self) -> list[Features]:
-        """The trailing hops the summary is made of, newest first."""
-        if not self.history:
+    def get(self, held: str | None = None) -> list[Features]:
+        """The trailing hops the summary is made of, newest first; ``held``: the group of a spring alert
+        still raised (see the module)."""
+        hops = list(self.history)
+        if held is not None and hops and not (hops[-1].state == State.FAULTY and hops[-1].location == held):
+            hops = [f for f in hops if f.state == State.FAULTY and f.location == held] or hops
+        if not hops:
             return []
-        last = self.history[-1]
+        last = hops[-1]
         tol = max(3 * (last.health_sigma or 0.0), 0.01)
         same = []
-        for f in reversed(self.history):
+        for f in reversed(hops):
             if (f.state != last.state or f.location != last.location or f.health is None or last.health is None
                     or abs(f.health - last.health) > tol):
                 break
             same.append(f)
         return same
 
-    def summary(self, alerts_raised: int) -> dict[str, Any]:
-        """The contract's ``summary`` object (``alerts``: alerts raised so far)."""
+    def summary(self, alerts_raised: int, held: str | None = None) -> dict[str, Any]:
+        """The contract's ``summary`` object (``alerts``: alerts raised so far; ``held``: as for :meth:`get`)."""
         base: dict[str, Any] = {"type": "summary", "screen_id": self.screen_id, "state": "unknown",
                                 "location": None, "side": None, "health": None, "health_paper": None,
                                 "alerts": alerts_raised, "location_paper": None}
-        same = self.get()
+        same = self.get(held)
         if not same:
             return base
         last = same[0]
