@@ -88,6 +88,18 @@ def test_a_fault_hidden_in_what_the_model_cannot_explain_is_unknown_not_healthy(
     assert all("too loosely to rule out a fault" in f.reason for f in hidden)
     assert all(f.misfit > 0.01 for f in hidden) and p.summary("s1")["state"] != "healthy"
 
+
+@pytest.mark.parametrize("mass", [0.0, 2.5])
+def test_a_screen_running_empty_or_overloaded_is_still_diagnosed(mass):
+    """The material-mass factor was held to 0.5-1.6: the force took up the rest, and D at 70 % read healthy."""
+    p = Pipeline()
+    feats, _ = run(p, Scenario(duration_s=30, mass=mass, fault_group="D", fault_health=0.7, seed=11))
+    s = p.summary("s1")
+    assert (s["state"], s["location"]) == ("faulty", "D") and s["health"] == pytest.approx(0.7, abs=0.02)
+    assert feats[-1].mass_factor == pytest.approx(mass, abs=0.1)
+    healthy, _ = run(Pipeline(), Scenario(duration_s=30, mass=mass, seed=12))
+    assert healthy[-1].state == "healthy"
+
 def test_out_of_order_and_repeated_blocks_are_refused_without_effect():
     ref, p = Pipeline(), Pipeline()
     blocks = list(simulate(ref.model, Scenario(duration_s=16, fault_group="A", fault_health=0.5, seed=7)))
