@@ -50,3 +50,23 @@ def test_location_change_is_confirmed_before_it_is_sent():
     assert out == []  # a single window's other answer is not enough
     out = feed(tr, range(14, 30, 2), ["faulty"] * 8, ["D"] * 8, [0.5] * 8)
     assert [a.location for a in out] == ["D"] and tr.raised == 1
+
+
+def test_hops_judged_healthy_for_want_of_evidence_hold_the_alert_while_the_group_s_fit_is_within_hysteresis():
+    """A fault near the warning level under heavy noise: hops alternate faulty at 0.89 and healthy (the fault not
+    told from the noise) whose fit still gives the group 0.91-0.92. That held the alert no longer than the clear
+    delay and it chattered; it holds now, and clears once the group's fitted health is back (springs replaced)."""
+    s = AlertSettings(on_delay_s=4, clear_delay_s=10, hysteresis=0.03)
+    tr = SpringFaultTracker("s", s)
+    out = []
+    for k, t in enumerate(np.arange(0, 600, 2.0)):
+        faulty = k % 12 < 4
+        out += tr.update(float(t), "faulty" if faulty else "healthy", "C" if faulty else None,
+                         0.89 if faulty else 1.0, None if faulty else 0.915)
+    assert [(a.level, a.active) for a in out] == [("warning", True)]
+    out = [a for t in np.arange(600, 640, 2.0) for a in tr.update(float(t), "healthy", None, 1.0, 0.99)]
+    assert [(a.active, a.time) for a in out] == [(False, 610.0)]
+    plain = SpringFaultTracker("s", s)  # without the fit's health (not known): cleared as before
+    got = [a for k, t in enumerate(np.arange(0, 600, 2.0))
+           for a in plain.update(float(t), "faulty" if k % 12 < 4 else "healthy", "C", 0.89, None)]
+    assert plain.raised > 1 and any(not a.active for a in got)

@@ -83,14 +83,20 @@ class SpringFaultTracker:
         self._loc_since: float | None = None
         self.raised = 0  # alerts raised (not counting level changes and clears)
 
-    def update(self, time: float, state: str, location: str | None, health: float | None) -> list[Alert]:
-        """Advance to one hop's decision; returns the alerts to send (usually none)."""
+    def update(self, time: float, state: str, location: str | None, health: float | None,
+               fitted: float | None = None) -> list[Alert]:
+        """Advance to one hop's decision; returns the alerts to send (usually none). ``fitted``: on a hop
+        judged healthy, the health its fit gives the group of the raised alert (None: not known). Judged
+        healthy for want of evidence (noise), such a hop still holds the alert while that health is within
+        the hysteresis: a spring does not mend itself, so a clear needs the group's health back, not only
+        a fault no longer told from noise (those clears made a fault near a threshold chatter)."""
         if state == State.UNKNOWN:
             return []
         s = self.s
         wanted = s.level_for(health) if state == State.FAULTY and health is not None else None
         # the level the health still holds once hysteresis is granted to the current one
-        held = s.level_for(health, s.hysteresis) if state == State.FAULTY and health is not None else None
+        held = (s.level_for(health, s.hysteresis) if state == State.FAULTY and health is not None else
+                s.level_for(fitted, s.hysteresis) if state == State.HEALTHY and fitted is not None else None)
         out: list[Alert] = []
         if _rank(wanted) > _rank(self.level):
             self._down_since = None
