@@ -6,15 +6,19 @@ phase not advancing as a steady or slowly wandering speed would, no force), or
 no hypothesis explains the motion (more than ``max_misfit`` of it left over).
 ``healthy`` when no single-group loss is distinguishable from what the model
 cannot explain anyway (the fault hypothesis improves χ², divided by the fit's
-Birge ratio max(1, χ²/dof), by less than ``fault_evidence``; health 1.0) and the
-fit leaves at most ``max_healthy_misfit`` of the motion unexplained, or when
+Birge ratio max(1, χ²/dof), by less than ``fault_evidence``; health 1.0), the
+fit leaves at most ``max_healthy_misfit`` of the motion unexplained and a loss of
+``min_fault_depth`` in any group would have been called (its health's σ, times the
+Birge ratio's root, at most ``min_fault_depth`` / √``fault_evidence``), or when
 the loss is shallower than ``min_fault_depth`` (health as fitted). Otherwise
 ``faulty`` at the group. Against the nominal model an as-built screen's own
 asymmetry is a misfit of 1–5 %, and so is a sensor a few per cent off: a fault
 at 65 % then hides in it (its evidence, divided by the Birge ratio, stays under
 ``fault_evidence``), so such a window is ``unknown`` (unexplained: what
 commissioning learns from), not ``healthy``; only gross faults stand out before
-commissioning. After it, the misfit is the noise's and faults stand out early.
+commissioning. A window too noisy for a loss of ``min_fault_depth`` to stand out
+is ``unknown`` too (heavy noise had B at 70 % read healthy). After commissioning,
+the misfit is the noise's and faults stand out early.
 
 >>> s = DecisionSettings()
 >>> s.fault_evidence
@@ -23,6 +27,7 @@ commissioning. After it, the misfit is the noise's and faults stand out early.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -106,6 +111,10 @@ def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Deci
             return Decision(State.UNKNOWN, None, None, None, f"motion fits the model too loosely to rule out a fault "
                             f"({est.misfit:.1%} unexplained: commission the screen, or check its sensors)",
                             unexplained=True)
+        sigma = max(g.sigma for g in est.groups) * math.sqrt(est.scale)  # NaN fails the test below too
+        if not sigma * math.sqrt(s.fault_evidence) <= s.min_fault_depth:  # such a loss would not stand out
+            return Decision(State.UNKNOWN, None, None, None, f"too noisy to rule out a fault (health ±{sigma:.1%}: "
+                            f"a loss of {s.min_fault_depth:.0%} would not stand out)", unexplained=True)
         return Decision(State.HEALTHY, None, None, 1.0, "")  # no loss distinguishable from noise
     if fit.health > 1.0 - s.min_fault_depth:
         return Decision(State.HEALTHY, None, None, fit.health, "")  # a loss, too shallow to matter
