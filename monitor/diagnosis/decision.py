@@ -8,15 +8,15 @@ no hypothesis explains the motion (more than ``max_misfit`` of it left over).
 cannot explain anyway (the fault hypothesis improves χ², divided by the fit's
 Birge ratio max(1, χ²/dof), by less than ``fault_evidence``; health 1.0), the
 fit leaves at most ``max_healthy_misfit`` of the motion unexplained and a loss of
-``min_fault_depth`` in any group would have been called (its health's σ, times the
-Birge ratio's root, at most ``min_fault_depth`` / √``fault_evidence``), or when
+``healthy_rules_out`` in any group would have been called (its health's σ, times the
+Birge ratio's root, at most ``healthy_rules_out`` / √``fault_evidence``), or when
 the loss is shallower than ``min_fault_depth`` (health as fitted). Otherwise
 ``faulty`` at the group. Against the nominal model an as-built screen's own
 asymmetry is a misfit of 1–5 %, and so is a sensor a few per cent off: a fault
 at 65 % then hides in it (its evidence, divided by the Birge ratio, stays under
 ``fault_evidence``), so such a window is ``unknown`` (unexplained: what
 commissioning learns from), not ``healthy``; only gross faults stand out before
-commissioning. A window too noisy for a loss of ``min_fault_depth`` to stand out
+commissioning. A window too noisy for a loss of ``healthy_rules_out`` to stand out
 is ``unknown`` too (heavy noise had B at 70 % read healthy). After commissioning,
 the misfit is the noise's and faults stand out early.
 
@@ -51,12 +51,14 @@ class DecisionSettings:
     min_force_scale: float = 0.3  # relative to nominal: below, the exciter is off
     max_misfit: float = 0.1  # fraction of the motion no hypothesis explains: not a steady response
     max_healthy_misfit: float = 0.01  # healthy only if the fit leaves at most this unexplained (else a fault may hide)
+    healthy_rules_out: float = 0.2  # healthy only if a loss this deep in any group would have been called
     min_fault_depth: float = 0.08  # a fault is called only at health ≤ 1 − this
 
     def __post_init__(self) -> None:
         ranges = {"fault_evidence": (0.0, 1e9), "frequency_tolerance": (1e-4, 0.5),
                   "max_amplitude_spread": (1e-4, 10.0), "max_phase_rms": (1e-4, 10.0),
                   "min_force_scale": (0.0, 1.0), "max_misfit": (1e-6, 1.0), "max_healthy_misfit": (1e-6, 1.0),
+                  "healthy_rules_out": (1e-3, 1.0),
                   "min_fault_depth": (0.0, 0.5)}
         for name, (lo, hi) in ranges.items():
             v = getattr(self, name)
@@ -112,9 +114,9 @@ def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Deci
                             f"({est.misfit:.1%} unexplained: commission the screen, or check its sensors)",
                             unexplained=True)
         sigma = max(g.sigma for g in est.groups) * math.sqrt(est.scale)  # NaN fails the test below too
-        if not sigma * math.sqrt(s.fault_evidence) <= s.min_fault_depth:  # such a loss would not stand out
+        if not sigma * math.sqrt(s.fault_evidence) <= s.healthy_rules_out:  # such a loss would not stand out
             return Decision(State.UNKNOWN, None, None, None, f"too noisy to rule out a fault (health ±{sigma:.1%}: "
-                            f"a loss of {s.min_fault_depth:.0%} would not stand out)", unexplained=True)
+                            f"a loss of {s.healthy_rules_out:.0%} would not stand out)", unexplained=True)
         return Decision(State.HEALTHY, None, None, 1.0, "")  # no loss distinguishable from noise
     if fit.health > 1.0 - s.min_fault_depth:
         return Decision(State.HEALTHY, None, None, fit.health, "")  # a loss, too shallow to matter

@@ -24,7 +24,7 @@ __all__ = ["H_MIN", "MU_RANGE", "Linearised", "Response", "GaussNewton", "chi2_b
 Solved = tuple[np.ndarray, ...]  # what a response keeps of one evaluation (arrays, leading axis n)
 
 H_MIN = 0.05  # lowest health fitted
-MU_RANGE = (0.0, 3.0)  # material-mass factors fitted
+MU_RANGE = (0.5, 1.6)  # material-mass factors fitted
 HALVINGS = 0.5 ** np.arange(1, 6)  # the line search's fractions of a step that did not improve χ²
 
 
