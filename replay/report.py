@@ -28,6 +28,8 @@ def text_report(result: ReplayResult) -> str:
     out = []
     for f in result.files:
         state = "complete" if f.complete else "CUT SHORT"
+        if f.damaged:
+            state += f", {len(f.damaged)} DAMAGED CHUNK(S) SKIPPED"
         out.append(f"{f.path}: {f.blocks} blocks, {state}")
     for sid in result.screen_ids:
         st = result.snapshot(sid)

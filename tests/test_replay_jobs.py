@@ -71,24 +71,55 @@ def test_bad_jobs_is_one_line(jobs):
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--jobs" in r.stderr, r.stderr
 
 
-def test_a_corrupt_chunk_is_a_warning_not_a_traceback_on_any_jobs(tmp_path):
-    two = next(p for p in RECORDINGS if p.stem == "two-screens")
-    data = bytearray(two.read_bytes())
-    mid = len(data) // 2
-    data[mid:mid + 64] = bytes(b ^ 0x5A for b in data[mid:mid + 64])  # inside a compressed chunk
-    bad = tmp_path / "corrupt.mcap"
+def _damaged(tmp_path, chunk):
+    """two-screens.mcap with 64 bytes flipped in the middle of its ``chunk``-th chunk (0-based), and what
+    is read of it and of the whole: (file, its reader, its messages, the whole file's messages)."""
+    from mcap.reader import make_reader
+    from monitor.io.reader import RecordingReader
+    src = next(p for p in RECORDINGS if p.stem == "two-screens")
+    with open(src, "rb") as f:
+        c = make_reader(f).get_summary().chunk_indexes[chunk]
+    data = bytearray(src.read_bytes())
+    mid = c.chunk_start_offset + c.chunk_length // 2
+    data[mid:mid + 64] = bytes(b ^ 0x5A for b in data[mid:mid + 64])  # inside the compressed records
+    bad = tmp_path / "damaged.mcap"
     bad.write_bytes(bytes(data))
+    r = RecordingReader(bad)
+    return bad, r, list(r), list(RecordingReader(src))
+
+
+def test_a_damaged_chunk_is_skipped_the_chunks_after_it_replayed_on_any_jobs(tmp_path):
+    bad, r, got, whole = _damaged(tmp_path, 4)
+    assert r.complete and len(r.damaged) == 1 and "chunk at byte" in r.damaged[0] and r.damaged_bytes > 0
+    assert 0 < len(whole) - len(got) < len(whole) / 5  # one chunk of ten lost, the ones after it read
+    assert got[-1].log_time_ns == whole[-1].log_time_ns and {m.topic for m in got} == {m.topic for m in whole}
     runs = [subprocess.run([sys.executable, "-m", "replay", str(bad), "--json", "--quiet", "--jobs", jobs],
                            capture_output=True, text=True, timeout=120) for jobs in ("1", "2")]
-    for r in runs:
-        assert r.returncode == 0 and "Traceback" not in r.stderr and "was cut short" in r.stderr, r.stderr
+    for run in runs:
+        assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr
+        assert "1 damaged chunk(s) skipped" in run.stderr and "the chunks after them replayed" in run.stderr
     assert runs[0].stdout == runs[1].stdout and runs[0].stdout
+    text = subprocess.run([sys.executable, "-m", "replay", str(bad), "--quiet"], capture_output=True, text=True,
+                          timeout=120)
+    assert "complete, 1 DAMAGED CHUNK(S) SKIPPED" in text.stdout, text.stdout
 
+
+def test_the_first_chunk_damaged_its_channels_come_from_the_summary(tmp_path):
+    """The first chunk defines the channels; with it lost, the file's summary still names them."""
+    from monitor.io.reader import RecordingReader
+    bad, r, got, whole = _damaged(tmp_path, 0)
+    assert r.complete and len(r.damaged) == 1 and r.unplaced == 0
+    assert len(got) > len(whole) * 0.8 and all(m.topic for m in got)
+    cut = tmp_path / "cut.mcap"  # the same, cut short: no summary, so no channel is known
+    cut.write_bytes(bad.read_bytes()[: len(bad.read_bytes()) * 3 // 4])
+    r = RecordingReader(cut)
+    got = list(r)
+    assert not r.complete and r.damaged and r.unplaced == len(got) > 0 and not any(m.topic for m in got)
 
 
 def test_one_flipped_bit_in_a_chunk_is_caught_by_its_crc_not_analysed(tmp_path):
     """A single bit flipped in a compressed chunk may still decompress (to other numbers, valid blocks):
-    the chunk's CRC finds it, and the replay stops there with a warning instead of analysing them."""
+    the chunk's CRC finds it, and that chunk is skipped instead of analysed."""
     from monitor.io.reader import RecordingReader
     two = next(p for p in RECORDINGS if p.stem == "two-screens")
     whole = sum(1 for _ in RecordingReader(two))
@@ -102,9 +133,9 @@ def test_one_flipped_bit_in_a_chunk_is_caught_by_its_crc_not_analysed(tmp_path):
         r = RecordingReader(path)
         got = sum(1 for _ in r)
         assert got <= whole
-        if not r.complete:
+        if r.damaged:
             caught += 1
-            assert got < whole and r.error
+            assert got < whole
     assert caught >= 5  # every flip inside a chunk (the footer's summary records are not read)
 
 LOCKED_STORE = """

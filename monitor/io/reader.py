@@ -4,8 +4,10 @@ A recording whose writer was killed has no footer and may end inside a chunk.
 :class:`RecordingReader` yields every message of every complete chunk, then
 stops and says what it could not use (``lost_bytes``, and :meth:`loss`: the
 time after which data is missing, which is true also when the lost data was never
-written); it never raises for a truncated file, nor for one whose chunk is corrupt (it stops there, a chunk's
-CRC checked: a flipped bit can decompress to other numbers that are still valid blocks). A file that is not MCAP raises
+written); it never raises for a truncated file. A chunk that is damaged (its CRC fails, or it does not
+decompress: a flipped bit can decompress to other numbers that are still valid blocks) is skipped
+whole and said in ``damaged``; the chunks after it are read on, their channels taken from the file's
+summary where the damaged chunk held their definitions. A file that is not MCAP raises
 :class:`RecordingError` at once.
 """
 
@@ -19,8 +21,9 @@ from pathlib import Path
 
 import zstandard
 from mcap.exceptions import EndOfFile, InvalidMagic, McapError
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 
 from ..errors import RecordingError
 from ..user_files import check_regular_file
@@ -48,6 +51,9 @@ class RecordingReader:
         self.error: str | None = None
         self.bytes_used = 0  # end of the last record read whole
         self.last_time_ns: int | None = None  # latest log time of a message read
+        self.damaged: list[str] = []  # one line per chunk skipped whole, e.g. "chunk at byte 1234 (...)"
+        self.damaged_bytes = 0  # their size in the file
+        self.unplaced = 0  # messages after a damaged chunk whose channel it alone defined (no summary)
 
     @property
     def lost_bytes(self) -> int:
@@ -66,20 +72,30 @@ class RecordingReader:
         channels: dict[int, tuple[str, int, str]] = {}  # id: (topic, schema id, message encoding)
         schemas: dict[int, str] = {}
         with open(self.path, "rb") as f:
-            records = StreamReader(f, validate_crcs=True, record_size_limit=1 << 30).records  # a chunk whose CRC
-            # fails ends the reading there (a flipped bit decompresses to other numbers, still valid blocks)
+            # chunks come whole and are opened here, their CRCs checked, so that a damaged one is skipped
+            records = StreamReader(f, emit_chunks=True, record_size_limit=1 << 30).records
             try:
                 for rec in records:
-                    if isinstance(rec, Message):
-                        topic, sid, encoding = channels.get(rec.channel_id, ("", 0, ""))
-                        self.last_time_ns = max(rec.log_time, self.last_time_ns or 0)
-                        yield RecordedMessage(topic, schemas.get(sid, ""), rec.log_time, rec.data, encoding)
-                    elif isinstance(rec, Channel):
-                        channels[rec.id] = (rec.topic, rec.schema_id, rec.message_encoding)
-                    elif isinstance(rec, Schema):
-                        schemas[rec.id] = rec.name
-                    elif isinstance(rec, Metadata):
-                        self.metadata.append((rec.name, dict(rec.metadata)))
+                    inner = [rec]
+                    if isinstance(rec, Chunk):
+                        try:
+                            inner = breakup_chunk(rec, validate_crc=True)
+                        except (McapError, struct.error, ValueError, EOFError, zstandard.ZstdError) as exc:
+                            self._skip(rec, f.tell() - self.bytes_used, exc, channels, schemas)
+                            inner = []
+                    for r in inner:
+                        if isinstance(r, Message):
+                            if r.channel_id not in channels and self.damaged:
+                                self.unplaced += 1
+                            topic, sid, encoding = channels.get(r.channel_id, ("", 0, ""))
+                            self.last_time_ns = max(r.log_time, self.last_time_ns or 0)
+                            yield RecordedMessage(topic, schemas.get(sid, ""), r.log_time, r.data, encoding)
+                        elif isinstance(r, Channel):
+                            channels[r.id] = (r.topic, r.schema_id, r.message_encoding)
+                        elif isinstance(r, Schema):
+                            schemas[r.id] = r.name
+                        elif isinstance(r, Metadata):
+                            self.metadata.append((r.name, dict(r.metadata)))
                     self.bytes_used = f.tell()
                 self.complete = True
                 self.bytes_used = self.file_size
@@ -91,3 +107,23 @@ class RecordingReader:
                 if self.bytes_used == 0 and self.file_size < 8:
                     raise RecordingError(f"{self.path} is not an MCAP file") from exc
                 self.error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+
+    def _skip(self, chunk: Chunk, size: int, exc: Exception, channels: dict[int, tuple[str, int, str]],
+              schemas: dict[int, str]) -> None:
+        """Note a damaged chunk; the first time, take the channels and schemas from the file's summary
+        (a complete file has one), as the damaged chunk may have held the only definition of some."""
+        start = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(chunk.message_start_time // 10**9))
+        why = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        self.damaged.append(f"chunk at byte {self.bytes_used} ({size} bytes, messages from {start}): {why}")
+        self.damaged_bytes += size
+        if len(self.damaged) > 1:
+            return
+        try:
+            with open(self.path, "rb") as f:
+                summary = make_reader(f).get_summary()
+        except Exception:  # noqa: BLE001 - a file cut short has no summary; its later chunks may still define
+            return
+        if summary is not None:
+            schemas.update({i: s.name for i, s in summary.schemas.items()})
+            channels.update({i: (c.topic, c.schema_id, c.message_encoding) for i, c in summary.channels.items()
+                             if i not in channels})

@@ -67,6 +67,9 @@ class FileReport:
     lost_bytes: int = 0
     loss: str = ""  # what a file cut short lost, in words
     error: str | None = None
+    damaged: list[str] = field(default_factory=list)  # chunks skipped whole (bad CRC, not decompressing)
+    damaged_bytes: int = 0
+    unplaced: int = 0  # messages after a damaged chunk on channels that only it defined
     scenarios: list[dict[str, str]] = field(default_factory=list)  # ground-truth metadata records
     raw_policy: dict[str, str] = field(default_factory=dict)  # {"continuous", "ring_s"}; {}: every raw block
 
@@ -96,6 +99,10 @@ class ReplayResult:
             if not f.complete:
                 out.append(f"{f.path} was cut short ({f.error}): replayed its {f.blocks} blocks up to the last "
                            f"complete chunk; {f.loss}")
+            if f.damaged:
+                unplaced = f"; {f.unplaced} later messages were on channels only they defined" if f.unplaced else ""
+                out.append(f"{f.path}: {len(f.damaged)} damaged chunk(s) skipped, {f.damaged_bytes} bytes, their "
+                           f"messages lost, the chunks after them replayed{unplaced}; first: {f.damaged[0]}")
         rej = self.pipeline.rejected
         if rej:
             out.append("rejected blocks: " + ", ".join(f"{k} {v}" for k, v in sorted(rej.items())))
@@ -237,6 +244,7 @@ def _replay_file(run: _Run, path: Path, progress: Callable[[int, int], None] | N
         progress(reader.file_size, reader.file_size)
     rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error
     rep.loss = reader.loss()
+    rep.damaged, rep.damaged_bytes, rep.unplaced = reader.damaged, reader.damaged_bytes, reader.unplaced
     rep.scenarios = [values for name, values in reader.metadata if name == "scenario"]
     rep.raw_policy = next((values for name, values in reader.metadata if name == POLICY_METADATA), {})
     return rep
