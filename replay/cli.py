@@ -8,6 +8,7 @@ import json
 import logging
 import sys
 import time
+from pathlib import Path
 
 from monitor.apps.argtypes import Parser, cores, integer, number, screen_id, path as path_type
 from monitor.apps.outputs import check_folder, check_inputs, check_output, write_atomic
@@ -81,7 +82,8 @@ def run_commission(args: argparse.Namespace) -> int:
     check_inputs(args.files, exist=True)
     check_folder(args.state_dir, "--state-dir")
     show = terminal_progress("commission")
-    results = commission(args.files, args.state_dir, MonitorConfig.load(args.config), args.screen, show)
+    screens = list(dict.fromkeys(args.screen)) if args.screen else None  # one given twice is commissioned once
+    results = commission(args.files, args.state_dir, MonitorConfig.load(args.config), screens, show)
     for r in results:
         print(f"{r.screen_id}: {r.message}" + (f" -> {r.path}" if r.path else ""))
     if not results:
@@ -98,10 +100,14 @@ def run_publish(args: argparse.Namespace) -> int:
     return 1 if n.nobody else 0
 
 
-def check_plots(directory: str, force: bool) -> None:
-    """Refuse a --plot folder that is a file, or holds plots of an earlier replay (unless ``force``)."""
+def check_plots(directory: str, force: bool, inputs: list[str]) -> None:
+    """Refuse a --plot folder that is a file, holds an input under a plot's name (always), or holds plots of an
+    earlier replay (unless ``force``)."""
     d = check_folder(directory, "--plot")
     earlier = sorted(p.name for pattern in PLOT_NAMES for p in d.glob(pattern)) if d.is_dir() else []
+    named = [p for p in inputs if Path(p).resolve().parent == d.resolve() and Path(p).name in earlier]
+    if named:
+        raise MonitorError(f"--plot {directory}: the input {named[0]} has a plot's name there; choose another folder")
     if earlier and not force:
         raise MonitorError(f"--plot {directory} already holds plots ({earlier[0]}, ...); use --force to replace them")
 
@@ -113,9 +119,10 @@ def run_replay(args: argparse.Namespace) -> int:
     from .report import json_lines, nothing_usable, text_report, warnings_of
 
     check_inputs(args.files, exist=True)
-    out = check_output(args.out, "--out", args.files, args.force) if args.out else None
+    read = [*args.files, *([args.config] if args.config else [])]  # never overwritten, --force or not
+    out = check_output(args.out, "--out", read, args.force) if args.out else None
     if args.plot:
-        check_plots(args.plot, args.force)
+        check_plots(args.plot, args.force, read)
     if args.publish:
         if args.http:
             raise MonitorError("--http shows replay's own analysis, not --publish (run the monitor with --http)")
@@ -133,10 +140,18 @@ def run_replay(args: argparse.Namespace) -> int:
     if args.state_dir:
         from monitor.io.baseline_store import BaselineFiles
 
+        if cfg.pipeline.baseline != "learn":
+            raise MonitorError(f"--state-dir {args.state_dir} is read only with [pipeline] baseline = \"learn\" "
+                               "in --config (without it the screens are judged against the model)")
+        if not Path(args.state_dir).is_dir():
+            raise MonitorError(f"--state-dir {args.state_dir} is not a folder of baselines")
+
         store = BaselineFiles(args.state_dir, read_only=True)
     result = replay(args.files, cfg, on_block, on_outputs, show, store, jobs=args.jobs or cores())
     empty = nothing_usable(result)
     if empty is not None:
+        for w in result.file_warnings():  # a file damaged or cut short says how (the error counts rejections)
+            print(f"warning: {w}", file=sys.stderr)
         print(f"error: {empty}", file=sys.stderr)
         return EXIT_NOTHING
     if out is not None:
@@ -168,8 +183,13 @@ def run_tune(args: argparse.Namespace) -> int:
 
     started = time.monotonic()
     paths = check_inputs(recording_paths(args.recordings), "recordings", exist=True)
-    out = check_output(args.out, "--out", [*args.recordings, *paths], args.force)
-    png = check_output(args.png, "--png", [*args.recordings, *paths, out], args.force)
+    read = [*args.recordings, *paths, *([args.config] if args.config else [])]
+    out = check_output(args.out, "--out", read, args.force)
+    png = check_output(args.png, "--png", [*read, out], args.force)
+    if png.suffix.lower() != ".png":
+        raise MonitorError(f"--png {args.png}: the trade-off plot is a PNG; give a name ending in .png")
+    for f, option in ((out, "--out"), (png, "--png")):
+        check_folder(f.parent, option)
     cfg = MonitorConfig.load(args.config)
     screens, notes = load(paths, cfg, terminal_progress("tune"))
     for n in notes:
@@ -179,6 +199,8 @@ def run_tune(args: argparse.Namespace) -> int:
     except CannotTune as exc:
         print(f"error: cannot tune: {exc}", file=sys.stderr)
         return EXIT_NOTHING
+    for f in (out, png):  # as simulate and replay, a missing folder is made
+        f.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(out, lambda tmp: tmp.write_text(t.config.to_toml()))
     write_atomic(png, lambda tmp: plot_tradeoff(t.rows, t.chosen, tmp))
     if args.json:

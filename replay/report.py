@@ -56,6 +56,10 @@ def nothing_usable(result: ReplayResult) -> str | None:
     if rej:
         reasons = ", ".join(f"{k} {v}" for k, v in sorted(rej.items()))
         return f"nothing usable in {names}: every block was rejected ({reasons})"
+    unplaced = sum(f.unplaced for f in result.files)
+    if unplaced:
+        return (f"nothing usable in {names}: {unplaced} messages were on channels that only a damaged chunk "
+                "defined (see the warnings), and no other block could be read")
     return f"nothing usable in {names}: no CentroidBlock on a .../<id>/centroid channel"
 
 

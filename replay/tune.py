@@ -30,7 +30,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from monitor.diagnosis.alerts import AlertSettings, SpringFaultTracker
+from monitor.diagnosis.alerts import MAX_CLEAR_HEALTH, AlertSettings, SpringFaultTracker
 from monitor.errors import ConfigError
 from monitor.io.replay import replay
 from monitor.pipeline.config import MonitorConfig
@@ -92,7 +92,7 @@ def sweep(screens: list[Screen], base: AlertSettings) -> list[dict[str, Any]]:
     """Every setting of the grid valid with ``base``'s critical threshold, scored."""
     rows = []
     for w, a, d, h in itertools.product(WARNING, ALARM, ON_DELAY, HYSTERESIS):
-        if not base.critical < a < w:
+        if not base.critical < a < w or w + h > MAX_CLEAR_HEALTH:  # the latter: never cleared after a repair
             continue
         rows.append(_row(screens, replace(base, warning=w, alarm=a, on_delay_s=d, hysteresis=h)))
     return rows

@@ -32,7 +32,9 @@ class Truth:
     fault_group: str | None
     onset: float | None  # UNIX time the fault starts
     hours: float  # screen-hours of data
-    healthy_hours: float | None = None  # hours before any fault; None: all of a healthy screen, none of a faulty
+    healthy_hours: float | None = None  # hours before any fault and after its repair; None: all of a healthy
+    # screen, none of a faulty
+    clear: float | None = None  # UNIX time the fault is repaired (``clear_s``); an alert raised after it is false
 
     @property
     def healthy(self) -> float:
@@ -45,10 +47,14 @@ def truth_of(meta: dict[str, str], t_first: float, t_last: float) -> Truth:
     group = meta.get("fault_group") or None
     if group is not None and float(meta.get("health", "1") or 1) >= 1.0:
         group = None
-    onset = float(meta.get("t0", t_first)) + float(meta.get("onset_s", 0) or 0) if group else None
+    t0 = float(meta.get("t0", t_first))
+    onset = t0 + float(meta.get("onset_s", 0) or 0) if group else None
+    clear = t0 + float(meta["clear_s"]) if group and meta.get("clear_s") not in (None, "", "None") else None
     hours = (t_last - t_first) / 3600
     healthy = hours if onset is None else min(max(onset - t_first, 0.0) / 3600, hours)
-    return Truth(meta["screen_id"], group, onset, hours, healthy)
+    if clear is not None:
+        healthy = min(healthy + max(t_last - clear, 0.0) / 3600, hours)
+    return Truth(meta["screen_id"], group, onset, hours, healthy, clear)
 
 
 def level_rank(level: str | None) -> int:
@@ -67,9 +73,9 @@ def _starts(alerts: list[Alert]) -> list[Alert]:
 
 
 def _on_fault(truth: Truth, a: Alert) -> bool:
-    """An active alert after the onset at the faulty group."""
+    """An active alert after the onset (and before any repair) at the faulty group."""
     return bool(a.active and truth.fault_group and truth.onset is not None and a.time >= truth.onset
-                and a.location == truth.fault_group)
+                and (truth.clear is None or a.time < truth.clear) and a.location == truth.fault_group)
 
 
 def score(pairs: list[tuple[Truth, list[Alert]]]) -> dict[str, Any]:

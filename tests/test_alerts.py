@@ -70,3 +70,13 @@ def test_hops_judged_healthy_for_want_of_evidence_hold_the_alert_while_the_group
     got = [a for k, t in enumerate(np.arange(0, 600, 2.0))
            for a in plain.update(float(t), "faulty" if k % 12 < 4 else "healthy", "C", 0.89, None)]
     assert plain.raised > 1 and any(not a.active for a in got)
+
+
+def test_an_alarm_lowered_by_the_group_s_fitted_health_says_that_health_not_the_hop_s():
+    s = AlertSettings(on_delay_s=4, clear_delay_s=10, hysteresis=0.03)
+    tr = SpringFaultTracker("s", s)
+    out = [a for t in range(0, 10, 2) for a in tr.update(float(t), "faulty", "B", 0.6)]
+    assert [a.level for a in out] == [s.level_for(0.6)] and s.level_for(0.6) != "warning"
+    out = [a for t in range(10, 40, 2) for a in tr.update(float(t), "healthy", None, 1.0, fitted=0.8)]
+    (low,) = out
+    assert low.active and low.level == "warning" and low.health == 0.8 and "health 80%" in low.message, low

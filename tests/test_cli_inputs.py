@@ -169,3 +169,31 @@ def test_the_gateway_publishes_a_wav_cut_short_up_to_its_last_whole_frame(tmp_pa
     capture.write_bytes(capture.read_bytes()[:-1])
     run = gateway(tmp_path, capture)
     assert run.returncode == 0 and "published 3 blocks" in run.stderr, run.stderr
+
+
+def test_no_file_a_command_reads_is_ever_its_output_force_or_not(tmp_path):
+    """Settings, fleet, layout and screen files are inputs as much as the recordings: never overwritten."""
+    fleet, cfg = tmp_path / "fleet.toml", tmp_path / "cfg.toml"
+    fleet.write_text('[[screen]]\nscreen_id = "a"\nduration_s = 5\n')
+    cfg.write_text("[alerts]\nwarning = 0.9\n")
+    kept = {p: p.read_bytes() for p in (fleet, cfg)}
+    one_line_error(cli("monitor", "simulate", "--fleet", str(fleet), "--out", str(fleet), "--overwrite"),
+                   "--out", "one of the inputs")
+    one_line_error(cli("replay", str(KB65), "--config", str(cfg), "--out", str(cfg), "--force", "--quiet"),
+                   "--out", "one of the inputs")
+    one_line_error(cli("replay", "tune", str(KB65), "--config", str(cfg), "--out", str(cfg), "--force"),
+                   "--out", "one of the inputs")
+    assert {p: p.read_bytes() for p in kept} == kept
+    plots = tmp_path / "plots"
+    plots.mkdir()
+    named = plots / "s1-health.png"  # a recording under a plot's name, in the --plot folder
+    named.write_bytes(KB65.read_bytes())
+    one_line_error(cli("replay", str(named), "--plot", str(plots), "--force", "--quiet"), "has a plot's name")
+    assert named.read_bytes() == KB65.read_bytes()
+
+
+def test_tune_checks_its_png_before_writing_anything(tmp_path):
+    out = tmp_path / "tuned.toml"
+    one_line_error(cli("replay", "tune", str(KB65), "--out", str(out), "--png", str(tmp_path / "plot")), "--png",
+                   "PNG")
+    assert not out.exists()

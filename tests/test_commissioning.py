@@ -182,3 +182,10 @@ def test_a_commissioning_too_short_to_calibrate_from_is_refused_at_load(seconds)
     """One or two windows make the calibration's regression singular (it raised in the daemon's analysis)."""
     with pytest.raises(ConfigError, match="commissioning_s must be at least 5 hops"):
         MonitorConfig.from_toml(f"[pipeline]\ncommissioning_s = {seconds}\n")
+
+@pytest.mark.parametrize("toml, named", [("hop_s = 100.0", "got hop_s = 100.0"), ("window_s = 0.5", "got window_s = 0.5"),
+                                         ("segment_s = 5.0", "got segment_s = 5.0")])
+def test_a_pipeline_setting_out_of_range_is_named_not_the_commissioning_it_implies(toml, named):
+    with pytest.raises(ConfigError, match=named) as got:
+        MonitorConfig.from_toml(f"[pipeline]\n{toml}\n")
+    assert "commissioning_s" not in str(got.value)

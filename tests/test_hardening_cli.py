@@ -265,3 +265,26 @@ def test_ctrl_c_in_replay_is_one_line_and_130_and_leaves_no_output(tmp_path):
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 130 and err == "interrupted\n", err
         assert not out.exists()
+
+
+def test_replay_refuses_a_state_dir_it_would_not_read(tmp_path):
+    """Without baseline = "learn" the baselines are never read; a misspelt folder would silently commission
+    from the recording instead of using the screen's baseline."""
+    kb65 = str(Path(__file__).parent.parent / "recordings" / "paper-kb65.mcap")
+    state = tmp_path / "state"
+    state.mkdir()
+    one_line_error(cli("replay", kb65, "--state-dir", str(state), "--quiet"), "--state-dir", 'baseline = "learn"')
+    cfg = tmp_path / "learn.toml"
+    cfg.write_text('[pipeline]\nbaseline = "learn"\n')
+    one_line_error(cli("replay", kb65, "--state-dir", str(tmp_path / "stat"), "--config", str(cfg), "--quiet"),
+                   "--state-dir", "not a folder")
+    assert cli("replay", kb65, "--state-dir", str(state), "--config", str(cfg), "--quiet").returncode == 0
+
+
+def test_evaluate_refuses_what_could_judge_no_case(tmp_path):
+    """Runs shorter than a window, or sensors that cannot see six motions, end every case unknown: scoring them
+    would print health errors and false-alarm counts of verdicts never made."""
+    one_line_error(cli("monitor", "evaluate", "--quick", "--duration", "2"), "--duration", "one window")
+    line = tmp_path / "line.toml"
+    line.write_text("".join(f'[[sensor]]\nname = "s{i}"\nposition = [{i}, 0, 0]\n' for i in range(4)))
+    one_line_error(cli("monitor", "evaluate", "--quick", "--accel", str(line)), "--accel", "six motions")

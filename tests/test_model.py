@@ -100,6 +100,12 @@ def test_screen_file_errors_are_clear(tmp_path):
     f.write_text("[screen]\nm_box_kg = -1\n")
     with pytest.raises(ParamsError, match="m_box_kg"):
         load_params(f)
+    for line, named in [("rayleigh_b = -0.5", "rayleigh_b must be >= 0"), ("rayleigh_a = -5", "rayleigh_a"),
+                        ("delta_m = -100", "delta_m .* within")]:  # the motion would grow without bound
+        f.write_text(f"[screen]\n{line}\n")
+        with pytest.raises(ParamsError, match=f"screen file {f}: {named}"):
+            load_params(f)
+    assert ScreenParams(rayleigh_a=0.0, rayleigh_b=0.0, delta_m=-0.1).delta_m == -0.1  # undamped, either side
 
 
 @pytest.mark.parametrize("over", [{"omega_rad_s": 970.0}, {"omega_rad_s": 1e-6}, {"k_y_n_m": 1e300},

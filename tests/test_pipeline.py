@@ -99,7 +99,9 @@ def test_a_screen_running_empty_or_overloaded_is_never_called_healthy(mass):
     late = feats[len(feats) // 2:]
     assert late and not any(f.state == "healthy" for f in late)
     assert all(f.location == "D" for f in late if f.state == "faulty")
-    assert all("too noisy to rule out a fault" in f.reason for f in late if f.state == "unknown")
+    unknown = [f for f in late if f.state == "unknown"]
+    assert all("the model fits the motion too loosely" in f.reason and "running empty or overloaded" in f.reason
+               and "to rule out a fault" in f.reason for f in unknown)  # the misfit's uncertainty, not noise
 
 
 def test_feed_counts_bad_payloads_and_never_raises():
@@ -174,6 +176,24 @@ def test_an_unreadable_baseline_costs_only_its_screen_and_is_kept_aside(tmp_path
     aside = list(tmp_path.glob("s1.baseline.unreadable-*.json"))
     assert len(aside) == 1 and aside[0].read_text() == damage
     assert BaselineFiles(tmp_path).load("s1").source == "learned"  # commissioned afresh from these 30 s
+
+
+def test_a_baseline_that_cannot_be_read_now_is_left_alone_and_its_blocks_refused_until_it_can(tmp_path):
+    """An I/O error is not damage: the file stays, the screen is not commissioned afresh (a weak spring
+    would become its reference), its blocks are refused and counted, the other screens go on."""
+    cfg = MonitorConfig(pipeline=PipelineSettings(baseline="learn", commissioning_s=10.0))
+    stored = tmp_path / "s1.baseline.json"
+    stored.mkdir()  # reading it is an OSError (IsADirectoryError), as EMFILE or EIO would be
+    p = Pipeline(cfg, baselines=BaselineFiles(tmp_path))
+    a = list(simulate(p.model, Scenario(screen_id="s2", duration_s=12, seed=1)))
+    b = list(simulate(p.model, Scenario(screen_id="s1", duration_s=12, seed=2)))
+    got = p.update_many([x for pair in zip(a, b) for x in pair], isolate=True)
+    refused = [g for g in got if isinstance(g, InvalidBlock)]
+    assert len(refused) == len(b) and {g.reason for g in refused} == {"baseline_unavailable"}
+    assert "s1's learned baseline cannot be read" in str(refused[0]) and set(p.screen_ids) == {"s2"}
+    assert stored.is_dir() and [f.name for f in tmp_path.iterdir()] == ["s1.baseline.json"]  # nothing moved
+    stored.rmdir()  # readable again (here: no baseline): the next block starts the screen
+    assert not isinstance(p.update_many(b[:1])[0], InvalidBlock) and "s1" in p.screen_ids
 
 def test_noise_estimate_follows_the_sensor():
     for noise in (5.0, 20.0):

@@ -200,3 +200,6 @@ def test_another_writers_schema_name_is_read_and_the_monitors_own_id_is_refused(
     _foreign(tmp_path / "own.mcap", "screens/_monitor/centroid", "vibscreen.CentroidBlock", sid="_monitor")
     own = replay([tmp_path / "own.mcap"])
     assert own.screen_ids == [] and own.pipeline.rejected == {"bad_screen_id": 200}
+    _foreign(tmp_path / "bare.mcap", "centroid", "CentroidBlock", sid="_monitor")  # no id in the topic: the payload's
+    bare = replay([tmp_path / "bare.mcap"])
+    assert bare.screen_ids == [] and bare.pipeline.rejected == {"bad_screen_id": 200}

@@ -117,6 +117,52 @@ def test_the_first_chunk_damaged_its_channels_come_from_the_summary(tmp_path):
     assert not r.complete and r.damaged and r.unplaced == len(got) > 0 and not any(m.topic for m in got)
 
 
+def test_another_writers_lz4_chunk_damaged_or_a_bad_chunk_size_is_skipped_not_a_traceback(tmp_path):
+    """Damage that is no zstd error: an LZ4 chunk (another writer's) that does not decompress (lz4's
+    RuntimeError), and a chunk header whose uncompressed size had its high bit flipped (an OverflowError)."""
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+    from monitor.io.reader import RecordingReader
+    src = next(p for p in RECORDINGS if p.stem == "two-screens")
+    lz4 = tmp_path / "lz4.mcap"
+    with open(lz4, "wb") as f:
+        w = Writer(f, compression=CompressionType.LZ4, chunk_size=200_000)
+        w.start()
+        ids: dict[str, int] = {}
+        for m in RecordingReader(src):
+            if m.topic not in ids:
+                ids[m.topic] = w.register_channel(m.topic, "json", 0)
+            w.add_message(ids[m.topic], m.log_time_ns, m.data, m.log_time_ns)
+        w.finish()
+    with open(lz4, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    with open(src, "rb") as f:
+        size_at = make_reader(f).get_summary().chunk_indexes[4].chunk_start_offset + 1 + 8 + 16 + 7  # the high
+        # byte of the uncompressed size: after the opcode, the record length, the start and end times
+    cases = {"lz4": (lz4, chunks[3].chunk_start_offset + chunks[3].chunk_length // 2, 16, 0x5A),
+             "size": (src, size_at, 1, 0x80)}
+    for name, (path, at, n, mask) in cases.items():
+        data = bytearray(path.read_bytes())
+        data[at:at + n] = bytes(b ^ mask for b in data[at:at + n])
+        bad = tmp_path / f"{name}-damaged.mcap"
+        bad.write_bytes(bytes(data))
+        run = subprocess.run([sys.executable, "-m", "replay", str(bad), "--quiet"], capture_output=True, text=True,
+                             timeout=120)
+        assert run.returncode == 0 and "Traceback" not in run.stderr, (name, run.stderr)
+        assert "1 DAMAGED CHUNK(S) SKIPPED" in run.stdout and "damaged chunk(s) skipped" in run.stdout, run.stdout
+
+
+def test_a_file_cut_short_whose_channels_were_in_a_damaged_chunk_says_so(tmp_path):
+    bad, _, _, _ = _damaged(tmp_path, 0)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(bad.read_bytes()[: len(bad.read_bytes()) // 2])
+    run = subprocess.run([sys.executable, "-m", "replay", str(cut), "--quiet"], capture_output=True, text=True,
+                         timeout=120)
+    last = run.stderr.strip().splitlines()[-1]
+    assert run.returncode == 1 and "channels that only a damaged chunk defined" in last, run.stderr
+    assert "damaged chunk(s) skipped" in run.stderr and "was cut short" in run.stderr
+
+
 def test_one_flipped_bit_in_a_chunk_is_caught_by_its_crc_not_analysed(tmp_path):
     """A single bit flipped in a compressed chunk may still decompress (to other numbers, valid blocks):
     the chunk's CRC finds it, and that chunk is skipped instead of analysed."""

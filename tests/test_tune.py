@@ -53,6 +53,28 @@ def test_score_counts_false_and_late_alerts():
     assert r["mean_delay_s"] == 30.0 and r["false_per_screen_hour"] == 2.0
 
 
+def test_an_alert_raised_after_the_repair_is_false_and_the_time_after_it_healthy():
+    from monitor.records import Alert
+    meta = {"screen_id": "f", "fault_group": "B", "health": "0.8", "onset_s": "0", "clear_s": "900", "t0": "0"}
+    truth = truth_of(meta, 0.0, 3600.0)
+    assert truth.clear == 900.0 and truth.healthy == pytest.approx(0.75)
+    alerts = [Alert("f", t, "spring_fault", "warning", on, "B", None, 0.8, "") for t, on in
+              [(20, True), (950, False), (2000, True)]]  # found, cleared after the repair, then raised again
+    r = score([(truth, alerts)])
+    assert r["detected"] == 1 and r["false_alerts"] == 1 and r["false_per_healthy_hour"] == pytest.approx(1 / 0.75)
+    late = alerts[2:]  # raised only after the repair: no detection, a false alert
+    assert (score([(truth, late)])["detected"], score([(truth, late)])["false_alerts"]) == (0, 1)
+    plain = score([(truth_of({**meta, "clear_s": ""}, 0.0, 3600.0), late)])  # never repaired: it was found
+    assert (plain["detected"], plain["false_alerts"]) == (1, 0)
+
+
+def test_alert_settings_that_a_repaired_group_could_never_clear_are_refused():
+    from monitor.errors import ConfigError
+    with pytest.raises(ConfigError, match="warning \\+ hysteresis must be at most 0.99"):
+        AlertSettings(warning=0.95, hysteresis=0.05)
+    assert AlertSettings(warning=0.95, hysteresis=0.03).warning == 0.95
+
+
 # tune that cannot make monitoring worse ---------------------------------------------------------------------
 
 

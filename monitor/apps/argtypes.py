@@ -20,7 +20,7 @@ import re
 from collections.abc import Callable
 from typing import NoReturn
 
-from ..constants import valid_screen_id
+from ..constants import MONITOR_ID, valid_screen_id
 from ..errors import MonitorError
 
 __all__ = ["Parser", "number", "integer", "path", "key_segment", "screen_id", "screens_expr", "record_raw_expr",
@@ -108,6 +108,8 @@ def screen_id(text: str) -> str:
     """A screen id as the contract allows it: 1-64 of A-Z a-z 0-9 _ -."""
     if not valid_screen_id(text):
         raise argparse.ArgumentTypeError(f"a screen id is 1-64 of A-Z a-z 0-9 _ -, got {text!r}")
+    if text == MONITOR_ID:
+        raise argparse.ArgumentTypeError(f"{MONITOR_ID} is the monitor's own id, never a screen's")
     return text
 
 

@@ -13,6 +13,7 @@ import time
 from dataclasses import replace
 from typing import TYPE_CHECKING, cast
 
+from ..errors import MonitorError
 from ..io.codec import ENCODINGS
 from ..io.contract import DEFAULT_PREFIX
 from ..physics.params import load_params
@@ -51,10 +52,26 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fleet_alone(args: argparse.Namespace) -> None:
+    """A fleet file sets every screen's scenario: a scenario option beside it would be silently ignored."""
+    if not args.fleet:
+        return
+    blank = argparse.ArgumentParser()
+    _add_sim_options(blank)
+    kept = ("fleet", "accel", "screen_params")  # the layout and the screen apply to the fleet's screens
+    given = [k for k, v in vars(blank.parse_args([])).items() if k not in kept and getattr(args, k) != v]
+    if given:
+        raise MonitorError(f"--{given[0].replace('_', '-')} cannot be given with --fleet, which sets every "
+                           f"screen's scenario: put it in {args.fleet} ([defaults] or a [[screen]])")
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .simulate import publish_live, write_simulation
 
-    out = check_output(args.out, "--out", force=args.overwrite, force_flag="--overwrite") if args.out else None
+    _fleet_alone(args)
+
+    read = [p for p in (args.fleet, args.accel, args.screen_params) if p and p != "corners"]  # never overwritten
+    out = check_output(args.out, "--out", read, force=args.overwrite, force_flag="--overwrite") if args.out else None
     scenarios = scenarios_from_args(args)
     model = _model(args)
     check_drive(scenarios, model, "--drive-hz" if not args.fleet else f"drive_hz in {args.fleet}")

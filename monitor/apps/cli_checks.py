@@ -22,15 +22,20 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     if args.as_built:
         return _evaluate_as_built(args)
+    cfg = MonitorConfig.load(args.config)
+    p = cfg.pipeline
+    if args.duration < p.window_s + p.hop_s:  # else every case ends unknown, and would be scored as a verdict
+        raise MonitorError(f"--duration {args.duration:g} s is shorter than one window and a hop ({p.window_s:g} s + "
+                           f"{p.hop_s:g} s): no case could be judged")
     if args.accel:
         from .evaluate_accel import evaluate_accel, format_accel
 
         layout, name = _layout(args)
-        res = evaluate_accel(args.quick, layout, args.duration, args.jobs, MonitorConfig.load(args.config),
+        res = evaluate_accel(args.quick, layout, args.duration, args.jobs, cfg,
                              terminal_progress("evaluate --accel: runs"), name)
         print(json.dumps(res, indent=2) if args.json else format_accel(res))
         return 0
-    result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, MonitorConfig.load(args.config),
+    result = evaluate(args.quick, args.noise, args.seed, args.duration, args.jobs, cfg,
                       terminal_progress("evaluate: cases"))
     print(json.dumps(result, indent=2) if args.json else format_text(result))
     return 0
@@ -79,10 +84,16 @@ def _layout(args: argparse.Namespace) -> tuple[Any, str]:
     ``sensitivity_error`` unless told."""
     from dataclasses import replace
 
+    import numpy as np
+
+    from ..physics.rigid_body import observes_all
     from .evaluate_accel import CALIBRATED, without_faults
     from .sim_args import load_layout
 
     layout = without_faults(load_layout(args.accel))
+    if not observes_all(np.array([sp.position for sp in layout.sensors])):
+        raise MonitorError(f"--accel {args.accel}: its sensors cannot observe the six motions (three or more "
+                           "needed, not on one line): every case would be unknown")
     err = args.sensitivity_error
     if err is None:
         err = CALIBRATED if args.accel == "corners" else layout.sensitivity_error

@@ -29,6 +29,9 @@ from ..records import Alert
 __all__ = ["AlertSettings", "SpringFaultTracker"]
 
 
+MAX_CLEAR_HEALTH = 0.99  # the health a warning clears above, at most: healthy springs' fitted health scatters ~1 %
+
+
 @dataclass(frozen=True)
 class AlertSettings:
     warning: float = 0.90  # health at or below: warning
@@ -52,6 +55,10 @@ class AlertSettings:
                 raise ConfigError(f"[alerts] {name} must be >= 0, got {getattr(self, name)!r}")
         if not 0 <= self.hysteresis <= 0.2:
             raise ConfigError(f"[alerts] hysteresis must be in 0..0.2, got {self.hysteresis!r}")
+        if not self.warning + self.hysteresis <= MAX_CLEAR_HEALTH:  # else a repaired group (fitted ~1.0) holds it
+            raise ConfigError(f"[alerts] warning + hysteresis must be at most {MAX_CLEAR_HEALTH:g} (a repaired "
+                              f"group's fitted health, about 1.0, must clear a warning), got {self.warning!r} + "
+                              f"{self.hysteresis!r}")
         if self.stale_after_s <= 0:
             raise ConfigError(f"[alerts] stale_after_s must be > 0, got {self.stale_after_s!r}")
 
@@ -119,8 +126,9 @@ class SpringFaultTracker:
                     out.append(self._alert(time, False, health, "cleared"))
                     self.level, self.location = None, None
                 else:
-                    self.level = held
-                    out.append(self._alert(time, True, health, "lowered to"))
+                    self.level = held  # held by the group's fitted health on a hop judged healthy: that one
+                    shown = fitted if state == State.HEALTHY and fitted is not None else health
+                    out.append(self._alert(time, True, shown, "lowered to"))
             return out
         self._down_since = None
         if state == State.FAULTY and location != self.location:

@@ -40,6 +40,7 @@ from .estimator import Estimate
 __all__ = ["DecisionSettings", "Decision", "decide", "steady_reason", "unknown"]
 
 NO_MOTION_SNR = 100.0  # |Z|² over its noise variance: below on all six channels, nothing to fit
+LOOSE_SCALE = 4.0  # a Birge ratio above: the fit's misfit at least twice the noise, the uncertainty its own
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,10 @@ def decide(est: Estimate, s: DecisionSettings, group: str | None = None) -> Deci
                             unexplained=True)
         sigma = max(g.sigma for g in est.groups) * math.sqrt(est.scale)  # NaN fails the test below too
         if not sigma * math.sqrt(s.fault_evidence) <= s.healthy_rules_out:  # such a loss would not stand out
-            return Decision(State.UNKNOWN, None, None, None, f"too noisy to rule out a fault (health ±{sigma:.1%}: "
+            why = "too noisy" if est.scale <= LOOSE_SCALE else (  # else σ is the misfit's, not the noise's
+                f"the model fits the motion too loosely (a misfit {math.sqrt(est.scale):.0f}x the noise: a load far "
+                "from the drawing's, such as running empty or overloaded, or sensors off)")
+            return Decision(State.UNKNOWN, None, None, None, f"{why} to rule out a fault (health ±{sigma:.1%}: "
                             f"a loss of {s.healthy_rules_out:.0%} would not stand out)", unexplained=True)
         return Decision(State.HEALTHY, None, None, 1.0, "")  # no loss distinguishable from noise
     if fit.health > 1.0 - s.min_fault_depth:

@@ -6,7 +6,8 @@ baseline it replaces (recommissioning) is kept as
 ``<screen_id>.baseline.replaced-<UTC time>.json``: nothing learned is ever lost. A baseline that cannot be
 read (damaged, empty) costs only its screen: it is logged in one line and moved aside as
 ``<screen_id>.baseline.unreadable-<UTC time>.json`` (left in place when ``read_only``), and the screen
-commissions afresh as one never seen.
+commissions afresh as one never seen. A file that cannot be opened or read at all (too many open files, an
+I/O error, no permission) is left as it is: the ``OSError`` goes to the caller, which tries again later.
 
 >>> import tempfile
 >>> d = Path(tempfile.mkdtemp())
@@ -45,13 +46,16 @@ class BaselineFiles:
         return self.dir / f"{screen_id}.baseline.json"
 
     def load(self, screen_id: str) -> Baseline | None:
-        """The screen's baseline; None when it has none, or one that cannot be read (see the module)."""
+        """The screen's baseline; None when it has none, or one whose content cannot be read (see the module);
+        ``OSError`` when the file cannot be read at all."""
         path = self._path(screen_id)
         try:
-            return Baseline.from_json(path.read_text())
+            text = path.read_text()
         except FileNotFoundError:
             return None
-        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        try:
+            return Baseline.from_json(text)
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
             aside = None if self.read_only else self._move_aside(path, screen_id, "unreadable")
             log.error("%s: unreadable baseline %s (%s: %s); %s", screen_id, path, type(exc).__name__,
                       str(exc)[:80], f"moved to {aside.name}, commissioning afresh" if aside else "not used")

@@ -65,8 +65,10 @@ class RecordingReader:
             return ""
         after = "its start" if self.last_time_ns is None else time.strftime(
             "%Y-%m-%dT%H:%M:%S", time.gmtime(self.last_time_ns // 10**9)) + f".{self.last_time_ns % 10**9 // 10**8}Z"
-        tail = f"; {self.lost_bytes} bytes at its end are an unfinished chunk" if self.lost_bytes else ""
-        return f"the data after {after} could not be read (never written, or not finished){tail}"
+        cut = self.error is None or self.error.startswith("EndOfFile")
+        why, rest = ("never written, or not finished", "are an unfinished chunk") if cut else ("damaged", "were not read")
+        tail = f"; {self.lost_bytes} bytes at its end {rest}" if self.lost_bytes else ""
+        return f"the data after {after} could not be read ({why}){tail}"
 
     def __iter__(self) -> Iterator[RecordedMessage]:
         channels: dict[int, tuple[str, int, str]] = {}  # id: (topic, schema id, message encoding)
@@ -80,7 +82,8 @@ class RecordingReader:
                     if isinstance(rec, Chunk):
                         try:
                             inner = breakup_chunk(rec, validate_crc=True)
-                        except (McapError, struct.error, ValueError, EOFError, zstandard.ZstdError) as exc:
+                        except Exception as exc:  # noqa: BLE001 - any failure to open it is damage: ZstdError,
+                            # CRCValidationError, lz4's RuntimeError, an OverflowError or MemoryError of a bad size
                             self._skip(rec, f.tell() - self.bytes_used, exc, channels, schemas)
                             inner = []
                     for r in inner:
@@ -103,7 +106,8 @@ class RecordingReader:
                 if self.bytes_used == 0:
                     raise RecordingError(f"{self.path} is not an MCAP file") from exc
                 self.error = f"bad trailing data: {exc}"
-            except (EndOfFile, McapError, struct.error, ValueError, EOFError, zstandard.ZstdError) as exc:
+            except (EndOfFile, McapError, struct.error, ValueError, EOFError, zstandard.ZstdError, OverflowError,
+                    MemoryError) as exc:  # a damaged record length or header: the reading ends there
                 if self.bytes_used == 0 and self.file_size < 8:
                     raise RecordingError(f"{self.path} is not an MCAP file") from exc
                 self.error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__

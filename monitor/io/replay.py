@@ -94,6 +94,14 @@ class ReplayResult:
         return [self.pipeline.summary(sid) for sid in self.screen_ids]
 
     def warnings(self) -> list[str]:
+        out = self.file_warnings()
+        rej = self.pipeline.rejected
+        if rej:
+            out.append("rejected blocks: " + ", ".join(f"{k} {v}" for k, v in sorted(rej.items())))
+        return out
+
+    def file_warnings(self) -> list[str]:
+        """What of the files could not be read: cut short, damaged chunks."""
         out = []
         for f in self.files:
             if not f.complete:
@@ -103,9 +111,6 @@ class ReplayResult:
                 unplaced = f"; {f.unplaced} later messages were on channels only they defined" if f.unplaced else ""
                 out.append(f"{f.path}: {len(f.damaged)} damaged chunk(s) skipped, {f.damaged_bytes} bytes, their "
                            f"messages lost, the chunks after them replayed{unplaced}; first: {f.damaged[0]}")
-        rej = self.pipeline.rejected
-        if rej:
-            out.append("rejected blocks: " + ", ".join(f"{k} {v}" for k, v in sorted(rej.items())))
         return out
 
 

@@ -26,13 +26,13 @@ import tomllib
 from dataclasses import fields
 from typing import Any, Mapping
 
-from ..constants import valid_screen_id
+from ..constants import MONITOR_ID, valid_screen_id
 from ..errors import ScenarioError
 from .scenario import Scenario
 
 __all__ = ["parse_fault", "parse_span", "scenario_from", "parse_fleet"]
 
-_FIELDS = {f.name for f in fields(Scenario)} - {"fault_group", "fault_health", "degrade"}
+_FIELDS = {f.name for f in fields(Scenario)} - {"fault_group", "fault_health", "degrade", "accel"}
 
 
 def parse_fault(text: str) -> tuple[str, float]:
@@ -65,13 +65,15 @@ def scenario_from(values: Mapping[str, Any]) -> Scenario:
         if not isinstance(span, (str, list)) or (isinstance(span, list) and len(span) != 2):
             raise ScenarioError(f"degrade must look like \"10:50\", got {span!r}")
         kw["degrade"] = parse_span(span) if isinstance(span, str) else tuple(span)
+    if "accel" in values:
+        raise ScenarioError("accel is not a scenario key: a layout is given with --accel LAYOUT, for every screen")
     unknown = sorted(set(values) - _FIELDS)
     if unknown:
         raise ScenarioError(f"unknown scenario key(s): {', '.join(unknown)}")
     kw.update(values)
     sid = kw.get("screen_id", "s1")
-    if not valid_screen_id(sid):
-        raise ScenarioError(f"invalid screen id {sid!r}: 1-64 of A-Z a-z 0-9 _ -")
+    if not valid_screen_id(sid) or sid == MONITOR_ID:
+        raise ScenarioError(f"invalid screen id {sid!r}: 1-64 of A-Z a-z 0-9 _ -, not {MONITOR_ID}")
     return Scenario(**kw)
 
 

@@ -29,6 +29,8 @@ from ..user_files import read_user_text
 
 __all__ = ["ScreenParams", "load_params"]
 
+MAX_DELTA_M = 5.0  # m: the force line's offset from the centroid, at most about the box's half length
+
 
 @dataclass(frozen=True)
 class ScreenParams:
@@ -64,6 +66,11 @@ class ScreenParams:
                 raise ParamsError(f"{f.name} must be a finite number, got {v!r}")
             if f.name not in ("beta_deg", "delta_m") and v <= 0 and not f.name.startswith("rayleigh"):
                 raise ParamsError(f"{f.name} must be > 0, got {v!r}")
+            if f.name.startswith("rayleigh") and v < 0:  # negative damping feeds energy in: the motion grows
+                raise ParamsError(f"{f.name} must be >= 0 (negative damping is unstable), got {v!r}")
+            if f.name == "delta_m" and not abs(v) <= MAX_DELTA_M:
+                raise ParamsError(f"delta_m (the force line's offset from the centroid) must be within "
+                                  f"±{MAX_DELTA_M:g} m, got {v!r}")
 
     @property
     def total_mass_kg(self) -> float:
@@ -90,4 +97,7 @@ def load_params(path: str | Path) -> ScreenParams:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParamsError(f"cannot read screen file {path}: {exc}") from None
-    return ScreenParams().with_overrides(data.get("screen", data))
+    try:
+        return ScreenParams().with_overrides(data.get("screen", data))
+    except ParamsError as exc:
+        raise ParamsError(f"screen file {path}: {exc}") from None

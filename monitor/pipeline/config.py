@@ -75,17 +75,22 @@ class PipelineSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ConfigError(f"[pipeline] {name} must be a finite number, got {v!r}")
+        lo, hi = BANDWIDTH_RANGE_HZ
+        ranges = [("window_s", 1.0 <= self.window_s <= MAX_WINDOW_S, f"1 <= window_s <= {MAX_WINDOW_S:g}"),
+                  ("hop_s", 0 < self.hop_s <= self.window_s, f"0 < hop_s <= window_s ({self.window_s:g})"),
+                  ("kalman_bandwidth_hz", lo <= self.kalman_bandwidth_hz <= hi, f"{lo:g} <= kalman_bandwidth_hz <= {hi:g}"),
+                  ("segment_s", 0 < self.segment_s <= self.window_s / 4,
+                   f"0 < segment_s <= window_s / 4 ({self.window_s / 4:g})")]
+        for name, ok, need in ranges:
+            if not ok:
+                raise ConfigError(f"[pipeline] need {need}, got {name} = {getattr(self, name)!r}")
+        if self.baseline not in ("model", "learn"):
+            raise ConfigError(f"[pipeline] baseline must be 'model' or 'learn', got {self.baseline!r}")
+        # after the ranges, so that a hop_s out of range is named as such
         if not self.commissioning_s >= MIN_COMMISSIONING_HOPS * self.hop_s:  # the calibration's regression needs them
             raise ConfigError(f"[pipeline] commissioning_s must be at least {MIN_COMMISSIONING_HOPS} hops "
                               f"({MIN_COMMISSIONING_HOPS} x hop_s = {MIN_COMMISSIONING_HOPS * self.hop_s:g} s), "
                               f"got {self.commissioning_s!r}")
-        lo, hi = BANDWIDTH_RANGE_HZ
-        if not (1.0 <= self.window_s <= MAX_WINDOW_S and 0 < self.hop_s <= self.window_s
-                and lo <= self.kalman_bandwidth_hz <= hi and 0 < self.segment_s <= self.window_s / 4):
-            raise ConfigError(f"[pipeline] need 1 <= window_s <= {MAX_WINDOW_S:g}, 0 < hop_s <= window_s, "
-                              f"{lo:g} <= kalman_bandwidth_hz <= {hi:g}, 0 < segment_s <= window_s / 4")
-        if self.baseline not in ("model", "learn"):
-            raise ConfigError(f"[pipeline] baseline must be 'model' or 'learn', got {self.baseline!r}")
 
 
 @dataclass(frozen=True)
@@ -128,7 +133,7 @@ class MonitorConfig:
     def load(cls, path: str | Path | None) -> "MonitorConfig":
         if path is None:
             return cls()
-        text = read_user_text(path, str(path), ConfigError)
+        text = read_user_text(path, f"settings file {path}", ConfigError)
         try:
             return cls.from_toml(text)
         except ConfigError as exc:

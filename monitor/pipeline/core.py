@@ -181,7 +181,11 @@ class Pipeline:
             self._commission_on_sight.discard(screen_id)
             learner = Commissioning(self.cfg.pipeline.commissioning_s, self.cfg.pipeline.hop_s)
         elif self.cfg.pipeline.baseline == "learn":
-            stored = self.store.load(screen_id) if self.store else None
+            try:
+                stored = self.store.load(screen_id) if self.store else None
+            except OSError as exc:  # not its content: the file cannot be read now (EMFILE, EIO, EACCES)
+                raise InvalidBlock("baseline_unavailable", f"{screen_id}'s learned baseline cannot be read "
+                                   f"({type(exc).__name__}: {exc}); its blocks are refused until it can") from exc
             if stored is not None:
                 baseline = stored
                 log.info("%s: learned baseline loaded (theta_z_pp %.4e rad)", screen_id, stored.theta_z_pp)

@@ -40,7 +40,8 @@ class Stage(Protocol[In_contra, Out_co]):
 
 
 class BaselineStore(Protocol):
-    """Learned baselines by screen id (``load`` returns None when there is none)."""
+    """Learned baselines by screen id (``load`` returns None when there is none, and raises ``OSError``
+    when the store cannot be read now: the screen's blocks are refused until it can)."""
 
     def load(self, screen_id: str) -> Baseline | None: ...
 

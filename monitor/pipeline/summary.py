@@ -16,6 +16,10 @@ beside an active alarm.
 ...     p.update(Features.from_dict({**blank, "state": state, "location": loc, "health": h}))
 >>> p.summary(1)["state"], p.summary(1, held="D")["state"], p.summary(1, held="D")["health"]
 ('healthy', 'faulty', 0.803)
+>>> for _ in range(40):  # long after D's last faulty hop, while its alert is held
+...     p.update(Features.from_dict({**blank, "state": "healthy", "location": None, "health": 1.0}))
+>>> p.summary(1, held="D")["state"], p.summary(1, held="D")["health"]
+('faulty', 0.803)
 """
 
 from __future__ import annotations
@@ -34,25 +38,30 @@ SUMMARY_HOPS = 30  # the summary averages the last this-many judged hops of the 
 
 
 class SummaryPolicy:
-    """Keeps the last ``SUMMARY_HOPS`` judged hops of one screen."""
+    """Keeps the last ``SUMMARY_HOPS`` judged hops of one screen, and of its faulty hops the last as many
+    per group (an alert held long after its group's last faulty hop still has them)."""
 
     def __init__(self, screen_id: str):
         self.screen_id = screen_id
         self.history: deque[Features] = deque(maxlen=SUMMARY_HOPS)
+        self.faulty: dict[str, deque[Features]] = {}  # group: its latest faulty hops
 
     def reset(self) -> None:
         self.history.clear()
+        self.faulty.clear()
 
     def update(self, f: Features) -> None:
         if f.state != State.UNKNOWN:
             self.history.append(f)
+        if f.state == State.FAULTY and f.location is not None:
+            self.faulty.setdefault(f.location, deque(maxlen=SUMMARY_HOPS)).append(f)
 
     def get(self, held: str | None = None) -> list[Features]:
         """The trailing hops the summary is made of, newest first; ``held``: the group of a spring alert
         still raised (see the module)."""
         hops = list(self.history)
         if held is not None and hops and not (hops[-1].state == State.FAULTY and hops[-1].location == held):
-            hops = [f for f in hops if f.state == State.FAULTY and f.location == held] or hops
+            hops = list(self.faulty.get(held, ())) or hops
         if not hops:
             return []
         last = hops[-1]
