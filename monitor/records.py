@@ -210,6 +210,7 @@ class Features:
     commissioning: str = ""  # commissioning's progress or refusal; "" when not commissioning
     sensors: dict[str, str] = field(default_factory=dict)  # accelerometers: name -> "ok" or why left out
     sensor_disagreement: dict[str, float] = field(default_factory=dict)  # name -> last relative RMS miss
+    group_health: dict[str, float] = field(default_factory=dict)  # A..D -> each group's fitted health, this window
 
     def to_dict(self) -> dict[str, Any]:
         return _as_dict(self)

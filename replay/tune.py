@@ -50,7 +50,8 @@ HYSTERESIS = (0.01, 0.03, 0.05)
 @dataclass
 class Screen:
     truth: Truth
-    decisions: list[tuple[float, str, str | None, float | None]]  # (time, state, location, health)
+    decisions: list[tuple[float, str, str | None, float | None, dict[str, float]]]  # (time, state, location,
+    # health, every group's fitted health): what the pipeline's alert tracker is given per hop
 
 
 def load(recordings: Sequence[Path], config: MonitorConfig,
@@ -72,15 +73,15 @@ def load(recordings: Sequence[Path], config: MonitorConfig,
             st = result.snapshot(sid)
             feats = [f for f in result.features if f.screen_id == sid]
             screens.append(Screen(truth_of(metas[sid], st.t_first or 0.0, st.t_last or 0.0),
-                                  [(f.time, f.state, f.location, f.health) for f in feats]))
+                                  [(f.time, f.state, f.location, f.health, f.group_health) for f in feats]))
     return screens, notes
 
 
 def alerts_for(screen: Screen, settings: AlertSettings) -> list[Alert]:
     tracker = SpringFaultTracker(screen.truth.screen_id, settings)
     out = []
-    for t, state, loc, health in screen.decisions:
-        out += tracker.update(t, state, loc, health)
+    for t, state, loc, health, fitted in screen.decisions:  # as the pipeline: the same hold on healthy hops
+        out += tracker.update(t, state, loc, health, tracker.fitted(fitted))
     return out
 
 

@@ -227,7 +227,11 @@ def test_a_flood_on_one_key_does_not_blind_another_screen(tmp_path):
     sc = Scenario(screen_id="s1", duration_s=14, fault_group="B", fault_health=0.6, seed=27, t0=T0)
     _, _, ref_features = _offline(list(simulate(MODEL, sc)))
     heavy = _block_json(screen_id="evil", **{c: [0.5] * 9999 + [None] for c in CHANNELS})  # costly to refuse
-    with live_monitor(tmp_path, queue_size=400) as (mon, s):
+    # a queue small enough for the flood to overflow its key's quarter of it, and large enough for the real
+    # screen's 140 blocks to fit in theirs: a worker slowed by a loaded machine can fall behind the real
+    # screen by all of them (with 400, a quarter is 100, and on a busy CI machine 14 of its blocks were its own
+    # overflow, not the flood's doing)
+    with live_monitor(tmp_path, queue_size=600) as (mon, s):
         got = Collector(s)
         real = threading.Thread(target=stream, args=(s, MODEL, [sc]), kwargs={"speed": 7})  # 2 s
         evil = s.declare_publisher("screens/evil/centroid", congestion_control=BLOCK)

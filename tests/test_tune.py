@@ -75,13 +75,38 @@ def test_alert_settings_that_a_repaired_group_could_never_clear_are_refused():
     assert AlertSettings(warning=0.95, hysteresis=0.03).warning == 0.95
 
 
+def test_tunes_alerts_are_the_pipelines_for_the_same_settings(tmp_path):
+    """Tune re-runs the alert tracker on the recorded decisions; with each hop's fitted health per group it
+    holds an alert on a hop judged healthy for want of evidence as the pipeline does: the same alerts."""
+    from monitor.physics.model import ScreenModel
+    from monitor.physics.scenario import Scenario
+    from monitor.io.recorder import Recorder
+    from monitor.io.contract import encode_block
+    from monitor.physics.simulator import simulate
+    from replay.tune import alerts_for, load
+    path = tmp_path / "near.mcap"  # a fault near the warning level under heavy noise: hops alternate
+    sc = Scenario(screen_id="n", duration_s=300, fault_group="C", fault_health=0.85, noise_um=60, seed=4)
+    with Recorder(path) as rec:
+        rec.metadata("scenario", sc.metadata())
+        for b in simulate(ScreenModel(), sc):
+            rec.write("screens/n/centroid", b.t0, encode_block(b), b.seq)
+    cfg = MonitorConfig()
+    (screen,), _ = load([path], cfg)
+    live = [(a.time, a.level, a.active) for a in replay([path], cfg).alerts if a.kind == "spring_fault"]
+    assert live and [(a.time, a.level, a.active) for a in alerts_for(screen, cfg.alerts)] == live
+    held = [d for d in screen.decisions if d[1] == "healthy" and d[4]]
+    assert held and all(set(d[4]) == set("ABCD") for d in held)
+    blind = Screen(screen.truth, [(*d[:4], {}) for d in screen.decisions])  # as tune was: no fitted health
+    assert len(alerts_for(blind, cfg.alerts)) > len(live)  # it saw clears and re-raises the pipeline never made
+
+
 # tune that cannot make monitoring worse ---------------------------------------------------------------------
 
 
 
 def _screen(sid, group, onset, health, t_end=200.0, hop=2.0):
     """Decisions of one screen: healthy, then (from ``onset``) ``group`` at ``health``."""
-    decisions = [(t, "faulty", group, health) if group and t >= onset else (t, "healthy", None, 1.0)
+    decisions = [(t, "faulty", group, health, {group: health}) if group and t >= onset else (t, "healthy", None, 1.0, {})
                  for t in (hop * k for k in range(int(t_end / hop)))]
     return Screen(Truth(sid, group, onset if group else None, t_end / 3600,
                         (onset if group else t_end) / 3600), decisions)

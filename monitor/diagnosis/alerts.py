@@ -20,6 +20,7 @@ agree.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ..constants import LEVELS, SIDE, AlertKind, Level, State
@@ -89,6 +90,11 @@ class SpringFaultTracker:
         self._down_since: float | None = None  # when a lower level was first allowed
         self._loc_since: float | None = None
         self.raised = 0  # alerts raised (not counting level changes and clears)
+
+    def fitted(self, group_health: Mapping[str, float]) -> float | None:
+        """Of a hop's fitted health per group (``Features.group_health``), the raised alert's group's: what
+        :meth:`update` takes as ``fitted`` (None: no alert raised, or that group not fitted)."""
+        return None if self.level is None or self.location is None else group_health.get(self.location)
 
     def update(self, time: float, state: str, location: str | None, health: float | None,
                fitted: float | None = None) -> list[Alert]:

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..constants import CHANNELS, State
+from ..constants import CHANNELS, GROUPS, State
 from ..diagnosis.baseline import Baseline
 from ..diagnosis.paper_method import eq13, locate
 from ..dsp.window import WindowAmplitudes
@@ -65,7 +65,9 @@ def build_features(screen_id: str, time: float, amp: WindowAmplitudes, diag: Dia
         evidence=opt(est.evidence / scale if est else None), location_margin=opt(diag.margin),
         noise_rms={c: float(v) for c, v in zip(CHANNELS, np.sqrt(amp.var * amp.samples / 4))},
         baseline=baseline.source, as_built_deviation=opt(deviation), misfit=opt(est.misfit if est else None),
-        commissioning=commissioning, sensors=dict(sensors or {}), sensor_disagreement=_ratios(disagreement))
+        commissioning=commissioning, sensors=dict(sensors or {}), sensor_disagreement=_ratios(disagreement),
+        group_health={} if est is None else {g: float(f.health) for g, f in zip(GROUPS, est.groups)
+                                             if math.isfinite(f.health)})
 
 
 def _ratios(disagreement: Mapping[str, float] | None) -> dict[str, float]:

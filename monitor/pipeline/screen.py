@@ -20,7 +20,6 @@ from itertools import accumulate
 
 import numpy as np
 
-from ..constants import GROUPS
 from ..diagnosis.alerts import SpringFaultTracker
 from ..diagnosis.baseline import Baseline
 from ..diagnosis.commissioning import Commissioning
@@ -219,14 +218,10 @@ class ScreenPipeline:
         f = self.latest = build_features(self.screen_id, time, amp, diag, self.baseline, progress, *sensors)
         self.summary.update(f)
         dec = diag.decision
-        alerts = self._track(self.tracker.update(time, dec.state, dec.location, dec.health, self._fitted(diag)))
+        alerts = self._track(self.tracker.update(time, dec.state, dec.location, dec.health,
+                                                 self.tracker.fitted(f.group_health)))
         self._learn(time, amp, diag)
         hop.out += [f, *alerts]
-
-    def _fitted(self, diag: Diagnosis) -> float | None:
-        """The health the hop's fit gives the group of the raised spring alert (None: no alert, or no fit)."""
-        loc, est = self.tracker.location, diag.estimate
-        return None if self.tracker.level is None or loc is None or est is None else est.groups[GROUPS.index(loc)].health
 
     def _learn(self, time: float, amp: WindowAmplitudes, diag: Diagnosis) -> None:
         learned = None if self.learner is None else learn(self.learner, self.estimator, self.screen_id, time, amp, diag)
