@@ -46,7 +46,7 @@ def _feed_and_client(view, **limits):
 def _features(sid: str, **changes) -> dict:
     d = {f: None for f in Features.__dataclass_fields__}
     d.update(screen_id=sid, time=T0, state="healthy", reason="", pp={}, phasor={}, noise_rms={}, baseline="model",
-             health=0.97, commissioning="", sensors={}, sensor_disagreement={})
+             health=0.97, commissioning="", sensors={}, sensor_disagreement={}, group_health={})
     return {**d, **changes}
 
 

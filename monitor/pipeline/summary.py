@@ -10,7 +10,7 @@ beside an active alarm.
 
 >>> blank = dict.fromkeys(Features.__dataclass_fields__)
 >>> blank.update(screen_id="s1", time=0.0, reason="", pp={}, phasor={}, noise_rms={}, baseline="model",
-...              commissioning="", sensors={}, sensor_disagreement={})
+...              commissioning="", sensors={}, sensor_disagreement={}, group_health={})
 >>> p = SummaryPolicy("s1")
 >>> for state, loc, h in [("faulty", "D", 0.8), ("faulty", "D", 0.806), ("healthy", None, 1.0)]:
 ...     p.update(Features.from_dict({**blank, "state": state, "location": loc, "health": h}))
