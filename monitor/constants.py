@@ -17,7 +17,7 @@ import re
 from enum import StrEnum
 from typing import TypeGuard
 
-__all__ = ["MONITOR_ID", "CHANNELS", "GROUPS", "SIDE", "LEVELS", "SCREEN_ID", "State", "Level", "AlertKind", "Side",
+__all__ = ["MONITOR_ID", "OWN_ID_REFUSED", "CHANNELS", "GROUPS", "SIDE", "LEVELS", "SCREEN_ID", "State", "Level", "AlertKind", "Side",
            "BaselineSource", "valid_screen_id", "MAX_POSITION_M", "SENSITIVITY_RANGE"]
 
 CHANNELS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")  # q: m, m, m, rad, rad, rad
@@ -74,6 +74,7 @@ SIDE: dict[str, Side] = {"A": Side.FEED, "B": Side.FEED, "C": Side.DISCHARGE, "D
 
 
 MONITOR_ID = "_monitor"  # the "screen id" of the monitor's own alerts: <prefix>/_monitor/alerts
+OWN_ID_REFUSED = f"{MONITOR_ID} is the monitor's own id, never a screen's"  # why a block or an option naming it is refused
 
 
 def valid_screen_id(value: object) -> TypeGuard[str]:

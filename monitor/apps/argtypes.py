@@ -20,7 +20,7 @@ import re
 from collections.abc import Callable
 from typing import NoReturn
 
-from ..constants import MONITOR_ID, valid_screen_id
+from ..constants import MONITOR_ID, OWN_ID_REFUSED, valid_screen_id
 from ..errors import MonitorError
 
 __all__ = ["Parser", "number", "integer", "path", "key_segment", "screen_id", "screens_expr", "record_raw_expr",
@@ -109,7 +109,7 @@ def screen_id(text: str) -> str:
     if not valid_screen_id(text):
         raise argparse.ArgumentTypeError(f"a screen id is 1-64 of A-Z a-z 0-9 _ -, got {text!r}")
     if text == MONITOR_ID:
-        raise argparse.ArgumentTypeError(f"{MONITOR_ID} is the monitor's own id, never a screen's")
+        raise argparse.ArgumentTypeError(OWN_ID_REFUSED)
     return text
 
 

@@ -91,10 +91,16 @@ class SpringFaultTracker:
         self._loc_since: float | None = None
         self.raised = 0  # alerts raised (not counting level changes and clears)
 
+    @property
+    def held_group(self) -> str | None:
+        """The group of the raised spring alert (None: none raised)."""
+        return None if self.level is None else self.location
+
     def fitted(self, group_health: Mapping[str, float]) -> float | None:
         """Of a hop's fitted health per group (``Features.group_health``), the raised alert's group's: what
         :meth:`update` takes as ``fitted`` (None: no alert raised, or that group not fitted)."""
-        return None if self.level is None or self.location is None else group_health.get(self.location)
+        group = self.held_group
+        return None if group is None else group_health.get(group)
 
     def update(self, time: float, state: str, location: str | None, health: float | None,
                fitted: float | None = None) -> list[Alert]:
@@ -107,9 +113,10 @@ class SpringFaultTracker:
             return []
         s = self.s
         wanted = s.level_for(health) if state == State.FAULTY and health is not None else None
-        # the level the health still holds once hysteresis is granted to the current one
-        held = (s.level_for(health, s.hysteresis) if state == State.FAULTY and health is not None else
-                s.level_for(fitted, s.hysteresis) if state == State.HEALTHY and fitted is not None else None)
+        # the health that judges the raised alert: a faulty hop's, or on a healthy hop its group's as fitted;
+        # the level it still holds once hysteresis is granted to the current one
+        judged = health if state == State.FAULTY else fitted
+        held = s.level_for(judged, s.hysteresis) if judged is not None else None
         out: list[Alert] = []
         if _rank(wanted) > _rank(self.level):
             self._down_since = None
@@ -132,9 +139,8 @@ class SpringFaultTracker:
                     out.append(self._alert(time, False, health, "cleared"))
                     self.level, self.location = None, None
                 else:
-                    self.level = held  # held by the group's fitted health on a hop judged healthy: that one
-                    shown = fitted if state == State.HEALTHY and fitted is not None else health
-                    out.append(self._alert(time, True, shown, "lowered to"))
+                    self.level = held
+                    out.append(self._alert(time, True, judged, "lowered to"))
             return out
         self._down_since = None
         if state == State.FAULTY and location != self.location:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from ..constants import MONITOR_ID
+from ..constants import MONITOR_ID, OWN_ID_REFUSED
 from ..errors import InvalidBlock
 from ..pipeline.core import Pipeline
 from ..records import Block, CentroidBlock, Output
@@ -48,10 +48,10 @@ def feed(pipeline: Pipeline, payload: bytes | str, key_screen: str | None = None
 
 def check_block(block: Block, key_screen: str | None = None, not_after: float | None = None) -> None:
     """Refuse (``InvalidBlock``) a parsed block that names another screen than its key's, or starts
-    after ``not_after`` (what :func:`feed` checks before the pipeline), or names the monitor's own id (a block
-    on a topic without one, in a recording)."""
-    if block.screen_id == MONITOR_ID:
-        raise InvalidBlock("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
+    after ``not_after`` (what :func:`feed` checks before the pipeline), or whose key or payload names the
+    monitor's own id."""
+    if MONITOR_ID in (block.screen_id, key_screen):
+        raise InvalidBlock("bad_screen_id", OWN_ID_REFUSED)
     if key_screen is not None and block.screen_id != key_screen:
         raise InvalidBlock("id_mismatch", f"payload says {block.screen_id!r}, key says {key_screen!r}")
     if not_after is not None and block.t0 > not_after:

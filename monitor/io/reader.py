@@ -16,6 +16,7 @@ from __future__ import annotations
 import struct
 import time
 from collections.abc import Iterator
+from typing import Any
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,6 +55,7 @@ class RecordingReader:
         self.damaged: list[str] = []  # one line per chunk skipped whole, e.g. "chunk at byte 1234 (...)"
         self.damaged_bytes = 0  # their size in the file
         self.unplaced = 0  # messages after a damaged chunk whose channel it alone defined (no summary)
+        self._cut = True  # what ended an incomplete reading: the end of the file (else damage)
 
     @property
     def lost_bytes(self) -> int:
@@ -65,8 +67,8 @@ class RecordingReader:
             return ""
         after = "its start" if self.last_time_ns is None else time.strftime(
             "%Y-%m-%dT%H:%M:%S", time.gmtime(self.last_time_ns // 10**9)) + f".{self.last_time_ns % 10**9 // 10**8}Z"
-        cut = self.error is None or self.error.startswith("EndOfFile")
-        why, rest = ("never written, or not finished", "are an unfinished chunk") if cut else ("damaged", "were not read")
+        why, rest = ("never written, or not finished", "are an unfinished chunk") if self._cut else ("damaged",
+                                                                                                    "were not read")
         tail = f"; {self.lost_bytes} bytes at its end {rest}" if self.lost_bytes else ""
         return f"the data after {after} could not be read ({why}){tail}"
 
@@ -78,14 +80,8 @@ class RecordingReader:
             records = StreamReader(f, emit_chunks=True, record_size_limit=1 << 30).records
             try:
                 for rec in records:
-                    inner = [rec]
-                    if isinstance(rec, Chunk):
-                        try:
-                            inner = breakup_chunk(rec, validate_crc=True)
-                        except Exception as exc:  # noqa: BLE001 - any failure to open it is damage: ZstdError,
-                            # CRCValidationError, lz4's RuntimeError, an OverflowError or MemoryError of a bad size
-                            self._skip(rec, f.tell() - self.bytes_used, exc, channels, schemas)
-                            inner = []
+                    inner = self._opened(rec, f.tell() - self.bytes_used, channels, schemas) if isinstance(
+                        rec, Chunk) else [rec]
                     for r in inner:
                         if isinstance(r, Message):
                             if r.channel_id not in channels and self.damaged:
@@ -105,23 +101,31 @@ class RecordingReader:
             except InvalidMagic as exc:
                 if self.bytes_used == 0:
                     raise RecordingError(f"{self.path} is not an MCAP file") from exc
-                self.error = f"bad trailing data: {exc}"
+                self.error, self._cut = f"bad trailing data: {exc}", False
             except (EndOfFile, McapError, struct.error, ValueError, EOFError, zstandard.ZstdError, OverflowError,
                     MemoryError) as exc:  # a damaged record length or header: the reading ends there
                 if self.bytes_used == 0 and self.file_size < 8:
                     raise RecordingError(f"{self.path} is not an MCAP file") from exc
-                self.error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+                self.error, self._cut = _described(exc), isinstance(exc, EndOfFile)
 
-    def _skip(self, chunk: Chunk, size: int, exc: Exception, channels: dict[int, tuple[str, int, str]],
-              schemas: dict[int, str]) -> None:
-        """Note a damaged chunk; the first time, take the channels and schemas from the file's summary
-        (a complete file has one), as the damaged chunk may have held the only definition of some."""
+    def _opened(self, chunk: Chunk, size: int, channels: dict[int, tuple[str, int, str]],
+                schemas: dict[int, str]) -> list[Any]:
+        """The records of a chunk (of ``size`` bytes in the file), its CRC checked; none when it is damaged: it
+        is noted, and the first time the file's summary is read, as it may have held the only definition of
+        some channels."""
+        try:
+            return breakup_chunk(chunk, validate_crc=True)
+        except Exception as exc:  # noqa: BLE001 - any failure to open it is damage: ZstdError, CRCValidationError,
+            why = _described(exc)  # lz4's RuntimeError, an OverflowError or MemoryError of a bad size
         start = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(chunk.message_start_time // 10**9))
-        why = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
         self.damaged.append(f"chunk at byte {self.bytes_used} ({size} bytes, messages from {start}): {why}")
         self.damaged_bytes += size
-        if len(self.damaged) > 1:
-            return
+        if len(self.damaged) == 1:
+            self._adopt_summary(channels, schemas)
+        return []
+
+    def _adopt_summary(self, channels: dict[int, tuple[str, int, str]], schemas: dict[int, str]) -> None:
+        """Take the channels and schemas not yet known from the file's summary (none in a file cut short)."""
         try:
             with open(self.path, "rb") as f:
                 summary = make_reader(f).get_summary()
@@ -131,3 +135,8 @@ class RecordingReader:
             schemas.update({i: s.name for i, s in summary.schemas.items()})
             channels.update({i: (c.topic, c.schema_id, c.message_encoding) for i, c in summary.channels.items()
                              if i not in channels})
+
+
+def _described(exc: BaseException) -> str:
+    """``"ZstdError: ..."``, or the bare type name when the exception says nothing."""
+    return f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__

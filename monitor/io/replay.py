@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..constants import MONITOR_ID
 from ..errors import InvalidBlock
 from ..pipeline.batching import BATCH_BLOCKS, Batcher, Result
 from ..pipeline.config import MonitorConfig
@@ -198,9 +197,6 @@ class _Run:
     def message(self, topic: str, payload: bytes, key_screen: str | None, leaf: str, encoding: str) -> None:
         """Parse and check one message's block and queue it (refused: counted, the screen's pending first)."""
         self.messages += 1
-        if key_screen == MONITOR_ID:  # as the daemon: the monitor's own id is never a screen's
-            self.result.pipeline.reject("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
-            return
         try:
             block = parse(leaf, payload, encoding)
             check_block(block, key_screen)

@@ -34,13 +34,13 @@ from typing import TypeVar
 
 import zenoh
 
+from ..constants import MONITOR_ID, OWN_ID_REFUSED
 from ..errors import ConfigError, InvalidBlock
 from ..io.contract import MAX_PAYLOAD_BYTES, screen_of_key
 from ..io.codec import LEAVES, encoding_of, parse
 from ..io.feed import analysed, check_block
 from ..pipeline.core import Pipeline
 from ..records import AccelBlock, Block, CentroidBlock, Output
-from .supervise import MONITOR_ID
 
 __all__ = ["ingest", "Ingested", "Oversized", "ByteQueue", "Payload", "payload_of", "item_of", "check_limits"]
 
@@ -121,7 +121,7 @@ def _parsed(prefix: str, k: str, payload: bytes, encoding: str, not_after: float
     if got.screen_id is None:
         return got, InvalidBlock("bad_key", f"key {k[:80]!r} is not {prefix}/<id>/centroid or {prefix}/<id>/accel")
     if got.screen_id == MONITOR_ID:  # a sensor's blocks would mix with the monitor's own alerts there
-        return Ingested(None, leaf), InvalidBlock("bad_screen_id", f"{MONITOR_ID} is the monitor's own id, never a screen's")
+        return Ingested(None, leaf), InvalidBlock("bad_screen_id", OWN_ID_REFUSED)
     if isinstance(payload, Oversized):
         return got, InvalidBlock("too_large", f"{payload!r}, never decoded")
     try:

@@ -224,7 +224,7 @@ class Pipeline:
     def summary(self, screen_id: str) -> dict[str, Any]:
         """The replay summary of one screen (contract: ``type`` = ``summary``)."""
         st = self._screens[screen_id]
-        return st.summary.summary(st.snapshot().alerts_raised, st.tracker.location if st.tracker.level else None)
+        return st.summary.summary(st.snapshot().alerts_raised, st.tracker.held_group)
 
     def status(self, screen_id: str) -> dict[str, Any]:
         """Latest state of one screen (answers ``<prefix>/<id>/status``)."""
