@@ -83,7 +83,9 @@ def run_commission(args: argparse.Namespace) -> int:
     check_folder(args.state_dir, "--state-dir")
     show = terminal_progress("commission")
     screens = list(dict.fromkeys(args.screen)) if args.screen else None  # one given twice is commissioned once
-    results = commission(args.files, args.state_dir, MonitorConfig.load(args.config), screens, show)
+    results, warnings = commission(args.files, args.state_dir, MonitorConfig.load(args.config), screens, show)
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
     for r in results:
         print(f"{r.screen_id}: {r.message}" + (f" -> {r.path}" if r.path else ""))
     if not results:
@@ -95,7 +97,9 @@ def run_publish(args: argparse.Namespace) -> int:
     from .publish import republish
 
     with open_session(args) as session:
-        n = republish(session, args.files, args.speed)
+        n, skipped = republish(session, args.files, args.speed)
+    for why in skipped:
+        print(f"warning: {why}: skipped, the other recordings published", file=sys.stderr)
     print(f"published {n.describe()}", file=sys.stderr)  # e.g. "20 blocks, no subscriber was listening"
     return 1 if n.nobody else 0
 

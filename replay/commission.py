@@ -32,8 +32,10 @@ class Commissioned:
 
 def commission(paths: Sequence[str | Path], state_dir: str | Path, config: MonitorConfig | None = None,
                screens: Sequence[str] | None = None,
-               progress: Callable[[int, int, str], None] | None = None) -> list[Commissioned]:
-    """Commission every screen of ``paths`` (or only ``screens``); save what was learned in ``state_dir``."""
+               progress: Callable[[int, int, str], None] | None = None) -> tuple[list[Commissioned], list[str]]:
+    """Commission every screen of ``paths`` (or only ``screens``); save what was learned in ``state_dir``.
+    Returns each screen's outcome and what of the files could not be read (a file that is not MCAP skipped, one
+    cut short or damaged)."""
     cfg = config or MonitorConfig()
     cfg = replace(cfg, pipeline=replace(cfg.pipeline, baseline="learn"))
     result = replay(list(paths), cfg, progress=progress)
@@ -55,4 +57,4 @@ def commission(paths: Sequence[str | Path], state_dir: str | Path, config: Monit
         out.append(Commissioned(sid, True, f"commissioned from {b.learned_from_s:.0f} s of steady running; "
                                            f"{100 * (b.deviation or 0.0):.2f} % of its motion differs from the "
                                            f"drawing's", store.dir / f"{sid}.baseline.json"))
-    return out
+    return out, result.file_warnings()

@@ -8,18 +8,25 @@ from pathlib import Path
 import zenoh
 
 from monitor.io.codec import block_encoding
-from monitor.io.reader import RecordingReader
+from monitor.io.reader import RecordingError, RecordingReader
 from monitor.live.publisher import Delivery, PacedPublisher
 
 __all__ = ["republish"]
 
 
-def republish(session: zenoh.Session, paths: Sequence[str | Path], speed: float = 1.0) -> Delivery:
+def republish(session: zenoh.Session, paths: Sequence[str | Path],
+              speed: float = 1.0) -> tuple[Delivery, list[str]]:
     """Put every recorded sensor block on its recorded key, in its channel's encoding (JSON or protobuf);
-    ``speed`` × real time (0: at once)."""
+    ``speed`` × real time (0: at once). Returns what was delivered, and why each file skipped was (not MCAP)."""
+    skipped = []
     with PacedPublisher(session, speed) as out:
         for path in paths:
-            for msg in RecordingReader(path):
-                if msg.topic.endswith(("/centroid", "/accel")):  # what sensors publish
-                    out.put(msg.topic, msg.log_time_ns / 1e9, msg.data, block_encoding(msg.encoding))
-    return out.delivery
+            try:
+                for msg in RecordingReader(path):
+                    if msg.topic.endswith(("/centroid", "/accel")):  # what sensors publish
+                        out.put(msg.topic, msg.log_time_ns / 1e9, msg.data, block_encoding(msg.encoding))
+            except RecordingError as exc:  # raised before its first message: the other files are published
+                skipped.append(str(exc))
+    if len(skipped) == len(paths):
+        raise RecordingError(skipped[0])
+    return out.delivery, skipped

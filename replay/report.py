@@ -27,6 +27,9 @@ def _utc(t: float) -> str:
 def text_report(result: ReplayResult) -> str:
     out = []
     for f in result.files:
+        if f.unread:
+            out.append(f"{f.path}: NOT READ (not an MCAP file), skipped")
+            continue
         state = "complete" if f.complete else "CUT SHORT"
         if f.damaged:
             state += f", {len(f.damaged)} DAMAGED CHUNK(S) SKIPPED"

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from monitor.diagnosis.alerts import MAX_CLEAR_HEALTH, AlertSettings, SpringFaultTracker
-from monitor.errors import ConfigError
+from monitor.errors import ConfigError, RecordingError
 from monitor.io.replay import replay
 from monitor.pipeline.config import MonitorConfig
 from monitor.records import Alert
@@ -64,7 +64,12 @@ def load(recordings: Sequence[Path], config: MonitorConfig,
         before = sum(sizes[:i])
         shown = None if progress is None else (  # one recording's bytes as a share of all of them
             lambda done, _, name, before=before: progress(before + done, sum(sizes), name))
-        result = replay([path], config, progress=shown)
+        try:
+            result = replay([path], config, progress=shown)
+        except RecordingError as exc:  # not MCAP: the other recordings are tuned on
+            notes.append(f"{exc}; left out")
+            continue
+        notes += result.file_warnings()  # cut short, damaged chunks
         metas = {m["screen_id"]: m for f in result.files for m in f.scenarios if "screen_id" in m}
         for sid in result.screen_ids:
             if sid not in metas:

@@ -35,7 +35,7 @@ def test_a_valid_block_round_trips():
     ({"theta_x": "abc"}, "bad_length"), ({"theta_y": [0.1, None]}, "non_finite"), ({"theta_z": ["a", "b"]}, "bad_value"),
     ({"x": [0.1, "0.5"]}, "bad_value"), ({"y": [0.1, True]}, "bad_value"), ({"z": [False, 0.0]}, "bad_value"),
     ({"theta_x": [[0.1], [0.2]]}, "bad_value"), ({"theta_y": [0.1, {}]}, "bad_value"),
-    ({"theta_z": [None, "0.5"]}, "non_finite"),
+    ({"theta_z": [None, "0.5"]}, "bad_value"),  # a string is no number, beside a null too
 ])
 def test_invalid_blocks_name_their_reason(over, reason):
     with pytest.raises(InvalidBlock) as e:

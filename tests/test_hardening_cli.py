@@ -188,6 +188,22 @@ def test_simulate_refuses_a_screen_id_twice_and_fleet_typos(tmp_path):
     assert not out.exists()
 
 
+def test_a_scenario_option_beside_a_fleet_file_is_refused_even_at_its_default(tmp_path, capsys):
+    """--duration 60 is the default: it was taken for not given and the fleet's 5 s silently won."""
+    from monitor.apps.cli import main
+
+    fleet, out = tmp_path / "fleet.toml", tmp_path / "x.mcap"
+    fleet.write_text('[[screen]]\nscreen_id = "a"\nduration_s = 5\n')
+    for given in (["--fault", "B:0.6"], ["--duration", "60"], ["--dur", "60"], ["--noise", "10"], ["--screen", "s1"]):
+        assert main(["simulate", "--fleet", str(fleet), "--out", str(out), *given]) == 2
+        err = capsys.readouterr().err
+        assert f"error: {given[0] if given[0] != '--dur' else '--duration'} cannot be given with --fleet" in err
+        assert not out.exists()
+    assert main(["simulate", "--fleet", str(fleet), "--out", str(out), "--encoding", "protobuf", "--speed", "0",
+                 "--prefix", "site/screens"]) == 0  # not scenario options (--speed is not --speed-wander)
+    assert "wrote 50 blocks of 1 screen(s)" in capsys.readouterr().err
+
+
 RUN_BAD = [("--rotate-mb", "0"), ("--rotate-min", "0"), ("--summary-every", "0"), ("--duration", "-1"),
            ("--log-level", "bogus"), ("--prefix", ""), ("--prefix", "a/*"), ("--prefix", "/screens"),
            ("--rotate-mb", "1e308"), ("--ring-mb", "1e308"), ("--max-queue-mb", "1e308"), ("--evict-after", "nan")]

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from monitor.errors import ModelError, ParamsError
-from monitor.physics.model import ScreenModel, ellipse_slope, group_positions
+from monitor.physics.model import MAX_PP_M, ScreenModel, ellipse_slope, group_positions
 from monitor.physics.params import ScreenParams, load_params
 
 
@@ -116,3 +116,28 @@ def test_parameters_no_exciter_offset_can_match_are_one_error_naming_them(over):
     with pytest.raises(ModelError, match="no exciter offset delta_m") as e:
         ScreenModel(replace(ScreenParams(), **over))
     assert "\n" not in str(e.value) and "omega_rad_s" in str(e.value)
+
+
+@pytest.mark.parametrize("over, named", [({"force_n": 1e300}, "no exciter offset"),
+                                         ({"force_n": 1e300, "delta_m": 0.1}, "7.57e\\+291 m peak-to-peak"),
+                                         ({"force_n": 2e7, "delta_m": 0.1}, "0.151 m peak-to-peak")])
+def test_a_force_no_screen_could_take_is_refused_quietly_naming_the_file(tmp_path, over, named):
+    """Before, 1e300 N overflowed inside numpy (RuntimeWarnings on the terminal), and with delta_m given the
+    simulator wrote blocks every monitor refuses (bad_value); a tenfold force (0.04 m) still simulates."""
+    import warnings
+
+    from monitor.apps.cli import main
+    from monitor.errors import ConfigError
+    from monitor.pipeline.config import MonitorConfig
+
+    f = tmp_path / "screen.toml"
+    f.write_text("[screen]\n" + "".join(f"{k} = {v!r}\n" for k, v in over.items()))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ModelError, match=named):
+            ScreenModel(load_params(f))
+        with pytest.raises(ConfigError, match=f"{f}: \\[screen\\]: .*{named}"):
+            MonitorConfig.load(f)
+    assert main(["simulate", "--screen-params", str(f), "--duration", "1", "--out", str(tmp_path / "s.mcap")]) == 2
+    assert not (tmp_path / "s.mcap").exists()
+    assert 0.03 < float(np.max(2 * abs(ScreenModel(ScreenParams(force_n=5e6)).harmonic()[:3]))) < MAX_PP_M

@@ -128,17 +128,21 @@ def test_out_and_plot_outputs(tmp_path):
 
 
 def test_publish_puts_every_recorded_block_back_on_zenoh(tmp_path):
+    """... a file among them that is not MCAP skipped with a warning."""
     src = next(p for p in RECORDINGS if p.name == "paper-kc85.mcap")
+    bad = tmp_path / "garbage.mcap"
+    bad.write_bytes(b"\x89MCAP?" * 50)
     port = free_port()
     got = []
     with zenoh.open(zenoh_config(listen=[loopback(port)])) as s:
         sub = s.declare_subscriber("screens/*/centroid", lambda x: got.append(json.loads(x.payload.to_bytes())))
-        proc = subprocess.run([sys.executable, "-m", "replay", str(src), "--publish", "--speed", "0",
+        proc = subprocess.run([sys.executable, "-m", "replay", str(bad), str(src), "--publish", "--speed", "0",
                                "--connect", loopback(port)], capture_output=True, text=True, timeout=120)
         wait_until(lambda: len(got) >= 600)
         sub.undeclare()
     assert proc.returncode == 0, proc.stderr
     assert [b["seq"] for b in got] == list(range(600))
+    assert f"warning: {bad} is not an MCAP file: skipped, the other recordings published" in proc.stderr
 
 
 def test_not_an_mcap_file_is_a_clear_error(tmp_path, capsys):
@@ -147,6 +151,24 @@ def test_not_an_mcap_file_is_a_clear_error(tmp_path, capsys):
     assert replay_main([str(bad)]) == 2
     assert "not an MCAP file" in capsys.readouterr().err
     assert replay_main([str(tmp_path / "missing.mcap")]) == 2
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_file_that_is_not_mcap_among_others_is_skipped_and_the_rest_replayed(tmp_path, capsys, jobs):
+    """A folder's garbage file does not cost the analyst the other recordings: they are replayed, the
+    report marks it, one warning names it; and tune leaves it out with a note."""
+    bad = tmp_path / "garbage.mcap"
+    bad.write_bytes(bytes(range(256)) * 20)
+    kb, kc = (next(p for p in RECORDINGS if p.name == n) for n in ("paper-kb65.mcap", "paper-kc85.mcap"))
+    assert replay_main([str(kb), str(bad), str(kc), "--quiet", "--jobs", str(jobs)]) == 0
+    out, err = capsys.readouterr()
+    assert f"{bad}: NOT READ (not an MCAP file), skipped" in out
+    assert "kb65: FAULTY group B" in out and "kc85: FAULTY group C" in out
+    assert f"warning: {bad} is not an MCAP file: skipped, the other recordings replayed" in out
+    assert replay_main([str(bad), str(kb), "--json", "--quiet", "--jobs", str(jobs)]) == 0
+    out, err = capsys.readouterr()
+    assert [json.loads(line)["screen_id"] for line in out.splitlines() if '"summary"' in line] == ["kb65"]
+    assert f"warning: {bad} is not an MCAP file" in err
 
 
 def test_the_report_says_when_a_screen_went_unknown_after_its_verdict(tmp_path, capsys):

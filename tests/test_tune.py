@@ -170,3 +170,13 @@ def test_tune_on_the_shipped_recordings_keeps_the_65_and_70_percent_faults_at_al
         levels = {a.level for a in result.alerts if a.screen_id == sid and a.active and a.kind == "spring_fault"}
         assert "alarm" in levels, (name, levels)
     assert "levels reached (chosen / current): " in proc.stdout and "kb65 alarm/alarm" in proc.stdout
+
+
+def test_tune_leaves_out_a_file_that_is_not_mcap_with_a_note(tmp_path):
+    from replay.tune import load
+
+    bad = tmp_path / "garbage.mcap"
+    bad.write_bytes(b"\x00not mcap" * 100)
+    screens, notes = load([RECORDINGS / "paper-kb65.mcap", bad], MonitorConfig())
+    assert len(screens) == 1 and screens[0].truth.fault_group == "B"
+    assert notes == [f"{bad} is not an MCAP file; left out"]

@@ -95,12 +95,21 @@ def path(text: str) -> str:
 
 
 def key_segment(text: str) -> str:
-    """A Zenoh key prefix: non-empty, no wildcard or special characters, no leading/trailing ``/``."""
-    bad = [c for c in "*$?#" if c in text]
+    """A Zenoh key prefix: non-empty, no wildcard or special characters, no space (a pasted ``"screens "``
+    is a key no sensor publishes on), no leading/trailing ``/``.
+
+    >>> key_segment("site/screens")
+    'site/screens'
+    >>> key_segment("screens ")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be a key like 'screens' or 'site/screens' (non-empty, no * $ ? # or spaces, no leading, trailing or double /), got 'screens '
+    """
+    bad = [c for c in text if c in "*$?#" or c.isspace() or not c.isprintable()]
     if not text or bad or text.startswith("/") or text.endswith("/") or "//" in text:
         raise argparse.ArgumentTypeError(
-            f"must be a key like 'screens' or 'site/screens' (non-empty, no * $ ? #, no leading, trailing "
-            f"or double /), got {text!r}")
+            f"must be a key like 'screens' or 'site/screens' (non-empty, no * $ ? # or spaces, no leading, "
+            f"trailing or double /), got {text!r}")
     return text
 
 

@@ -13,7 +13,7 @@ import time
 from dataclasses import replace
 from typing import TYPE_CHECKING, cast
 
-from ..errors import MonitorError
+from ..errors import ModelError, MonitorError
 from ..io.codec import ENCODINGS
 from ..io.contract import DEFAULT_PREFIX
 from ..physics.params import load_params
@@ -40,7 +40,13 @@ __all__ = ["main", "build_parser"]
 def _model(args: argparse.Namespace) -> ScreenModel:
     from ..physics.model import ScreenModel
 
-    return ScreenModel(load_params(args.screen_params)) if getattr(args, "screen_params", None) else ScreenModel()
+    path = getattr(args, "screen_params", None)
+    if path is None:
+        return ScreenModel()
+    try:
+        return ScreenModel(load_params(path))
+    except ModelError as exc:
+        raise ModelError(f"screen file {path}: {exc}") from None
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
@@ -56,10 +62,14 @@ def _fleet_alone(args: argparse.Namespace) -> None:
     """A fleet file sets every screen's scenario: a scenario option beside it would be silently ignored."""
     if not args.fleet:
         return
-    blank = argparse.ArgumentParser()
-    _add_sim_options(blank)
+    scenario, typed = argparse.ArgumentParser(add_help=False), argparse.ArgumentParser(add_help=False)
+    _add_sim_options(scenario)
+    _add_simulate_options(typed)  # all of them, so that an abbreviation (--dur, --speed) resolves as it did
+    unset = type("Unset", (list,), {})()  # a list: an append action copies its default
+    typed.set_defaults(**dict.fromkeys(vars(typed.parse_args([])), unset))  # what the command line gave is set
+    got = vars(typed.parse_known_args(args.argv)[0])
     kept = ("fleet", "accel", "screen_params")  # the layout and the screen apply to the fleet's screens
-    given = [k for k, v in vars(blank.parse_args([])).items() if k not in kept and getattr(args, k) != v]
+    given = [k for k in vars(scenario.parse_args([])) if k not in kept and got[k] is not unset]
     if given:
         raise MonitorError(f"--{given[0].replace('_', '-')} cannot be given with --fleet, which sets every "
                            f"screen's scenario: put it in {args.fleet} ([defaults] or a [[screen]])")
@@ -190,6 +200,19 @@ def _add_sim_options(p: argparse.ArgumentParser) -> None:
                         "(README: Accelerometers) or 'corners' (four at the side plates' corners); AccelBlocks on <id>/accel")
 
 
+def _add_simulate_options(p: argparse.ArgumentParser) -> None:
+    """``simulate``'s options: the scenario's, then where the blocks go."""
+    _add_sim_options(p)
+    p.add_argument("--out", type=path, help="write an MCAP recording as fast as possible, no network")
+    p.add_argument("--overwrite", action="store_true", help="with --out: replace an existing file")
+    p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
+    p.add_argument("--speed", type=number(lo=0), default=1.0, help="live: x real time (default 1; 0: no pacing)")
+    p.add_argument("--encoding", choices=ENCODINGS, default="json",
+                   help="CentroidBlock encoding, live and --out (default json, the contract's; protobuf: "
+                        "vibscreen.CentroidBlock, README: Encodings)")
+    add_zenoh_options(p)
+
+
 def _add_run(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("run", help="the monitor daemon: subscribe, analyse, alert, publish, record")
     add_zenoh_options(p, serve=True)
@@ -241,15 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_paper)
 
     p = sub.add_parser("simulate", help="simulated sensor: to an MCAP file (--out) or over Zenoh")
-    _add_sim_options(p)
-    p.add_argument("--out", type=path, help="write an MCAP recording as fast as possible, no network")
-    p.add_argument("--overwrite", action="store_true", help="with --out: replace an existing file")
-    p.add_argument("--prefix", default=DEFAULT_PREFIX, type=key_segment, help="key prefix (default screens)")
-    p.add_argument("--speed", type=number(lo=0), default=1.0, help="live: x real time (default 1; 0: no pacing)")
-    p.add_argument("--encoding", choices=ENCODINGS, default="json",
-                   help="CentroidBlock encoding, live and --out (default json, the contract's; protobuf: "
-                        "vibscreen.CentroidBlock, README: Encodings)")
-    add_zenoh_options(p)
+    _add_simulate_options(p)
     p.set_defaults(func=cmd_simulate)
 
     _add_run(sub)
@@ -267,5 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(argv)
+    args.argv = argv  # what was typed: an option given at its default value is still given (_fleet_alone)
     return run_main(lambda: int(args.func(args)))

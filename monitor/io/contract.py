@@ -115,6 +115,10 @@ def sample_array(rows: list[Any], units: str, bools: bool = False) -> np.ndarray
     Traceback (most recent call last):
     ...
     monitor.errors.InvalidBlock: bad_value: arrays must hold numbers only
+    >>> sample_array([[None, "0.5"]], "m")
+    Traceback (most recent call last):
+    ...
+    monitor.errors.InvalidBlock: bad_value: arrays must hold numbers only
     >>> sample_array([[0.1, True]], "m", bools=True)
     Traceback (most recent call last):
     ...
@@ -122,7 +126,9 @@ def sample_array(rows: list[Any], units: str, bools: bool = False) -> np.ndarray
     """
     try:
         data = np.array(rows)
-        if data.dtype.kind == "O":  # a null among numbers: NaN, below
+        if data.dtype.kind == "O":  # a null among numbers: NaN, below (a string beside it is no number)
+            if any(isinstance(v, str) for v in chain.from_iterable(r if isinstance(r, list) else [r] for r in rows)):
+                raise ValueError("a string")
             data = np.array(rows, dtype=float)
     except (TypeError, ValueError):  # nested lists, objects, a string beside a null
         raise InvalidBlock("bad_value", "arrays must hold numbers only") from None

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import InvalidBlock
+from ..errors import InvalidBlock, RecordingError
 from ..pipeline.batching import BATCH_BLOCKS, Batcher, Result
 from ..pipeline.config import MonitorConfig
 from ..pipeline.core import Pipeline
@@ -66,6 +66,7 @@ class FileReport:
     lost_bytes: int = 0
     loss: str = ""  # what a file cut short lost, in words
     error: str | None = None
+    unread: str = ""  # why the file was not read at all (not MCAP), e.g. "x.mcap is not an MCAP file"
     damaged: list[str] = field(default_factory=list)  # chunks skipped whole (bad CRC, not decompressing)
     damaged_bytes: int = 0
     unplaced: int = 0  # messages after a damaged chunk on channels that only it defined
@@ -103,6 +104,8 @@ class ReplayResult:
         """What of the files could not be read: cut short, damaged chunks."""
         out = []
         for f in self.files:
+            if f.unread:
+                out.append(f"{f.unread}: skipped, the other recordings replayed")
             if not f.complete:
                 out.append(f"{f.path} was cut short ({f.error}): replayed its {f.blocks} blocks up to the last "
                            f"complete chunk; {f.loss}")
@@ -132,14 +135,19 @@ def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_
     the recording's order. ``on_block`` and ``on_outputs`` hear of each screen's blocks in order, each
     block's outputs right after it; across screens, a batch of one screen at a time. ``jobs`` > 1:
     the screens are shared out among that many processes (:mod:`.replay_jobs`; the same results),
-    unless ``on_block`` or ``on_outputs`` must hear the replay (they run in this process).
+    unless ``on_block`` or ``on_outputs`` must hear the replay (they run in this process). A file that is not
+    MCAP is skipped (``FileReport.unread``); :class:`RecordingError` when none is.
     """
     if jobs > 1 and on_block is None and on_outputs is None:
         from .replay_jobs import replay_jobs
 
-        return replay_jobs(paths, config, progress, baselines, batch, jobs)
-    result, done = replay_share(paths, config, on_block, on_outputs, progress, baselines, batch)
-    return collect(result, [done])
+        result = replay_jobs(paths, config, progress, baselines, batch, jobs)
+    else:
+        result, done = replay_share(paths, config, on_block, on_outputs, progress, baselines, batch)
+        result = collect(result, [done])
+    if all(f.unread for f in result.files):  # not one of them is MCAP
+        raise RecordingError(result.files[0].unread)
+    return result
 
 
 Done = list[tuple[int, list[Output]]]  # (message index in the whole replay, the outputs of its block)
@@ -227,6 +235,20 @@ class _Run:
 def _replay_file(run: _Run, path: Path, progress: Callable[[int, int], None] | None) -> FileReport:
     reader = RecordingReader(path)
     rep = run.file = FileReport(path)
+    try:
+        _read_file(run, reader, progress)
+    except RecordingError as exc:  # not MCAP at all: this file is skipped, the others are replayed
+        rep.unread = str(exc)
+        return rep
+    rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error
+    rep.loss = reader.loss()
+    rep.damaged, rep.damaged_bytes, rep.unplaced = reader.damaged, reader.damaged_bytes, reader.unplaced
+    rep.scenarios = [values for name, values in reader.metadata if name == "scenario"]
+    rep.raw_policy = next((values for name, values in reader.metadata if name == POLICY_METADATA), {})
+    return rep
+
+
+def _read_file(run: _Run, reader: RecordingReader, progress: Callable[[int, int], None] | None) -> None:
     for i, msg in enumerate(reader):
         parts = msg.topic.rsplit("/", 2)
         if not carries_blocks(parts[-1], msg.schema, msg.encoding):
@@ -243,9 +265,3 @@ def _replay_file(run: _Run, path: Path, progress: Callable[[int, int], None] | N
     run.take(run.batcher.flush())  # the file's blocks are its own
     if progress is not None:
         progress(reader.file_size, reader.file_size)
-    rep.complete, rep.lost_bytes, rep.error = reader.complete, reader.lost_bytes, reader.error
-    rep.loss = reader.loss()
-    rep.damaged, rep.damaged_bytes, rep.unplaced = reader.damaged, reader.damaged_bytes, reader.unplaced
-    rep.scenarios = [values for name, values in reader.metadata if name == "scenario"]
-    rep.raw_policy = next((values for name, values in reader.metadata if name == POLICY_METADATA), {})
-    return rep

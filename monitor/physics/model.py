@@ -36,6 +36,7 @@ __all__ = ["ScreenModel", "dynamic_stiffness", "group_positions", "group_stiffne
            "peak_to_peak", "ellipse_slope"]
 
 HEALTHY = np.ones(4)
+MAX_PP_M = 0.1  # m: a healthy screen's steady translation peak-to-peak beyond which the parameters are wrong
 HealthLike = dict[str, float] | np.ndarray | None  # per group A..D; a dict names the weakened ones
 
 
@@ -95,6 +96,12 @@ class ScreenModel:
         self._groups_k = group_stiffness(self.params)
         self._force_dir = self._unit_force()
         self.delta_m = self.params.delta_m if self.params.delta_m is not None else self._calibrate_delta()
+        pp = peak_to_peak(self.harmonic()[:3])
+        if not np.all(pp <= MAX_PP_M):  # NaN and inf too: such a screen would write blocks no monitor takes
+            p = self.params
+            raise ModelError(f"these parameters give a steady motion of {float(np.max(pp)):.3g} m peak-to-peak "
+                             f"(a screen moves a few mm, at most {MAX_PP_M:g} m): check force_n = {p.force_n:g}, "
+                             f"the masses, stiffnesses and omega_rad_s")
 
     # --- matrices -----------------------------------------------------------
     def mass_matrix(self, mass_factor: float = 1.0) -> np.ndarray:
@@ -160,7 +167,7 @@ class ScreenModel:
             return abs(self.harmonic()[5]) - target
 
         lo, hi = err(0.0), err(10.0)
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo * hi <= 0.0):
+        if not (lo <= 0.0 <= hi or hi <= 0.0 <= lo):  # no root between (NaN fails both; no product to overflow)
             p = self.params
             raise ModelError(f"no exciter offset delta_m in 0..10 m gives theta_z_pp_deg = {p.theta_z_pp_deg:g} with "
                              f"these parameters (omega_rad_s = {p.omega_rad_s:g}, in rad/s; force_n = "

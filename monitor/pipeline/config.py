@@ -46,8 +46,9 @@ from typing import Any, Literal
 from ..diagnosis.alerts import AlertSettings
 from ..diagnosis.decision import DecisionSettings
 from ..diagnosis.sensor_check import SensorSettings
-from ..errors import ConfigError
+from ..errors import ConfigError, ModelError
 from ..user_files import read_user_text
+from ..physics.model import ScreenModel
 from ..physics.params import ScreenParams
 from ..dsp.mounting import Mounting
 from .mounting_config import mountings_of, mountings_to_toml, parse_mountings
@@ -120,14 +121,20 @@ class MonitorConfig:
             raise ConfigError(f"{flat[0]} must be a [{flat[0]}] table, got {doc[flat[0]]!r}")
         base = cls()
         try:
-            return cls(pipeline=_merge(base.pipeline, doc.get("pipeline", {}), "pipeline"),
-                       decision=_merge(base.decision, doc.get("decision", {}), "decision"),
-                       alerts=_merge(base.alerts, doc.get("alerts", {}), "alerts"),
-                       screen=base.screen.with_overrides(doc.get("screen", {})),
-                       sensors=_merge(base.sensors, doc.get("sensors", {}), "sensors"),
-                       mounting=parse_mountings(doc.get("mounting", {})))
+            cfg = cls(pipeline=_merge(base.pipeline, doc.get("pipeline", {}), "pipeline"),
+                      decision=_merge(base.decision, doc.get("decision", {}), "decision"),
+                      alerts=_merge(base.alerts, doc.get("alerts", {}), "alerts"),
+                      screen=base.screen.with_overrides(doc.get("screen", {})),
+                      sensors=_merge(base.sensors, doc.get("sensors", {}), "sensors"),
+                      mounting=parse_mountings(doc.get("mounting", {})))
         except (TypeError, ValueError) as exc:
             raise ConfigError(str(exc)) from None
+        if "screen" in doc:  # a screen whose model cannot be built (no delta_m fits, an absurd motion) is refused
+            try:  # here, naming the file, not by the first pipeline that builds it
+                ScreenModel(cfg.screen)
+            except ModelError as exc:
+                raise ConfigError(f"[screen]: {exc}") from None
+        return cfg
 
     @classmethod
     def load(cls, path: str | Path | None) -> "MonitorConfig":
