@@ -1,9 +1,12 @@
 """Kalman smoothing of a near-sinusoidal signal, designed with filterpy, run in bulk.
 
-State model (per channel): a rotating phasor x = (p, q) with p the signal,
-x_k = R(ω₀/fs)·x_{k−1} + w, y_k = p_k + v, with white process noise w that lets
-amplitude, phase and frequency wander. z = p + i·q then tracks the signal's
-analytic form A·e^{i(ωt+φ)}.
+State model (per channel): a rotating phasor (p, q) with p the signal, and an offset c,
+x_k = blockdiag(R(ω₀/fs), 1)·x_{k−1} + w, y_k = p_k + c_k + v, with white process noise w that
+lets amplitude, phase and frequency wander, and the offset follow a slow drift (a displacement
+sensor's static position, the box's sag under its load). z = p + i·q then tracks the signal's
+analytic form A·e^{i(ωt+φ)}, with no part of a constant offset: the filter's gain from y to z is
+exactly zero at 0 Hz, and :meth:`Resonator.run` starts, after a reset, as if the first sample had
+always been there, so an offset leaves no transient either.
 
 The filter is time-invariant, so its gain converges; the steady-state filter
 x_k = (I − K H) F x_{k−1} + K y_k is a linear recursion, run with
@@ -19,6 +22,9 @@ when the phasor is read, so a drift costs no amplitude bias.
 1.0
 >>> round(abs(r.response(2 * np.pi * 17.167 / 1000.0)), 3)    # -3 dB, 1 Hz above
 0.707
+>>> z, _ = r.run(np.full((1, 2000), 0.02), None)              # a constant offset, 20 mm: nothing of it
+>>> float(np.max(np.abs(z))) < 1e-12
+True
 """
 
 from __future__ import annotations
@@ -30,28 +36,38 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.linalg import solve_discrete_are
 from scipy.optimize import brentq
-from scipy.signal import lfilter
+from scipy.signal import lfilter, lfilter_zi
 
-__all__ = ["Resonator", "design", "steady_state", "analytic_gain"]
+__all__ = ["Resonator", "design", "steady_state", "analytic_gain", "transfer", "OFFSET_Q"]
+
+
+OFFSET_Q = 1.0  # the offset's process noise, as a share of the phasor's: a step in it is gone within a second
 
 
 def design(f0_hz: float, fs: float, q: float) -> KalmanFilter:
-    """The filterpy filter of the rotating-phasor model (R = 1, Q = q·I)."""
-    kf = KalmanFilter(dim_x=2, dim_z=1)
+    """The filterpy filter of the rotating phasor and an offset (R = 1, Q = q·diag(1, 1, OFFSET_Q))."""
+    kf = KalmanFilter(dim_x=3, dim_z=1)
     th = 2 * math.pi * f0_hz / fs
-    kf.F = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-    kf.H = np.array([[1.0, 0.0]])
+    kf.F = np.array([[math.cos(th), -math.sin(th), 0.0], [math.sin(th), math.cos(th), 0.0], [0.0, 0.0, 1.0]])
+    kf.H = np.array([[1.0, 0.0, 1.0]])
     kf.R = np.array([[1.0]])
-    kf.Q = q * np.eye(2)
-    kf.P = np.eye(2)
+    kf.Q = q * np.diag([1.0, 1.0, OFFSET_Q])
+    kf.P = np.eye(3)
     return kf
 
 
 def steady_state(kf: KalmanFilter) -> tuple[np.ndarray, np.ndarray]:
-    """Steady-state gain K (2, 1) and prior covariance P (2, 2) from the discrete Riccati equation."""
+    """Steady-state gain K (3, 1) and prior covariance P (3, 3) from the discrete Riccati equation."""
     p = solve_discrete_are(kf.F.T, kf.H.T, kf.Q, kf.R)
     k = p @ kf.H.T @ np.linalg.inv(kf.H @ p @ kf.H.T + kf.R)
     return k, p
+
+
+def transfer(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """lfilter's (numerator, denominator) in z⁻¹ of y → c·x for x_k = a x_{k−1} + b y_k: by the matrix
+    determinant lemma, c·adj(zI − a)·b = det(zI − a + b c) − det(zI − a)."""
+    den = np.poly(a)
+    return (np.poly(a - np.outer(b, c)) - den)[1:], den
 
 
 class Resonator:
@@ -62,21 +78,19 @@ class Resonator:
         self.q = _process_noise(f0_hz, fs, bandwidth_hz)
         self.kf = design(f0_hz, fs, self.q)
         self.gain, _ = steady_state(self.kf)
-        self.a = a = (np.eye(2) - self.gain @ self.kf.H) @ self.kf.F
-        b = self.gain[:, 0]
-        # x_k = a x_{k-1} + b y_k  →  X(z) = (I − a z⁻¹)⁻¹ b Y(z), common denominator
-        self.den = np.array([1.0, -np.trace(a), np.linalg.det(a)])
-        adj = np.array([[a[1, 1], -a[0, 1]], [-a[1, 0], a[0, 0]]])  # adj(I z − a) = z I − adj(a)
-        # z = p + i·q shares the denominator: one complex-numerator filter gives both
-        self.num = np.array([b[0] + 1j * b[1], -((adj @ b)[0] + 1j * (adj @ b)[1]), 0.0])
+        self.a = (np.eye(3) - self.gain @ self.kf.H) @ self.kf.F
+        # z = p + i·q: one complex-numerator filter gives both
+        self.num, self.den = transfer(self.a, self.gain[:, 0], np.array([1.0, 1j, 0.0]))
+        self._zi = lfilter_zi(self.num, self.den)  # the filter's state after a unit input for ever
 
     def run(self, y: np.ndarray, state: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Filter ``y`` (channels, n). Returns z = p + i·q (channels, n) and the new state.
 
-        ``state`` is the (channels, 2) complex lfilter memory, or None to start from zero.
+        ``state`` is the (channels, 3) complex lfilter memory, or None to start as if each channel's first
+        sample had always been its value (its offset leaves no transient).
         """
         if state is None:
-            state = np.zeros((y.shape[0], 2), complex)
+            state = self._zi[None, :] * y[:, :1] if y.shape[1] else np.zeros((y.shape[0], self._zi.size), complex)
         return lfilter(self.num, self.den, y, axis=-1, zi=state)
 
     def response(self, omega: float) -> complex:
@@ -85,13 +99,10 @@ class Resonator:
 
 
 def analytic_gain(a: np.ndarray, b: np.ndarray, omega: float) -> complex:
-    """e^{iωk} part of z = p + i·q for x_k = a x_{k−1} + b cos(ωk)."""
+    """e^{iωk} part of z = p + i·q (the first two states) for x_k = a x_{k−1} + b cos(ωk)."""
     z = complex(math.cos(omega), math.sin(omega))
-    (a00, a01), (a10, a11) = a.tolist()
-    b0, b1 = float(b[0]) * z, float(b[1]) * z
-    det = (z - a00) * (z - a11) - a01 * a10  # the state per unit input e^{iωk}: (zI − a)⁻¹ b z, 2×2
-    x0, x1 = ((z - a11) * b0 + a01 * b1) / det, (a10 * b0 + (z - a00) * b1) / det
-    return (x0 + 1j * x1) / 2
+    x = np.linalg.solve(z * np.eye(a.shape[0]) - a, b * z)  # the state per unit input e^{iωk}
+    return complex(x[0] + 1j * x[1]) / 2
 
 
 @lru_cache(maxsize=64)
@@ -102,7 +113,7 @@ def _process_noise(f0_hz: float, fs: float, bandwidth_hz: float) -> float:
     def gain_ratio(log_q: float) -> float:
         kf = design(f0_hz, fs, math.exp(log_q))
         k, _ = steady_state(kf)
-        a = (np.eye(2) - k @ kf.H) @ kf.F
+        a = (np.eye(3) - k @ kf.H) @ kf.F
         return abs(analytic_gain(a, k[:, 0], w3)) / abs(analytic_gain(a, k[:, 0], w0)) - 1 / math.sqrt(2)
 
     return math.exp(brentq(gain_ratio, math.log(1e-14), math.log(1e2), xtol=1e-6))
