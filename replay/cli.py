@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from monitor.apps.argtypes import Parser, cores, integer, number, screen_id, path as path_type
-from monitor.apps.outputs import check_folder, check_inputs, check_output, write_atomic
+from monitor.apps.outputs import check_folder, check_inputs, check_output, recording_paths, write_atomic
 from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
 from monitor.apps.dashboard_cli import add_http_option, open_dashboard
 from monitor.errors import MonitorError
@@ -27,7 +27,8 @@ EXIT_NOTHING = 1  # nothing usable in the recordings, or they cannot support a c
 def replay_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m replay", description="Replay MCAP recordings through the "
                                 "monitor's pipeline. See also: python -m replay tune --help")
-    p.add_argument("files", type=path_type, nargs="+", help="MCAP recordings (one stream, in this order)")
+    p.add_argument("files", type=path_type, nargs="+",
+                   help="MCAP recordings (one stream, in this order), or folders of them (by name)")
     p.add_argument("--json", action="store_true", help="JSON Lines of the contract: alerts, then summaries")
     p.add_argument("--out", type=path_type, help="write the features and alerts to this MCAP file")
     p.add_argument("--force", action="store_true", help="replace an existing --out file (never an input) "
@@ -64,7 +65,8 @@ def tune_parser() -> argparse.ArgumentParser:
 def commission_parser() -> argparse.ArgumentParser:
     p = Parser(prog="python -m replay commission", description="Commission screens from a "
                                 "recording of healthy running; save their learned baselines for the daemon.")
-    p.add_argument("files", type=path_type, nargs="+", help="MCAP recordings (one stream, in this order)")
+    p.add_argument("files", type=path_type, nargs="+",
+                   help="MCAP recordings (one stream, in this order), or folders of them (by name)")
     p.add_argument("--state-dir", type=path_type, required=True,
                    help="where the learned baselines go (the daemon's --state-dir)")
     p.add_argument("--screen", action="append", type=screen_id,
@@ -79,11 +81,11 @@ def run_commission(args: argparse.Namespace) -> int:
     from .commission import commission
     from .replay import terminal_progress
 
-    check_inputs(args.files, exist=True)
+    files = check_inputs(recording_paths(args.files), exist=True)
     check_folder(args.state_dir, "--state-dir")
     show = terminal_progress("commission")
     screens = list(dict.fromkeys(args.screen)) if args.screen else None  # one given twice is commissioned once
-    results, warnings = commission(args.files, args.state_dir, MonitorConfig.load(args.config), screens, show)
+    results, warnings = commission(files, args.state_dir, MonitorConfig.load(args.config), screens, show)
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
     for r in results:
@@ -122,8 +124,8 @@ def run_replay(args: argparse.Namespace) -> int:
     from .replay import replay, terminal_progress
     from .report import json_lines, nothing_usable, text_report, warnings_of
 
-    check_inputs(args.files, exist=True)
-    read = [*args.files, *([args.config] if args.config else [])]  # never overwritten, --force or not
+    given, args.files = args.files, check_inputs(recording_paths(args.files), exist=True)  # folders expanded
+    read = [*given, *args.files, *([args.config] if args.config else [])]  # never overwritten, --force or not
     out = check_output(args.out, "--out", read, args.force) if args.out else None
     if args.plot:
         check_plots(args.plot, args.force, read)
@@ -183,10 +185,10 @@ def run_tune(args: argparse.Namespace) -> int:
     from monitor.pipeline.config import MonitorConfig
 
     from .replay import terminal_progress
-    from .tune import CannotTune, format_tuning, json_safe, load, plot_tradeoff, recording_paths, tune
+    from .tune import CannotTune, format_tuning, json_safe, load, plot_tradeoff, tune
 
     started = time.monotonic()
-    paths = check_inputs(recording_paths(args.recordings), "recordings", exist=True)
+    paths = check_inputs(recording_paths(args.recordings, "recordings"), "recordings", exist=True)
     read = [*args.recordings, *paths, *([args.config] if args.config else [])]
     out = check_output(args.out, "--out", read, args.force)
     png = check_output(args.png, "--png", [*read, out], args.force)

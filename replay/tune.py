@@ -39,7 +39,7 @@ from monitor.records import Alert
 from .tune_score import SWEPT, CannotTune, Truth, admissible, best, choice_key, score, truth_of
 
 __all__ = ["Truth", "Screen", "Tuning", "CannotTune", "truth_of", "load", "alerts_for", "score", "sweep", "best",
-           "tune", "plot_tradeoff", "format_tuning", "recording_paths", "json_safe"]
+           "tune", "plot_tradeoff", "format_tuning", "json_safe"]
 
 WARNING = (0.8, 0.85, 0.9, 0.95)
 ALARM = (0.6, 0.7, 0.75)
@@ -133,11 +133,6 @@ def format_row(r: dict[str, Any]) -> str:
     delay = f"{r['mean_delay_s']:9.1f}" if math.isfinite(r["mean_delay_s"]) else f"{'-':>9}"
     return (f"{r['warning']:7.2f} {r['alarm']:6.2f} {r['on_delay_s']:8.1f} {r['hysteresis']:6.2f} | "
             f"{r['detection_rate']:8.1%} {r['false_per_healthy_hour']:10.2f} {delay}  {_levels(r)}")
-
-
-def recording_paths(args: Sequence[str]) -> list[Path]:
-    """MCAP files, folders expanded to the ``*.mcap`` in them."""
-    return [p for arg in args for p in (sorted(Path(arg).glob("*.mcap")) if Path(arg).is_dir() else [Path(arg)])]
 
 
 @dataclass

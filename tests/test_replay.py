@@ -171,6 +171,25 @@ def test_a_file_that_is_not_mcap_among_others_is_skipped_and_the_rest_replayed(t
     assert f"warning: {bad} is not an MCAP file" in err
 
 
+def test_a_folder_is_replayed_as_its_mcap_files_by_name(tmp_path, capsys):
+    """A daemon's --record-dir given as it is: its files in name order (its names are UTC times)."""
+    import shutil
+
+    folder = tmp_path / "rec"
+    folder.mkdir()
+    for name, src in (("b.mcap", "paper-kc85.mcap"), ("a.mcap", "paper-kb65.mcap")):
+        shutil.copy(next(p for p in RECORDINGS if p.name == src), folder / name)
+    (folder / "notes.txt").write_text("not a recording")
+    assert replay_main([str(folder), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert out.index(f"{folder / 'a.mcap'}: 600 blocks") < out.index(f"{folder / 'b.mcap'}: 600 blocks")
+    assert "notes.txt" not in out and "kb65: FAULTY group B" in out and "kc85: FAULTY group C" in out
+    assert replay_main([str(folder), "--out", str(folder / "features.mcap")]) == 2  # it would be an input next time
+    (tmp_path / "empty").mkdir()
+    assert replay_main([str(tmp_path / "empty")]) == 2
+    assert "the folder" in capsys.readouterr().err
+
+
 def test_the_report_says_when_a_screen_went_unknown_after_its_verdict(tmp_path, capsys):
     """30 s of running, then the screen stopped: the summary is still the last judged verdict (the
     contract's), and the report's line says the last hop was unknown, and why."""

@@ -20,7 +20,7 @@ from pathlib import Path
 from ..errors import MonitorError
 from ..user_files import check_regular_file
 
-__all__ = ["check_output", "check_inputs", "check_folder", "write_atomic"]
+__all__ = ["recording_paths", "check_output", "check_inputs", "check_folder", "write_atomic"]
 
 
 def check_inputs(paths: Iterable[str | Path], option: str = "files", exist: bool = False) -> list[Path]:
@@ -35,6 +35,22 @@ def check_inputs(paths: Iterable[str | Path], option: str = "files", exist: bool
             raise MonitorError(f"{option}: {p} is given twice (same file as {seen[r]})")
         seen[r] = str(p)
     return [Path(p) for p in paths]
+
+
+def recording_paths(args: Iterable[str | Path], option: str = "files") -> list[Path]:
+    """MCAP files, a folder expanded to the ``*.mcap`` in it by name (a daemon's files: in time order); a folder
+    without one is refused."""
+    out = []
+    for arg in args:
+        p = Path(arg)
+        if not p.is_dir():
+            out.append(p)
+            continue
+        found = sorted(p.glob("*.mcap"))
+        if not found:
+            raise MonitorError(f"{option}: the folder {arg} holds no .mcap file")
+        out += found
+    return out
 
 
 def check_output(path: str | Path, option: str, inputs: Iterable[str | Path] = (), force: bool = False,
