@@ -56,9 +56,10 @@ class Screen:
 
 def load(recordings: Sequence[Path], config: MonitorConfig,
          progress: Callable[[int, int, str], None] | None = None) -> tuple[list[Screen], list[str]]:
-    """Run each recording through the pipeline once; returns the labelled screens and notes.
+    """Run each recording through the pipeline once; returns the labelled screens and notes (one that is not MCAP
+    left out; :class:`RecordingError` when none is).
     ``progress(bytes read, bytes of all the recordings, file name)`` as replay calls it."""
-    screens, notes = [], []
+    screens, notes, unread = [], [], []
     sizes = [Path(p).stat().st_size for p in recordings]
     for i, path in enumerate(recordings):
         before = sum(sizes[:i])
@@ -67,6 +68,7 @@ def load(recordings: Sequence[Path], config: MonitorConfig,
         try:
             result = replay([path], config, progress=shown)
         except RecordingError as exc:  # not MCAP: the other recordings are tuned on
+            unread.append(exc)
             notes.append(f"{exc}; left out")
             continue
         notes += result.file_warnings()  # cut short, damaged chunks
@@ -79,6 +81,8 @@ def load(recordings: Sequence[Path], config: MonitorConfig,
             feats = [f for f in result.features if f.screen_id == sid]
             screens.append(Screen(truth_of(metas[sid], st.t_first or 0.0, st.t_last or 0.0),
                                   [(f.time, f.state, f.location, f.health, f.group_health) for f in feats]))
+    if recordings and len(unread) == len(recordings):  # not one is MCAP: as replay, one line
+        raise unread[0]
     return screens, notes
 
 

@@ -72,3 +72,16 @@ def test_an_offset_is_no_part_of_the_phasor_from_the_first_sample_and_after_a_st
     assert np.max(err[:6000]) < 1e-9  # the offset from the first sample: nothing
     assert np.max(err[7000:]) < 1e-2 and np.max(err[9000:]) < 1e-5  # the step: gone within a few seconds
     assert abs(r.response(1e-9)) < 1e-6  # no gain at 0 Hz
+
+
+@pytest.mark.parametrize("fs", [1000.0, 100_000.0])
+def test_an_offset_as_large_as_the_contract_allows_leaves_nothing_at_any_rate(fs):
+    """The zero at 0 Hz is y's first difference, exact: kept in the numerator's coefficients, rounding let
+    5e-6 of an offset through at 100 kHz, and 1000 m made every window 'amplitude changing'."""
+    r = Resonator(F0, fs, 1.0)
+    w = 2 * np.pi * F0 / fs
+    y = 0.002 * np.cos(w * np.arange(int(3 * fs)) + 0.3)
+    plain, _ = r.run(y[None, :], None)
+    for offset in (1e3, 1e6):
+        z, _ = r.run((y + offset)[None, :], None)
+        assert np.max(np.abs(z - plain)) < 1e-9 * offset  # the offset's own rounding in y, no more

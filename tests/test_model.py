@@ -119,8 +119,10 @@ def test_parameters_no_exciter_offset_can_match_are_one_error_naming_them(over):
 
 
 @pytest.mark.parametrize("over, named", [({"force_n": 1e300}, "no exciter offset"),
-                                         ({"force_n": 1e300, "delta_m": 0.1}, "7.57e\\+291 m peak-to-peak"),
-                                         ({"force_n": 2e7, "delta_m": 0.1}, "0.151 m peak-to-peak")])
+                                         ({"force_n": 1e300, "delta_m": 0.1}, "7.57e\\+291 m and .* rad peak-to-peak"),
+                                         ({"force_n": 2e7, "delta_m": 0.1}, "0.151 m and .* rad peak-to-peak"),
+                                         ({"delta_m": 1.0, "j_z_kgm2": 1e-9, "k_x_n_m": 1e-3, "k_y_n_m": 1e-3,
+                                           "k_z_n_m": 1e-3}, "m and 1.3.e\\+07 rad peak-to-peak")])
 def test_a_force_no_screen_could_take_is_refused_quietly_naming_the_file(tmp_path, over, named):
     """Before, 1e300 N overflowed inside numpy (RuntimeWarnings on the terminal), and with delta_m given the
     simulator wrote blocks every monitor refuses (bad_value); a tenfold force (0.04 m) still simulates."""

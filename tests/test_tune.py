@@ -180,3 +180,7 @@ def test_tune_leaves_out_a_file_that_is_not_mcap_with_a_note(tmp_path):
     screens, notes = load([RECORDINGS / "paper-kb65.mcap", bad], MonitorConfig())
     assert len(screens) == 1 and screens[0].truth.fault_group == "B"
     assert notes == [f"{bad} is not an MCAP file; left out"]
+    from monitor.errors import RecordingError
+
+    with pytest.raises(RecordingError, match="is not an MCAP file"):  # none is: one line, as replay says it
+        load([bad], MonitorConfig())

@@ -67,7 +67,7 @@ def _fleet_alone(args: argparse.Namespace) -> None:
     _add_simulate_options(typed)  # all of them, so that an abbreviation (--dur, --speed) resolves as it did
     unset = type("Unset", (list,), {})()  # a list: an append action copies its default
     typed.set_defaults(**dict.fromkeys(vars(typed.parse_args([])), unset))  # what the command line gave is set
-    got = vars(typed.parse_known_args(args.argv)[0])
+    got = vars(typed.parse_known_args(getattr(args, "argv", []))[0])  # main()'s; parsed elsewhere: none
     kept = ("fleet", "accel", "screen_params")  # the layout and the screen apply to the fleet's screens
     given = [k for k in vars(scenario.parse_args([])) if k not in kept and got[k] is not unset]
     if given:

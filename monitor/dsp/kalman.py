@@ -5,8 +5,8 @@ x_k = blockdiag(R(ω₀/fs), 1)·x_{k−1} + w, y_k = p_k + c_k + v, with white 
 lets amplitude, phase and frequency wander, and the offset follow a slow drift (a displacement
 sensor's static position, the box's sag under its load). z = p + i·q then tracks the signal's
 analytic form A·e^{i(ωt+φ)}, with no part of a constant offset: the filter's gain from y to z is
-exactly zero at 0 Hz, and :meth:`Resonator.run` starts, after a reset, as if the first sample had
-always been there, so an offset leaves no transient either.
+zero at 0 Hz, run as y's first difference (exact), and :meth:`Resonator.run` starts, after a reset,
+as if the first sample had always been there, so an offset leaves no transient either.
 
 The filter is time-invariant, so its gain converges; the steady-state filter
 x_k = (I − K H) F x_{k−1} + K y_k is a linear recursion, run with
@@ -36,7 +36,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.linalg import solve_discrete_are
 from scipy.optimize import brentq
-from scipy.signal import lfilter, lfilter_zi
+from scipy.signal import lfilter
 
 __all__ = ["Resonator", "design", "steady_state", "analytic_gain", "transfer", "OFFSET_Q"]
 
@@ -79,19 +79,24 @@ class Resonator:
         self.kf = design(f0_hz, fs, self.q)
         self.gain, _ = steady_state(self.kf)
         self.a = (np.eye(3) - self.gain @ self.kf.H) @ self.kf.F
-        # z = p + i·q: one complex-numerator filter gives both
-        self.num, self.den = transfer(self.a, self.gain[:, 0], np.array([1.0, 1j, 0.0]))
-        self._zi = lfilter_zi(self.num, self.den)  # the filter's state after a unit input for ever
+        # z = p + i·q: one complex-numerator filter gives both. Its numerator has the root z = 1 (no gain at
+        # 0 Hz); taken out, it is y's first difference, exact in floating point, so that no part of an offset
+        # however large reaches the poles (kept in the coefficients, rounding let 5e-6 of it through at 100 kHz)
+        num, self.den = transfer(self.a, self.gain[:, 0], np.array([1.0, 1j, 0.0]))
+        self.num = np.array([num[0], num[0] + num[1]])  # num / (1 − z⁻¹); the remainder, num.sum(), is rounding
 
     def run(self, y: np.ndarray, state: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Filter ``y`` (channels, n). Returns z = p + i·q (channels, n) and the new state.
 
-        ``state`` is the (channels, 3) complex lfilter memory, or None to start as if each channel's first
-        sample had always been its value (its offset leaves no transient).
+        ``state`` is (channels, 4) complex: the last sample, then the lfilter memory; None starts as if each
+        channel's first sample had always been its value (its offset leaves no transient).
         """
         if state is None:
-            state = self._zi[None, :] * y[:, :1] if y.shape[1] else np.zeros((y.shape[0], self._zi.size), complex)
-        return lfilter(self.num, self.den, y, axis=-1, zi=state)
+            state = np.zeros((y.shape[0], 1 + self.den.size - 1), complex)
+            state[:, 0] = y[:, 0] if y.shape[1] else 0.0
+        step = np.diff(y, axis=-1, prepend=state[:, :1].real)
+        z, memory = lfilter(self.num, self.den, step, axis=-1, zi=state[:, 1:])
+        return z, np.concatenate([y[:, -1:] if y.shape[1] else state[:, :1], memory], axis=1)
 
     def response(self, omega: float) -> complex:
         """Complex gain from a real input cos(ωk) to the e^{iωk} part of z, ω in rad/sample (1 at ω₀)."""

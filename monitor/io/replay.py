@@ -145,7 +145,7 @@ def replay(paths: Sequence[str | Path], config: MonitorConfig | None = None, on_
     else:
         result, done = replay_share(paths, config, on_block, on_outputs, progress, baselines, batch)
         result = collect(result, [done])
-    if all(f.unread for f in result.files):  # not one of them is MCAP
+    if result.files and all(f.unread for f in result.files):  # not one of them is MCAP
         raise RecordingError(result.files[0].unread)
     return result
 

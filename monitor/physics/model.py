@@ -37,6 +37,7 @@ __all__ = ["ScreenModel", "dynamic_stiffness", "group_positions", "group_stiffne
 
 HEALTHY = np.ones(4)
 MAX_PP_M = 0.1  # m: a healthy screen's steady translation peak-to-peak beyond which the parameters are wrong
+MAX_PP_RAD = 0.1  # rad: the same for its rotations (the paper's θz: 2.7e-4 rad)
 HealthLike = dict[str, float] | np.ndarray | None  # per group A..D; a dict names the weakened ones
 
 
@@ -96,12 +97,13 @@ class ScreenModel:
         self._groups_k = group_stiffness(self.params)
         self._force_dir = self._unit_force()
         self.delta_m = self.params.delta_m if self.params.delta_m is not None else self._calibrate_delta()
-        pp = peak_to_peak(self.harmonic()[:3])
-        if not np.all(pp <= MAX_PP_M):  # NaN and inf too: such a screen would write blocks no monitor takes
-            p = self.params
-            raise ModelError(f"these parameters give a steady motion of {float(np.max(pp)):.3g} m peak-to-peak "
-                             f"(a screen moves a few mm, at most {MAX_PP_M:g} m): check force_n = {p.force_n:g}, "
-                             f"the masses, stiffnesses and omega_rad_s")
+        pp = peak_to_peak(self.harmonic())
+        if not (np.all(pp[:3] <= MAX_PP_M) and np.all(pp[3:] <= MAX_PP_RAD)):  # NaN, inf too: such a screen
+            p = self.params  # would write blocks no monitor takes
+            raise ModelError(f"these parameters give a steady motion of {float(np.max(pp[:3])):.3g} m and "
+                             f"{float(np.max(pp[3:])):.3g} rad peak-to-peak (a screen moves a few mm and 1e-4 rad, at "
+                             f"most {MAX_PP_M:g} m and {MAX_PP_RAD:g} rad): check force_n = {p.force_n:g}, delta_m, the "
+                             "masses, inertias, stiffnesses and omega_rad_s")
 
     # --- matrices -----------------------------------------------------------
     def mass_matrix(self, mass_factor: float = 1.0) -> np.ndarray:
