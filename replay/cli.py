@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from monitor.apps.argtypes import Parser, cores, integer, number, screen_id, path as path_type
-from monitor.apps.outputs import check_folder, check_inputs, check_output, recording_paths, write_atomic
+from monitor.apps.outputs import check_folder, check_output, recording_paths, write_atomic
 from monitor.apps.cli_common import add_zenoh_options, open_session, run_main
 from monitor.apps.dashboard_cli import add_http_option, open_dashboard
 from monitor.errors import MonitorError
@@ -81,7 +81,7 @@ def run_commission(args: argparse.Namespace) -> int:
     from .commission import commission
     from .replay import terminal_progress
 
-    files = check_inputs(recording_paths(args.files), exist=True)
+    files = recording_paths(args.files)
     check_folder(args.state_dir, "--state-dir")
     show = terminal_progress("commission")
     screens = list(dict.fromkeys(args.screen)) if args.screen else None  # one given twice is commissioned once
@@ -124,7 +124,7 @@ def run_replay(args: argparse.Namespace) -> int:
     from .replay import replay, terminal_progress
     from .report import json_lines, nothing_usable, text_report, warnings_of
 
-    given, args.files = args.files, check_inputs(recording_paths(args.files), exist=True)  # folders expanded
+    given, args.files = args.files, recording_paths(args.files)  # folders expanded
     read = [*given, *args.files, *([args.config] if args.config else [])]  # never overwritten, --force or not
     out = check_output(args.out, "--out", read, args.force) if args.out else None
     if args.plot:
@@ -188,7 +188,7 @@ def run_tune(args: argparse.Namespace) -> int:
     from .tune import CannotTune, format_tuning, json_safe, load, plot_tradeoff, tune
 
     started = time.monotonic()
-    paths = check_inputs(recording_paths(args.recordings, "recordings"), "recordings", exist=True)
+    paths = recording_paths(args.recordings, "recordings")
     read = [*args.recordings, *paths, *([args.config] if args.config else [])]
     out = check_output(args.out, "--out", read, args.force)
     png = check_output(args.png, "--png", [*read, out], args.force)

@@ -27,6 +27,6 @@ def republish(session: zenoh.Session, paths: Sequence[str | Path],
                         out.put(msg.topic, msg.log_time_ns / 1e9, msg.data, block_encoding(msg.encoding))
             except RecordingError as exc:  # raised before its first message: the other files are published
                 skipped.append(str(exc))
-    if len(skipped) == len(paths):
+    if paths and len(skipped) == len(paths):  # not one is MCAP: as replay, one line
         raise RecordingError(skipped[0])
     return out.delivery, skipped

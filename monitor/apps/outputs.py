@@ -38,8 +38,8 @@ def check_inputs(paths: Iterable[str | Path], option: str = "files", exist: bool
 
 
 def recording_paths(args: Iterable[str | Path], option: str = "files") -> list[Path]:
-    """MCAP files, a folder expanded to the ``*.mcap`` in it by name (a daemon's files: in time order); a folder
-    without one is refused."""
+    """MCAP files, a folder expanded to the ``*.mcap`` in it by name (a daemon's files: in time order), each
+    checked as :func:`check_inputs` does with ``exist``; a folder without one is refused."""
     out = []
     for arg in args:
         p = Path(arg)
@@ -50,7 +50,7 @@ def recording_paths(args: Iterable[str | Path], option: str = "files") -> list[P
         if not found:
             raise MonitorError(f"{option}: the folder {arg} holds no .mcap file")
         out += found
-    return out
+    return check_inputs(out, option, exist=True)
 
 
 def check_output(path: str | Path, option: str, inputs: Iterable[str | Path] = (), force: bool = False,

@@ -92,7 +92,7 @@ class Resonator:
         channel's first sample had always been its value (its offset leaves no transient).
         """
         if state is None:
-            state = np.zeros((y.shape[0], 1 + self.den.size - 1), complex)
+            state = np.zeros((y.shape[0], self.den.size), complex)  # the last sample, the memory of 3 poles
             state[:, 0] = y[:, 0] if y.shape[1] else 0.0
         step = np.diff(y, axis=-1, prepend=state[:, :1].real)
         z, memory = lfilter(self.num, self.den, step, axis=-1, zi=state[:, 1:])
